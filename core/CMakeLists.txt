@@ -3,6 +3,12 @@
 add_library(driftwatch_core_headers INTERFACE)
 target_include_directories(driftwatch_core_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(driftwatch_core_headers INTERFACE DRIFTWATCH_SF_MAX_ORDER=${DRIFTWATCH_SF_MAX_ORDER})
+if(DRIFTWATCH_BARE_METAL)
+  # push_block() keeps a chunk of angle points on the stack, 8 * (2 history + 1.5 points) bytes:
+  # 4 KiB with 64 + 256 here (54 KiB with the hosted 256 + 4096).
+  target_compile_definitions(driftwatch_core_headers INTERFACE DRIFTWATCH_SF_BLOCK_POINTS=256
+                             DRIFTWATCH_SF_BLOCK_HISTORY=64)
+endif()
 
 # Each subfolder with a CMakeLists.txt defines its own target(s).
 file(GLOB _core_subdirs LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/*)

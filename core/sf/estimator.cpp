@@ -3,6 +3,10 @@
 
 #include <cstring>
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(DRIFTWATCH_NO_AVX2)
+#include <immintrin.h>
+#endif
+
 namespace driftwatch::sf {
 
 namespace {
@@ -11,6 +15,9 @@ constexpr std::uint32_t kMagic = 0x44574546U;  // "DWEF"
 constexpr std::uint16_t kLayoutVersion = 1;
 // Marks a missing angle point in a ring (angle input only; reserved, never a valid angle).
 constexpr std::int64_t kMissingPoint = INT64_MIN;
+// Largest |p| below which the whole difference table of order <= 4 cannot overflow int64:
+// |d^N| <= 2^N max|p| <= 2^62.
+constexpr std::uint64_t kSafeMagnitude = std::uint64_t{1} << 58U;
 
 constexpr std::size_t align_up(std::size_t v, std::size_t a) { return (v + a - 1U) / a * a; }
 
@@ -368,7 +375,7 @@ void Estimator::push(std::int64_t value, SampleStatus status) {
 void Estimator::push_point(std::int64_t x, bool point_missing) {
   Header* h = header();
   const std::uint64_t t = h->t_next;
-  if (!point_missing && static_cast<std::uint64_t>(x ^ (x >> 63U)) >= (std::uint64_t{1} << 58U)) h->wide = 1;
+  if (!point_missing && static_cast<std::uint64_t>(x ^ (x >> 63U)) >= kSafeMagnitude) h->wide = 1;
   if (point_missing) {
     h->has_missing = 1;
     h->last_missing_t = t;
@@ -408,10 +415,6 @@ inline bool accumulate(Accumulator& a, std::int64_t inc) {
   ++a.count;
   return true;
 }
-
-// Largest |p| below which the whole difference table of order <= 4 cannot overflow int64:
-// |d^N| <= 2^N max|p| <= 2^62.
-constexpr std::uint64_t kSafeMagnitude = std::uint64_t{1} << 58U;
 
 // Difference table for V valid orders (V + 1 points), fully unrolled. Eq. 4: after round n,
 // p[0] = d^n Phi(t - n m, m) = sum_j (-1)^(n-j) C(n, j) x(t - (n - j) m).
@@ -528,71 +531,130 @@ std::size_t Estimator::used_bytes() const { return base_ != nullptr ? static_cas
 
 namespace {
 
-constexpr std::size_t kBlockPoints = 256;
-// |d^N| <= 2^27 in a run of <= 256 increments: each square <= 2^54, their sum < 2^62, the sum of the
-// increments < 2^35 — the 64-bit partials are exact; the int32 square below is exact.
+#ifndef DRIFTWATCH_SF_BLOCK_POINTS
+#define DRIFTWATCH_SF_BLOCK_POINTS 4096
+#endif
+// Samples per chunk of push_block(). The chunk's angle points live on the stack: 8 * (1.5 kBlockPoints) bytes
+// (48 KiB at 4096; the bare-metal build sets 256, 3 KiB). Longer chunks spread each run's set-up (and the
+// splits where a run's sources cross from a ring into the chunk) over more increments.
+constexpr std::size_t kBlockPoints = DRIFTWATCH_SF_BLOCK_POINTS;
+static_assert(kBlockPoints >= 16U && kBlockPoints <= 4096U, "DRIFTWATCH_SF_BLOCK_POINTS must be 16..4096");
+// One kernel call covers at most kRunMax increments, and every |d^N| in it must be <= 2^26 for its 64-bit
+// partials to be exact: each square <= 2^52, a call's sum of squares <= 2^63 (per SIMD lane far less), the
+// sum of increments <= 2^37; and the low 32 bits of d^N, read as signed, are d^N itself, so a 32 x 32 -> 64
+// multiply gives the exact square. The kernel ORs (d^N + 2^26) over the call: the OR stays below 2^27
+// exactly when every term does, i.e. when -2^26 <= d^N < 2^26. Otherwise the call's partials are discarded
+// and its increments take the 128-bit path.
+constexpr std::size_t kRunMax = 2048;
+constexpr std::uint64_t kHalfBound = std::uint64_t{1} << 26U;
 constexpr std::uint64_t kBlockBound = std::uint64_t{1} << 27U;
+// A ring that takes fewer points than this from a chunk takes them point by point (push()'s path): a run's
+// set-up would cost more than it saves (on an octave ladder, the rings with d > kBlockPoints / 32).
+constexpr std::size_t kMinRunPoints = 32;
+#ifndef DRIFTWATCH_SF_BLOCK_HISTORY
+#define DRIFTWATCH_SF_BLOCK_HISTORY 256
+#endif
+// Rings with capacity - 1 <= kHistoryMax (max_order * max lag: 64 for N = 4, P = 16) are read as one
+// contiguous array per chunk (their history copied in front of the chunk's points); larger rings (full
+// overlap) are read in place, with runs split where they wrap.
+constexpr std::size_t kHistoryMax = DRIFTWATCH_SF_BLOCK_HISTORY;
 
 struct RunSums {
   std::int64_t s1[kMaxOrder];
   std::uint64_t s2[kMaxOrder];
-  std::uint64_t bound[kMaxOrder];
+  std::uint64_t bound;  // OR over the call and its orders of (d^N + 2^26); exact iff < kBlockBound
 };
 
+// The per-increment step shared by the kernels: sum, exact square (when in bound), bound word.
+inline void fold(std::int64_t v, std::int64_t& a1, std::uint64_t& a2, std::uint64_t& bd) {
+  a1 += v;
+  const auto lo = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint32_t>(static_cast<std::uint64_t>(v))));
+  a2 += static_cast<std::uint64_t>(lo * lo);
+  bd |= static_cast<std::uint64_t>(v) + kHalfBound;
+}
+
+// Increments j = begin .. len - 1 of a run: src[i][j] = x(t_j - i m). Eq. 4 by successive differences:
+// after round n, p0 = d^n.
 template <unsigned V>
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && !defined(DRIFTWATCH_NO_TARGET_CLONES)
-__attribute__((target_clones("avx2", "default")))
-#endif
-void run_kernel(const std::int64_t* const* src, std::size_t len, RunSums& out) {
-  const std::int64_t* s0 = src[0];
-  const std::int64_t* s1p = src[1];
-  const std::int64_t* s2p = V >= 2 ? src[2] : src[1];
-  const std::int64_t* s3p = V >= 3 ? src[3] : src[1];
-  const std::int64_t* s4p = V >= 4 ? src[4] : src[1];
-  std::int64_t a1[kMaxOrder] = {};
-  std::uint64_t a2[kMaxOrder] = {};
-  std::uint64_t bd[kMaxOrder] = {};
-  for (std::size_t j = 0; j < len; ++j) {
-    std::int64_t p0 = s0[j];
-    std::int64_t p1 = s1p[j];
-    std::int64_t p2 = V >= 2 ? s2p[j] : 0;
-    std::int64_t p3 = V >= 3 ? s3p[j] : 0;
-    std::int64_t p4 = V >= 4 ? s4p[j] : 0;
-    // Eq. 4 by successive differences: after round n, p0 = d^n.
-    std::int64_t d[4] = {0, 0, 0, 0};
-    p0 -= p1;
-    if (V >= 2) p1 -= p2;
-    if (V >= 3) p2 -= p3;
-    if (V >= 4) p3 -= p4;
-    d[0] = p0;
-    if (V >= 2) {
-      p0 -= p1;
-      if (V >= 3) p1 -= p2;
-      if (V >= 4) p2 -= p3;
-      d[1] = p0;
-    }
-    if (V >= 3) {
-      p0 -= p1;
-      if (V >= 4) p1 -= p2;
-      d[2] = p0;
-    }
-    if (V >= 4) {
-      p0 -= p1;
-      d[3] = p0;
-    }
-    for (unsigned n = 0; n < V; ++n) {
-      const std::int64_t v = d[n];
-      const auto lo = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint32_t>(static_cast<std::uint64_t>(v))));
-      a1[n] += v;
-      a2[n] += static_cast<std::uint64_t>(lo * lo);
-      bd[n] |= static_cast<std::uint64_t>(v ^ (v >> 63U));
+inline void run_scalar(const std::int64_t* const* src, std::size_t begin, std::size_t len, std::int64_t* a1,
+                       std::uint64_t* a2, std::uint64_t& bd) {
+  for (std::size_t j = begin; j < len; ++j) {
+    std::int64_t p[V + 1];
+    for (unsigned i = 0; i <= V; ++i) p[i] = src[i][j];
+    for (unsigned n = 1; n <= V; ++n) {
+      for (unsigned i = 0; i + n <= V; ++i) p[i] -= p[i + 1U];
+      fold(p[0], a1[n - 1U], a2[n - 1U], bd);
     }
   }
+}
+
+template <unsigned V>
+void run_kernel_generic(const std::int64_t* const* src, std::size_t len, RunSums& out) {
+  std::int64_t a1[V] = {};
+  std::uint64_t a2[V] = {};
+  std::uint64_t bd = 0;
+  run_scalar<V>(src, 0, len, a1, a2, bd);
   for (unsigned n = 0; n < V; ++n) {
     out.s1[n] = a1[n];
     out.s2[n] = a2[n];
-    out.bound[n] = bd[n];
   }
+  out.bound = bd;
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(DRIFTWATCH_NO_AVX2)
+#define DRIFTWATCH_SF_AVX2 1
+// Four increments per step in 64-bit lanes; vpmuldq squares the low 32 bits of each lane (exact in bound).
+template <unsigned V>
+__attribute__((target("avx2"))) void run_kernel_avx2(const std::int64_t* const* src, std::size_t len,
+                                                     RunSums& out) {
+  __m256i a1[V];
+  __m256i a2[V];
+  for (unsigned n = 0; n < V; ++n) {
+    a1[n] = _mm256_setzero_si256();
+    a2[n] = _mm256_setzero_si256();
+  }
+  __m256i bd = _mm256_setzero_si256();
+  const __m256i off = _mm256_set1_epi64x(static_cast<long long>(kHalfBound));
+  std::size_t j = 0;
+  for (; j + 4U <= len; j += 4U) {
+    __m256i p[V + 1];
+    for (unsigned i = 0; i <= V; ++i) p[i] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src[i] + j));
+    for (unsigned n = 1; n <= V; ++n) {
+      for (unsigned i = 0; i + n <= V; ++i) p[i] = _mm256_sub_epi64(p[i], p[i + 1U]);
+      a1[n - 1U] = _mm256_add_epi64(a1[n - 1U], p[0]);
+      a2[n - 1U] = _mm256_add_epi64(a2[n - 1U], _mm256_mul_epi32(p[0], p[0]));
+      bd = _mm256_or_si256(bd, _mm256_add_epi64(p[0], off));
+    }
+  }
+  alignas(32) std::uint64_t lane[4];
+  std::int64_t s1[V];
+  std::uint64_t s2[V];
+  for (unsigned n = 0; n < V; ++n) {
+    _mm256_store_si256(reinterpret_cast<__m256i*>(lane), a1[n]);
+    s1[n] = static_cast<std::int64_t>(lane[0] + lane[1] + lane[2] + lane[3]);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(lane), a2[n]);
+    s2[n] = lane[0] + lane[1] + lane[2] + lane[3];
+  }
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lane), bd);
+  std::uint64_t b = lane[0] | lane[1] | lane[2] | lane[3];
+  run_scalar<V>(src, j, len, s1, s2, b);
+  for (unsigned n = 0; n < V; ++n) {
+    out.s1[n] = s1[n];
+    out.s2[n] = s2[n];
+  }
+  out.bound = b;
+}
+#endif
+
+template <unsigned V>
+void run_kernel(const std::int64_t* const* src, std::size_t len, RunSums& out) {
+#ifdef DRIFTWATCH_SF_AVX2
+  if (__builtin_cpu_supports("avx2")) {
+    run_kernel_avx2<V>(src, len, out);
+    return;
+  }
+#endif
+  run_kernel_generic<V>(src, len, out);
 }
 
 void run_dispatch(unsigned v, const std::int64_t* const* src, std::size_t len, RunSums& out) {
@@ -613,6 +675,43 @@ void run_dispatch(unsigned v, const std::int64_t* const* src, std::size_t len, R
 
 }  // namespace
 
+// Where a level's run reads its points. RingSource: the ring as it is before the chunk (newest point u0 - 1 at
+// slot head) followed by the chunk's points; a run must split where a source crosses from the ring into the
+// chunk (q = u0) or wraps in the ring (q = u0 - 1 - head, the point at slot 0). LinearSource: the ring's
+// newest capacity - 1 points copied in order just before the chunk's points, so no run splits.
+struct Estimator::RingSource {
+  const std::int64_t* data;
+  const std::int64_t* x_new;
+  std::uint64_t u0;
+  std::int64_t head;
+  std::int64_t cap;
+  const std::int64_t* at(std::uint64_t q) const {
+    if (q >= u0) return x_new + (q - u0);
+    std::int64_t slot = head - static_cast<std::int64_t>(u0 - 1U - q);
+    if (slot < 0) slot += cap;
+    return data + slot;
+  }
+  std::uint64_t run_end(std::uint64_t ta, std::uint64_t tb, unsigned vmax, std::uint64_t m) const {
+    const std::uint64_t q_wrap = u0 - 1U - static_cast<std::uint64_t>(head);
+    for (unsigned i = 1; i <= vmax; ++i) {
+      const std::uint64_t b1 = u0 + i * m;
+      if (b1 > ta && b1 < tb) tb = b1;
+      const std::uint64_t b2 = q_wrap + i * m;
+      if (b2 > ta && b2 < tb) tb = b2;
+    }
+    return tb;
+  }
+};
+
+struct Estimator::LinearSource {
+  const std::int64_t* x_new;  // x_new[i] = ring point u0 + i, valid for i >= -(capacity - 1)
+  std::uint64_t u0;
+  const std::int64_t* at(std::uint64_t q) const {
+    return x_new + (static_cast<std::int64_t>(q) - static_cast<std::int64_t>(u0));
+  }
+  std::uint64_t run_end(std::uint64_t, std::uint64_t tb, unsigned, std::uint64_t) const { return tb; }
+};
+
 void Estimator::push_block(const std::int64_t* values, std::size_t n) {
   if (base_ == nullptr || values == nullptr) return;
   while (n > 0U) {
@@ -632,12 +731,27 @@ void Estimator::push_block_chunk(const std::int64_t* values, std::size_t n) {
   const auto kind = static_cast<InputKind>(h->kind);
   // Points of this chunk, with every check push() would make; any event (overflow, a reserved value, a
   // wide angle, the first counter sample) sends the chunk through push() instead.
-  std::int64_t xs[kBlockPoints];
+  std::int64_t xs_lin[kHistoryMax + kBlockPoints];
+  std::int64_t* const xs = xs_lin + kHistoryMax;
   bool simple = h->wide == 0U && rg[0].d == 1U && h->ring_count > 0U;
   std::int64_t x = h->x;
   std::uint32_t raw_prev = h->last_raw32;
   if (kind == InputKind::kAngleCounter32 && h->have_prev == 0U) simple = false;
-  for (std::size_t i = 0; i < n && simple; ++i) {
+  bool done = false;
+  if (simple && kind == InputKind::kRateCounts) {
+    // Common case: every |y| < 2^31 and |x| < 2^57 before the chunk: n <= 4096 steps keep |x| < 2^58, so
+    // neither the integration nor the wide-angle check can fire.
+    std::uint64_t big = 0;
+    for (std::size_t i = 0; i < n; ++i) big |= static_cast<std::uint64_t>(values[i]) + (std::uint64_t{1} << 31U);
+    if (big < (std::uint64_t{1} << 32U) && static_cast<std::uint64_t>(x ^ (x >> 63U)) < (std::uint64_t{1} << 57U)) {
+      for (std::size_t i = 0; i < n; ++i) {
+        x += values[i];
+        xs[i] = x;
+      }
+      done = true;
+    }
+  }
+  for (std::size_t i = 0; i < n && simple && !done; ++i) {
     switch (kind) {
       case InputKind::kRateCounts:
         if (__builtin_add_overflow(x, values[i], &x)) simple = false;
@@ -656,7 +770,7 @@ void Estimator::push_block_chunk(const std::int64_t* values, std::size_t n) {
         break;
       }
     }
-    if (static_cast<std::uint64_t>(x ^ (x >> 63U)) >= (std::uint64_t{1} << 58U)) simple = false;
+    if (static_cast<std::uint64_t>(x ^ (x >> 63U)) >= kSafeMagnitude) simple = false;
     xs[i] = x;
   }
   if (!simple) {
@@ -667,19 +781,56 @@ void Estimator::push_block_chunk(const std::int64_t* values, std::size_t n) {
   const std::uint64_t t0 = h->t_next;
   Level* lv = levels();
   const std::uint8_t* ring_levels = base_ + h->ring_levels_off;
-  // Each ring on its own: the chunk's points it takes (every d-th), its levels over all of them, then the points go in.
-  std::int64_t xr[kBlockPoints];
+  // Each ring on its own (a level reads only its ring): the chunk's points it takes (every d-th), its
+  // levels over all of them, then the points go in. Ring 0 has d = 1 and reads xs itself.
+  // xs and xr sit right after room for a ring's history: a ring whose capacity - 1 <= kHistoryMax copies its
+  // newest points there, in order, so that its levels read one contiguous array (LinearSource).
+  std::int64_t xr_lin[kHistoryMax + kBlockPoints / 2U + 1U];
+  std::int64_t* const xr = xr_lin + kHistoryMax;
   for (std::uint32_t r = 0; r < h->ring_count; ++r) {
     Ring& ring = rg[r];
     if (ring.next_t >= t0 + n) continue;
     const std::uint64_t first = ring.next_t;
-    std::size_t k = 0;
-    for (std::uint64_t t = first; t < t0 + n; t += ring.d) xr[k++] = xs[t - t0];
-    for (std::uint32_t q = ring.first_level; q < ring.level_end; ++q) block_level(lv[ring_levels[q]], ring, xr, k, first);
-    for (std::size_t i = 0; i < k; ++i) {
-      ring.head = ring.head + 1U == ring.capacity ? 0U : ring.head + 1U;
-      points(ring.data_off)[ring.head] = xr[i];
+    std::int64_t* data = points(ring.data_off);
+    const std::size_t k = static_cast<std::size_t>((t0 + n - 1U - first) / ring.d + 1U);
+    if (k < kMinRunPoints) {
+      // Few points: push()'s per-point path (same slots, same order of operations).
+      for (std::uint64_t t = first; t < t0 + n; t += ring.d) {
+        ring.head = ring.head + 1U == ring.capacity ? 0U : ring.head + 1U;
+        data[ring.head] = xs[t - t0];
+        for (std::uint32_t q = ring.first_level; q < ring.level_end; ++q) update_level(lv[ring_levels[q]], ring, t);
+      }
+      ring.next_t = first + static_cast<std::uint64_t>(k) * ring.d;
+      continue;
     }
+    std::int64_t* pts = xs;
+    if (ring.d != 1U) {
+      const std::int64_t* from = xs + (first - t0);
+      for (std::size_t i = 0; i < k; ++i) xr[i] = from[i * ring.d];
+      pts = xr;
+    }
+    const std::size_t cap = ring.capacity;
+    if (cap - 1U <= kHistoryMax) {
+      // History in order before the chunk's points: slots head+1 .. cap-1 (older), then 0 .. head (newer).
+      const std::size_t hist = cap - 1U;
+      const std::size_t newest = ring.head;  // slot of ring point u0 - 1
+      const std::size_t tail_len = hist < newest + 1U ? hist : newest + 1U;  // from slots newest-tail_len+1..newest
+      std::memcpy(pts - tail_len, data + (newest + 1U - tail_len), tail_len * sizeof(std::int64_t));
+      std::memcpy(pts - hist, data + cap - (hist - tail_len), (hist - tail_len) * sizeof(std::int64_t));
+      const LinearSource src{pts, first / ring.d};
+      for (std::uint32_t q = ring.first_level; q < ring.level_end; ++q) block_level(lv[ring_levels[q]], ring, src, k, first);
+    } else {
+      const RingSource src{data, pts, first / ring.d, static_cast<std::int64_t>(ring.head), static_cast<std::int64_t>(cap)};
+      for (std::uint32_t q = ring.first_level; q < ring.level_end; ++q) block_level(lv[ring_levels[q]], ring, src, k, first);
+    }
+    // The newest min(k, capacity) points into the slots push() would have put them in: point i of the
+    // chunk goes to (head + 1 + i) mod capacity.
+    const std::size_t keep = k < cap ? k : cap;
+    const std::size_t slot = (static_cast<std::size_t>(ring.head) + 1U + (k - keep)) % cap;
+    const std::size_t first_len = keep < cap - slot ? keep : cap - slot;
+    std::memcpy(data + slot, pts + (k - keep), first_len * sizeof(std::int64_t));
+    std::memcpy(data, pts + (k - keep) + first_len, (keep - first_len) * sizeof(std::int64_t));
+    ring.head = static_cast<std::uint32_t>((static_cast<std::size_t>(ring.head) + k) % cap);
     ring.next_t = first + static_cast<std::uint64_t>(k) * ring.d;
   }
   h->x = xs[n - 1U];
@@ -696,25 +847,15 @@ void Estimator::push_block_chunk(const std::int64_t* values, std::size_t n) {
   }
 }
 
-// One level over the points a ring takes from the chunk, at t_first, t_first + d, ...: n of them. In the ring's own
-// point numbering u = t / d, the chunk's points are u0 .. u0 + n - 1; ring point q is in x_new when q >= u0,
-// else in the ring (newest before the chunk, u0 - 1, at slot head).
-void Estimator::block_level(Level& lv, const Ring& ring, const std::int64_t* x_new, std::size_t n,
-                            std::uint64_t t_first) {
+// One level over the points a ring takes from the chunk, at t_first, t_first + d, ...: n of them, ring point
+// numbers u0 = t_first / d .. u0 + n - 1.
+template <class Source>
+void Estimator::block_level(Level& lv, const Ring& ring, const Source& src_pts, std::size_t n, std::uint64_t t_first) {
   const Header* h = header();
   const unsigned vmax = h->max_order;
   const std::uint64_t d = ring.d;
   const std::uint64_t m = lv.lag;  // lag in ring points
   const std::uint64_t t0 = t_first / d;
-  const std::int64_t* data = reinterpret_cast<const std::int64_t*>(base_ + ring.data_off);
-  const std::int64_t cap = ring.capacity;
-  const std::int64_t head = ring.head;
-  auto locate = [&](std::uint64_t q) -> const std::int64_t* {
-    if (q >= t0) return x_new + (q - t0);
-    std::int64_t slot = head - static_cast<std::int64_t>(t0 - 1U - q);
-    if (slot < 0) slot += cap;
-    return data + slot;
-  };
   // All orders valid from ring point t_full on: every increment starts at or after the barrier, and no
   // missing angle point lies in its span (conservative: any missing point in the span sends it to the
   // per-point path, which checks the points themselves). In time t = u d: start u d - vmax lag d.
@@ -724,71 +865,77 @@ void Estimator::block_level(Level& lv, const Ring& ring, const std::int64_t* x_n
   const std::uint64_t t_full = (need_t + d - 1U) / d;  // first ring point at or after need_t
   const std::uint64_t t_end = t0 + n;
 
-  // Prefix (start of record, after a gap): per point, with the scalar rules.
-  for (std::uint64_t t = t0; t < t_end && t < t_full; ++t) {
-    unsigned v = 0;
-    while (v < vmax && static_cast<std::uint64_t>(v + 1U) * m * d + h->barrier <= t * d) ++v;
-    if (v == 0U) continue;
-    std::int64_t p[kMaxOrder + 1];
-    for (unsigned i = 0; i <= v; ++i) {
-      p[i] = *locate(t - i * m);
-      if (p[i] == kMissingPoint && static_cast<InputKind>(h->kind) != InputKind::kRateCounts) {
-        v = i == 0U ? 0U : i - 1U;
-        break;
-      }
-    }
-    if (v != 0U) accumulate_points(lv, p, v);
-  }
-
-  // Runs where every source x(t - i m) is contiguous: split where a source crosses from the ring to the
-  // chunk (q = t0) or wraps in the ring (q = t0 - 1 - head, the point at slot 0).
   Accumulator* a = acc(0) + static_cast<std::size_t>(&lv - levels()) * vmax;
-  std::uint64_t ta = t0 > t_full ? t0 : t_full;
-  while (ta < t_end) {
-    std::uint64_t tb = t_end;
-    for (unsigned i = 1; i <= vmax; ++i) {
-      const std::uint64_t b1 = t0 + i * m;
-      if (b1 > ta && b1 < tb) tb = b1;
-      const std::uint64_t q_wrap = t0 - 1U - static_cast<std::uint64_t>(head);
-      const std::uint64_t b2 = q_wrap + i * m;
-      if (b2 > ta && b2 < tb) tb = b2;
-    }
-    const std::int64_t* src[kMaxOrder + 1];
-    for (unsigned i = 0; i <= vmax; ++i) src[i] = locate(ta - i * m);
-    const std::size_t len = static_cast<std::size_t>(tb - ta);
-    RunSums rs{};
-    run_dispatch(vmax, src, len, rs);
-    bool exact = true;
-    for (unsigned k = 0; k < vmax; ++k) exact = exact && rs.bound[k] < kBlockBound;
-    if (exact) {
-      for (unsigned k = 0; k < vmax; ++k) {
-        Accumulator& ak = a[k];
-        if (!wide::add(ak.sumsq, wide::U128{rs.s2[k], 0U})) {
-          // Would pass 2^128: redo this order per increment so that exactly the overflowing ones drop.
-          for (std::size_t j = 0; j < len; ++j) {
-            std::int64_t p[kMaxOrder + 1];
-            for (unsigned i = 0; i <= vmax; ++i) p[i] = src[i][j];
-            unsigned failed = 0;
-            for (unsigned r = 1; r <= k + 1U; ++r) {
-              for (unsigned i = 0; i + r <= vmax; ++i) p[i] -= p[i + 1U];
+  // Increments u = ta .. tb - 1 for orders 1..v, in runs where every source x(u - i m) is contiguous, at
+  // most kRunMax long.
+  auto runs = [&](std::uint64_t ta, std::uint64_t t_stop, unsigned v) {
+    while (ta < t_stop) {
+      std::uint64_t tb = src_pts.run_end(ta, t_stop, v, m);
+      if (tb - ta > kRunMax) tb = ta + kRunMax;
+      const std::int64_t* src[kMaxOrder + 1];
+      for (unsigned i = 0; i <= v; ++i) src[i] = src_pts.at(ta - i * m);
+      const std::size_t len = static_cast<std::size_t>(tb - ta);
+      RunSums rs{};
+      run_dispatch(v, src, len, rs);
+      if (rs.bound < kBlockBound) {
+        for (unsigned k = 0; k < v; ++k) {
+          Accumulator& ak = a[k];
+          if (!wide::add(ak.sumsq, wide::U128{rs.s2[k], 0U})) {
+            // Would pass 2^128: redo this order per increment so that exactly the overflowing ones drop.
+            for (std::size_t j = 0; j < len; ++j) {
+              std::int64_t p[kMaxOrder + 1];
+              for (unsigned i = 0; i <= v; ++i) p[i] = src[i][j];
+              for (unsigned r = 1; r <= k + 1U; ++r) {
+                for (unsigned i = 0; i + r <= v; ++i) p[i] -= p[i + 1U];
+              }
+              if (!accumulate(ak, p[0])) lv.overflow_bits = static_cast<std::uint16_t>(lv.overflow_bits | (1U << k));
             }
-            if (!accumulate(ak, p[0])) failed = 1U;
-            if (failed != 0U) lv.overflow_bits = static_cast<std::uint16_t>(lv.overflow_bits | (1U << k));
+            continue;
           }
-          continue;
+          (void)wide::add(ak.sum, rs.s1[k]);
+          ak.count += len;
         }
-        (void)wide::add(ak.sum, rs.s1[k]);
-        ak.count += len;
+      } else {
+        for (std::size_t j = 0; j < len; ++j) {
+          std::int64_t p[kMaxOrder + 1];
+          for (unsigned i = 0; i <= v; ++i) p[i] = src[i][j];
+          accumulate_points(lv, p, v);
+        }
       }
-    } else {
-      for (std::size_t j = 0; j < len; ++j) {
-        std::int64_t p[kMaxOrder + 1];
-        for (unsigned i = 0; i <= vmax; ++i) p[i] = src[i][j];
-        accumulate_points(lv, p, vmax);
-      }
+      ta = tb;
     }
-    ta = tb;
+  };
+
+  // Prefix (start of record, after a gap): fewer orders are valid. With no missing angle point after the
+  // barrier, order v is valid from ring point T_v = ceil((v m d + barrier) / d) on, so the prefix is a few
+  // segments of constant v. Otherwise per point, with the scalar rules (which check the points themselves).
+  if (h->has_missing == 0U || h->last_missing_t < h->barrier) {
+    std::uint64_t seg = t0;
+    for (unsigned v = 1; v <= vmax && seg < t_end && seg < t_full; ++v) {
+      const std::uint64_t next_v = v < vmax ? (static_cast<std::uint64_t>(v + 1U) * m * d + h->barrier + d - 1U) / d : t_full;
+      const std::uint64_t stop = next_v < t_end ? next_v : t_end;
+      const std::uint64_t from_v = (static_cast<std::uint64_t>(v) * m * d + h->barrier + d - 1U) / d;
+      const std::uint64_t from = seg > from_v ? seg : from_v;
+      if (from < stop) runs(from, stop, v);
+      if (stop > seg) seg = stop;
+    }
+  } else {
+    for (std::uint64_t t = t0; t < t_end && t < t_full; ++t) {
+      unsigned v = 0;
+      while (v < vmax && static_cast<std::uint64_t>(v + 1U) * m * d + h->barrier <= t * d) ++v;
+      if (v == 0U) continue;
+      std::int64_t p[kMaxOrder + 1];
+      for (unsigned i = 0; i <= v; ++i) {
+        p[i] = *src_pts.at(t - i * m);
+        if (p[i] == kMissingPoint && static_cast<InputKind>(h->kind) != InputKind::kRateCounts) {
+          v = i == 0U ? 0U : i - 1U;
+          break;
+        }
+      }
+      if (v != 0U) accumulate_points(lv, p, v);
+    }
   }
+  runs(t0 > t_full ? t0 : t_full, t_end, vmax);
 }
 
 namespace {

@@ -49,7 +49,8 @@
 // whose ring takes the sample (every sample when d = 1, every d-th otherwise): max_order + 1 loads,
 // max_order (max_order + 1) / 2 subtractions, max_order (64x64->128 square + 128-bit adds + count).
 // Bounded octave ladder with P = 16: about log2(P) + 2 = 6 level updates per sample. Measured (x86-64,
-// g++ 12 -O3, callgrind, bench/icount.sh): ~1 400 instructions/sample for N = 1..4, ~1 200 for N = 1..3.
+// g++ 12 -O3, callgrind, bench/icount.sh): push() ~1 500 instructions/sample for N = 1..4, ~1 300 for
+// N = 1..3; push_block() 80 for N = 1..4, 62 for N = 1..3 (158 for full overlap to m = 4096, N = 1..4).
 //
 // Limits: angle points are int64. Rate integration that would overflow int64 re-bases the angle (counted
 // in `input_overflows`, treated like a gap). While every angle point in the history has |x| < 2^58 the
@@ -153,10 +154,13 @@ class Estimator {
   // One sample. `value_counts`: rate counts, angle counts, or the raw 32-bit counter in the low 32 bits.
   void push(std::int64_t value_counts, SampleStatus status = SampleStatus::kValid);
 
-  // n valid samples at once: the same state, byte for byte, as n calls of push(). Faster: each ring's
-  // levels are computed over runs of the points it takes (up to 256 samples per chunk) as straight loops with
-  // 64-bit partial sums (exact while |d^N| <= 2^27 in the run; otherwise that run takes the 128-bit
-  // per-increment path).
+  // n valid samples at once: the same state, byte for byte, as n calls of push(). Faster: the samples go in
+  // chunks of up to 4096 (256 on bare metal); each ring's levels run over the chunk's points it takes as
+  // straight loops (AVX2 on x86-64 when the CPU has it) with 64-bit partial sums per run of <= 2048
+  // increments, exact while every |d^N| <= 2^26 in the run (otherwise that run takes the 128-bit
+  // per-increment path). A ring whose history fits (max_order * lag <= 256) is read as one array with its
+  // history copied in front; a ring taking fewer than 32 points of a chunk takes them one by one as push()
+  // does. Stack: 8 * (2 * 256 + 1.5 * 4096) bytes (54 KiB; 4 KiB on bare metal).
   void push_block(const std::int64_t* values_counts, std::size_t n);
 
   std::size_t level_count() const;
@@ -197,7 +201,10 @@ class Estimator {
   void update_level(Level& lv, const Ring& ring, std::uint64_t t);
   void accumulate_points(Level& lv, std::int64_t* p, unsigned v);
   void push_block_chunk(const std::int64_t* values, std::size_t n);
-  void block_level(Level& lv, const Ring& ring, const std::int64_t* x_new, std::size_t n, std::uint64_t t_first);
+  struct RingSource;
+  struct LinearSource;
+  template <class Source>
+  void block_level(Level& lv, const Ring& ring, const Source& src, std::size_t n, std::uint64_t t_first);
   void rotate_live();
   RawEstimate make_estimate(std::size_t level, unsigned order, const Accumulator& a) const;
 
