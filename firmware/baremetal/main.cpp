@@ -133,6 +133,53 @@ bool measure(const char* name, const sf::Config& c, std::uint32_t milli_per_tick
   return true;
 }
 
+// The same on push_block(): a controller that buffers `block` samples (block ms at 1 kHz) and hands them over
+// at once. The int16 -> int64 copy into the block buffer is measured separately and subtracted.
+constexpr std::uint32_t kMaxBlock = 256;
+std::int64_t g_block[kMaxBlock];
+
+std::uint32_t run_blocks(sf::Estimator& e, std::uint32_t batches, std::uint32_t block, bool push) {
+  const std::uint32_t t0 = board::ticks();
+  for (std::uint32_t b = 0; b < batches; ++b) {
+    for (std::uint32_t i = 0; i < kBatch; i += block) {
+      for (std::uint32_t k = 0; k < block; ++k) g_block[k] = g_batch[i + k];
+      if (push) {
+        e.push_block(g_block, block);
+      } else {
+        __asm volatile("" ::: "memory");
+      }
+    }
+  }
+  return board::ticks() - t0;
+}
+
+bool measure_block(const char* name, const sf::Config& c, std::uint32_t block, std::uint32_t milli_per_tick) {
+  sf::Estimator e;
+  if (block == 0U || block > kMaxBlock || kBatch % block != 0U ||
+      e.init(c, g_bench_state, sizeof(g_bench_state)) != sf::ConfigStatus::kOk) {
+    board::Line().str("measure ").str(name).str(": configuration does not fit\n").print();
+    return false;
+  }
+  run_blocks(e, 16, block, true);  // warm-up, as in measure()
+  constexpr std::uint32_t kMeasureBatches = 4;
+  const std::uint32_t t_push = run_blocks(e, kMeasureBatches, block, true);
+  const std::uint32_t t_copy = run_blocks(e, kMeasureBatches, block, false);
+  const std::uint64_t samples = std::uint64_t{kMeasureBatches} * kBatch;
+  const std::uint64_t milli = (static_cast<std::uint64_t>(t_push - t_copy) * milli_per_tick) / samples;
+  board::Line()
+      .str("per-sample ")
+      .str(name)
+      .str(": push_block(")
+      .dec(block)
+      .str(") ")
+      .dec(milli / 1000U)
+      .str(".")
+      .dec((milli % 1000U) / 100U)
+      .str(" instructions/sample\n")
+      .print();
+  return true;
+}
+
 }  // namespace
 
 int main() {
@@ -179,6 +226,8 @@ int main() {
   bool ok = measure("deployed (m to 2^24, P=16)", c, milli);
   ok = measure("deployed + live window 2^16", deployed_config(kMMax, 16, 1U << 16U), milli) && ok;
   ok = measure("full overlap (m to 2^8, P=0)", deployed_config(1U << 8U, 0, 0), milli) && ok;
+  ok = measure_block("deployed (m to 2^24, P=16)", c, 64, milli) && ok;
+  ok = measure_block("deployed (m to 2^24, P=16)", c, 256, milli) && ok;
   board::write(ok ? "baremetal example: ok\n" : "baremetal example: FAILED\n");
   return ok ? 0 : 1;
 }

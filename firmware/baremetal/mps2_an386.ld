@@ -10,7 +10,7 @@ MEMORY
   RAM   (rwx) : ORIGIN = 0x20000000, LENGTH = 128K
 }
 
-_stack_bytes = 8K;
+_stack_bytes = 12K;
 
 SECTIONS
 {
