@@ -1,8 +1,10 @@
 #include "fit/fit.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
+#include "fit/nnls.hpp"
 #include "fit/simple_edf.hpp"
 #include "fit/special.hpp"
 #include "model/structure_function.hpp"
@@ -99,11 +101,13 @@ struct Workspace {
   double var[kMaxPoints];  // variance of ln D_hat used as weight
   double dmod[kMaxPoints];
   const ComponentSet* set = nullptr;
+  const FitOptions* opt = nullptr;
+  model::Params base;  // the set's components present, parameters held by FitOptions::fixed at their values
 };
 
-// Component parameters from theta (others zero).
+// Component parameters from theta (held parameters from w.base, others zero).
 void fill_params(const Workspace& w, const Vec& theta, model::Params& p) {
-  p = model::Params{};
+  p = w.base;
   for (std::size_t j = 0; j < w.np; ++j) {
     const auto ci = static_cast<std::size_t>(w.slot[j].c);
     p.present[ci] = true;
@@ -126,13 +130,61 @@ double total_sf(const model::Params& p, const model::SfPoint& pt, double tau_sca
   return s;
 }
 
+// The fit's model: the closed forms, or the caller's (FitOptions::model).
+bool custom_model(const Workspace& w) { return w.opt->model.eval != nullptr; }
+
+double model_total(const Workspace& w, const model::Params& p, const model::SfPoint& pt, double tau_scale = 1.0) {
+  if (!custom_model(w)) return total_sf(p, pt, tau_scale);
+  return w.opt->model.eval(w.opt->model.context, p, pt.order, pt.tau_s * tau_scale);
+}
+
+// D of component c alone under the fit's model (0 where undefined).
+double comp_model(const Workspace& w, const model::Params& p, Component c, const model::SfPoint& pt) {
+  if (!custom_model(w)) return comp_sf(p, c, pt);
+  model::Params q;
+  const auto ci = static_cast<std::size_t>(c);
+  q.present[ci] = true;
+  for (std::size_t k = 0; k < model::kMaxParams; ++k) q.value[ci][k] = p.value[ci][k];
+  const double v = w.opt->model.eval(w.opt->model.context, q, pt.order, pt.tau_s);
+  return (v > 0.0 && std::isfinite(v)) ? v : 0.0;
+}
+
+// d D / d theta_j at pt, central difference (h = kH in theta): of slot j's component alone (the closed forms
+// add up), or of the whole caller's model (its terms may interact).
+double d_model(const Workspace& w, const model::Params& p, std::size_t j, double th, const model::SfPoint& pt) {
+  const Slot s = w.slot[j];
+  const auto ci = static_cast<std::size_t>(s.c);
+  model::Params q = p;
+  q.value[ci][s.k] = std::exp(th + kH);
+  const double dp = custom_model(w) ? model_total(w, q, pt) : comp_sf(q, s.c, pt);
+  q.value[ci][s.k] = std::exp(th - kH);
+  const double dm = custom_model(w) ? model_total(w, q, pt) : comp_sf(q, s.c, pt);
+  return (dp - dm) / (2.0 * kH);
+}
+
 double nu_at(const Workspace& w, std::size_t i, const model::Params& p) {
   if (w.nu_fixed[i] > 0.0) return w.nu_fixed[i];
-  const double up = total_sf(p, w.pts[i], 1.01);
-  const double dn = total_sf(p, w.pts[i], 1.0 / 1.01);
+  const double up = model_total(w, p, w.pts[i], 1.01);
+  const double dn = model_total(w, p, w.pts[i], 1.0 / 1.01);
   const double slope = (up > 0.0 && dn > 0.0) ? std::log(up / dn) / std::log(1.01 * 1.01) : 1.0;
   const double nu = point_edf(w.pts[i], slope);
   return nu > 0.5 ? nu : 0.5;
+}
+
+// Variance of ln D_hat_i and its mean offset from ln D_i: the caller's (FitOptions::ln_sd, ln_bias) or those of
+// ln(chi2_nu / nu) with the point's EDF.
+void point_weight(const Workspace& w, std::size_t i, const model::Params& p, double& var, double& bias) {
+  const FitOptions& o = *w.opt;
+  const model::SfPoint& pt = w.pts[i];
+  const bool has_edf = w.nu_fixed[i] > 0.0 || (pt.m > 0U && pt.count > 0U && pt.decimation > 0U);
+  if (o.ln_sd != nullptr && (o.ln_bias != nullptr || !has_edf)) {
+    var = o.ln_sd[i] * o.ln_sd[i];
+    bias = o.ln_bias != nullptr ? o.ln_bias[i] : 0.0;
+    return;
+  }
+  const double nu = nu_at(w, i, p);
+  var = o.ln_sd != nullptr ? o.ln_sd[i] * o.ln_sd[i] : log_chi2_variance(nu);
+  bias = o.ln_bias != nullptr ? o.ln_bias[i] : log_chi2_bias(nu);
 }
 
 // chi2 and (optionally) the normal equations at theta.
@@ -145,25 +197,18 @@ double evaluate(const Workspace& w, const Vec& theta, Mat* a, Vec* g) {
   for (std::size_t i = 0; i < w.n; ++i) {
     if (!w.usable[i]) continue;
     const model::SfPoint& pt = w.pts[i];
-    const double d = total_sf(p, pt);
+    const double d = model_total(w, p, pt);
     if (!(d > 0.0) || !std::isfinite(d)) return HUGE_VAL;
-    const double nu = nu_at(w, i, p);
-    const double var = log_chi2_variance(nu);
-    const double r = w.y[i] - (std::log(d) + log_chi2_bias(nu));
+    double var = 0.0;
+    double bias = 0.0;
+    point_weight(w, i, p, var, bias);
+    const double r = w.y[i] - (std::log(d) + bias);
     chi2 += r * r / var;
     if (a == nullptr) continue;
     Vec jrow = Vec::Zero();
     for (std::size_t j = 0; j < w.np; ++j) {
       if (!w.active[j]) continue;
-      const Slot s = w.slot[j];
-      const auto ci = static_cast<std::size_t>(s.c);
-      model::Params q = p;
-      const double th = theta(static_cast<Eigen::Index>(j));
-      q.value[ci][s.k] = std::exp(th + kH);
-      const double dp = comp_sf(q, s.c, pt);
-      q.value[ci][s.k] = std::exp(th - kH);
-      const double dm = comp_sf(q, s.c, pt);
-      jrow(static_cast<Eigen::Index>(j)) = (dp - dm) / (2.0 * kH) / d;
+      jrow(static_cast<Eigen::Index>(j)) = d_model(w, p, j, theta(static_cast<Eigen::Index>(j)), pt) / d;
     }
     (*a).noalias() += jrow * jrow.transpose() / var;
     (*g) += jrow * (r / var);
@@ -178,19 +223,12 @@ void store_jacobian(Workspace& w, const Vec& theta) {
   for (std::size_t i = 0; i < w.n; ++i) {
     if (!w.usable[i]) continue;
     const model::SfPoint& pt = w.pts[i];
-    const double d = total_sf(p, pt);
+    const double d = model_total(w, p, pt);
     w.dmod[i] = d;
-    w.var[i] = log_chi2_variance(nu_at(w, i, p));
+    double bias = 0.0;
+    point_weight(w, i, p, w.var[i], bias);
     for (std::size_t j = 0; j < w.np; ++j) {
-      const Slot s = w.slot[j];
-      const auto ci = static_cast<std::size_t>(s.c);
-      model::Params q = p;
-      const double th = theta(static_cast<Eigen::Index>(j));
-      q.value[ci][s.k] = std::exp(th + kH);
-      const double dp = comp_sf(q, s.c, pt);
-      q.value[ci][s.k] = std::exp(th - kH);
-      const double dm = comp_sf(q, s.c, pt);
-      w.jac[i][j] = (dp - dm) / (2.0 * kH) / d;
+      w.jac[i][j] = d_model(w, p, j, theta(static_cast<Eigen::Index>(j)), pt) / d;
     }
   }
 }
@@ -314,19 +352,12 @@ double estimate_covariance(const model::Params& p, const model::SfPoint& a, cons
 double max_sensitivity(const Workspace& w, const Vec& theta, std::size_t j) {
   model::Params p;
   fill_params(w, theta, p);
-  const Slot s = w.slot[j];
-  const auto ci = static_cast<std::size_t>(s.c);
   const double th = theta(static_cast<Eigen::Index>(j));
   double best = 0.0;
   for (std::size_t i = 0; i < w.n; ++i) {
     if (!w.usable[i]) continue;
-    const double d = total_sf(p, w.pts[i]);
-    model::Params q = p;
-    q.value[ci][s.k] = std::exp(th + kH);
-    const double dp = comp_sf(q, s.c, w.pts[i]);
-    q.value[ci][s.k] = std::exp(th - kH);
-    const double dm = comp_sf(q, s.c, w.pts[i]);
-    if (d > 0.0) best = std::fmax(best, std::fabs((dp - dm) / (2.0 * kH) / d));
+    const double d = model_total(w, p, w.pts[i]);
+    if (d > 0.0) best = std::fmax(best, std::fabs(d_model(w, p, j, th, w.pts[i]) / d));
   }
   return best;
 }
@@ -433,10 +464,301 @@ double amplitude_start(const Workspace& w, model::Params p, Component c, std::si
   double best = HUGE_VAL;
   for (std::size_t i = 0; i < w.n; ++i) {
     if (!w.usable[i]) continue;
-    const double u = comp_sf(p, c, w.pts[i]);
+    const double u = comp_model(w, p, c, w.pts[i]);
     if (u > 0.0) best = std::fmin(best, std::sqrt(w.pts[i].sf / u));
   }
   return std::isfinite(best) ? 0.5 * best : 1.0;
+}
+
+// Bounds of every parameter for a start theta: amplitudes kLowerSpan below .. kUpperSpan above their start,
+// time constants within 1/(100 tau_max) .. 100/tau_min; FitOptions::lower / upper replace either where set.
+void start_bounds(Workspace& w, const Vec& th, double rate_lo, double rate_hi) {
+  for (std::size_t j = 0; j < w.np; ++j) {
+    const double t = th(static_cast<Eigen::Index>(j));
+    if (is_rate_param(w.slot[j].c, w.slot[j].k)) {
+      w.lo[j] = rate_lo - 2.3;  // rates within 1/(100 tau_max) .. 100/tau_min
+      w.hi[j] = rate_hi + 2.3;
+    } else {
+      w.lo[j] = t - kLowerSpan;
+      w.hi[j] = t + kUpperSpan;
+    }
+    const auto ci = static_cast<std::size_t>(w.slot[j].c);
+    const double lo = w.opt->lower[ci][w.slot[j].k];
+    const double hi = w.opt->upper[ci][w.slot[j].k];
+    if (lo > 0.0) w.lo[j] = std::log(lo);
+    if (hi > 0.0) w.hi[j] = std::log(hi);
+    w.active[j] = !w.fixed[j];
+  }
+}
+
+// --- Start search on a grid of the time constants (FitOptions::grid_starts) ---
+
+constexpr std::size_t kMaxGrid = 128;     // values per shape parameter
+constexpr std::size_t kMaxStarts = 16;    // best grid points kept
+constexpr int kSinusoidGrid = 96;         // coarse log-spaced frequencies
+constexpr int kSinusoidFine = 20;         // finer values per coarse step, each side
+
+struct GridStart {
+  double chi2 = HUGE_VAL;
+  Vec theta = Vec::Zero();
+};
+
+// Inserts s into the list sorted by chi2 (at most cap entries), skipping exact duplicates.
+void keep_best(GridStart* best, std::size_t& n, std::size_t cap, const GridStart& s) {
+  if (!std::isfinite(s.chi2)) return;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (best[i].theta == s.theta) return;
+  }
+  std::size_t pos = n;
+  while (pos > 0U && best[pos - 1U].chi2 > s.chi2) --pos;
+  if (pos >= cap) return;
+  const std::size_t last = n < cap ? n : cap - 1U;
+  for (std::size_t i = last; i > pos; --i) best[i] = best[i - 1U];
+  best[pos] = s;
+  if (n < cap) ++n;
+}
+
+struct Grid {
+  std::size_t shape[kMaxFitParams];  // slots on the grid (time constants)
+  std::size_t ns = 0;
+  double value[kMaxFitParams][kMaxGrid];
+  std::size_t size[kMaxFitParams] = {};
+};
+
+// One pass over every combination of the grid values (odometer, first shape fastest): for each, the squared
+// amplitudes by NNLS on the weighted relative residuals, then chi2 of the full model.
+void grid_pass(Workspace& w, const Grid& grid, const Vec& theta0, const double* target, const double* wt,
+               GridStart* best, std::size_t& nbest, std::size_t cap) {
+  const FitOptions& o = *w.opt;
+  // Amplitude columns: every free amplitude slot; the rest of the model (held amplitudes) is a known part.
+  std::size_t amp[kMaxFitParams];
+  std::size_t na = 0;
+  for (std::size_t j = 0; j < w.np; ++j) {
+    if (!is_rate_param(w.slot[j].c, w.slot[j].k) && !w.fixed[j]) amp[na++] = j;
+  }
+  static_assert(kMaxFitParams <= 16, "column storage");
+  double col[kMaxFitParams][kMaxPoints];
+  double known[kMaxPoints];
+  std::size_t idx[kMaxFitParams] = {};
+  Vec th = theta0;
+  bool first = true;
+  bool changed[kMaxFitParams] = {};  // shape slot changed since the last combination
+  for (;;) {
+    for (std::size_t s = 0; s < grid.ns; ++s) th(static_cast<Eigen::Index>(grid.shape[s])) = std::log(grid.value[s][idx[s]]);
+    model::Params cur;
+    fill_params(w, th, cur);
+    // Columns whose component's shape changed (all on the first pass): the component alone, unit amplitude.
+    for (std::size_t a = 0; a < na; ++a) {
+      const Slot sl = w.slot[amp[a]];
+      bool redo = first;
+      for (std::size_t s = 0; s < grid.ns && !redo; ++s) redo = changed[s] && w.slot[grid.shape[s]].c == sl.c;
+      if (!redo) continue;
+      model::Params q = cur;
+      const auto ci = static_cast<std::size_t>(sl.c);
+      for (std::size_t b = 0; b < na; ++b) {
+        if (w.slot[amp[b]].c == sl.c) q.value[ci][w.slot[amp[b]].k] = 0.0;
+      }
+      q.value[ci][sl.k] = 1.0;
+      for (std::size_t i = 0; i < w.n; ++i) col[a][i] = w.usable[i] ? comp_model(w, q, sl.c, w.pts[i]) : 0.0;
+    }
+    if (first) {
+      // Known part: components with no free amplitude (held by the caller or a1 from the means).
+      model::Params kp = cur;
+      for (std::size_t a = 0; a < na; ++a) kp.present[static_cast<std::size_t>(w.slot[amp[a]].c)] = false;
+      bool any = false;
+      for (std::size_t ci = 0; ci < model::kComponentCount; ++ci) any = any || kp.present[ci];
+      for (std::size_t i = 0; i < w.n; ++i) {
+        known[i] = 0.0;
+        if (!any || !w.usable[i]) continue;
+        for (std::size_t ci = 0; ci < model::kComponentCount; ++ci) {
+          if (kp.present[ci]) known[i] += comp_model(w, kp, static_cast<Component>(ci), w.pts[i]);
+        }
+      }
+    }
+    // Normal equations of the scaled, weighted relative problem: A_ia = col_a,i / t_i wt_i, b_i = wt_i (1 - known_i / t_i).
+    double scale[kMaxFitParams];
+    double g[kMaxFitParams * kMaxFitParams];
+    double c[kMaxFitParams];
+    bool usable = true;
+    for (std::size_t a = 0; a < na; ++a) {
+      double s2 = 0.0;
+      for (std::size_t i = 0; i < w.n; ++i) {
+        if (!w.usable[i]) continue;
+        const double v = col[a][i] / target[i] * wt[i];
+        if (!std::isfinite(v) || v < 0.0) usable = false;
+        s2 += v * v;
+      }
+      scale[a] = s2 > 0.0 ? 1.0 / std::sqrt(s2) : 1.0;
+    }
+    if (usable) {
+      for (std::size_t a = 0; a < na; ++a) {
+        c[a] = 0.0;
+        for (std::size_t b = 0; b < na; ++b) g[a * na + b] = 0.0;
+      }
+      for (std::size_t i = 0; i < w.n; ++i) {
+        if (!w.usable[i]) continue;
+        double row[kMaxFitParams];
+        for (std::size_t a = 0; a < na; ++a) row[a] = col[a][i] / target[i] * wt[i] * scale[a];
+        const double rhs = wt[i] * (1.0 - known[i] / target[i]);
+        for (std::size_t a = 0; a < na; ++a) {
+          c[a] += row[a] * rhs;
+          for (std::size_t b = 0; b < na; ++b) g[a * na + b] += row[a] * row[b];
+        }
+      }
+      double x[kMaxFitParams];
+      (void)nnls_normal<kMaxFitParams>(g, c, na, x);
+      GridStart st;
+      st.theta = th;
+      for (std::size_t a = 0; a < na; ++a) {
+        const Slot sl = w.slot[amp[a]];
+        double amp2 = x[a] * scale[a];
+        if (!(amp2 > 0.0)) {
+          // Switched off: the prior's value, else small but alive (1e-4 of its best-fitting size).
+          const auto ci = static_cast<std::size_t>(sl.c);
+          if (o.prior != nullptr && o.prior->present[ci] && o.prior->value[ci][sl.k] > 0.0) {
+            amp2 = o.prior->value[ci][sl.k] * o.prior->value[ci][sl.k];
+          } else {
+            double mn = HUGE_VAL;
+            for (std::size_t i = 0; i < w.n; ++i) {
+              if (w.usable[i] && col[a][i] > 0.0) mn = std::fmin(mn, target[i] / col[a][i]);
+            }
+            amp2 = std::isfinite(mn) ? 1e-4 * mn : 1e-30;
+          }
+        }
+        st.theta(static_cast<Eigen::Index>(amp[a])) = 0.5 * std::log(amp2);
+      }
+      st.chi2 = evaluate(w, st.theta, nullptr, nullptr);
+      keep_best(best, nbest, cap, st);
+    }
+    first = false;
+    // Next combination.
+    for (std::size_t s = 0; s < grid.ns; ++s) changed[s] = false;
+    std::size_t s = 0;
+    for (; s < grid.ns; ++s) {
+      changed[s] = true;
+      if (++idx[s] < grid.size[s]) break;
+      idx[s] = 0;
+    }
+    if (s == grid.ns) break;
+  }
+}
+
+// The grid search and the LM runs from its best points (FitOptions::grid_starts). theta: in, the start with
+// the held values; out, the best fit. Bounds of the best run are left in w.
+LmOutcome grid_search_fit(Workspace& w, Vec& theta, double rate_lo, double rate_hi, double tau_min, double tau_max) {
+  const FitOptions& o = *w.opt;
+  start_bounds(w, theta, rate_lo, rate_hi);
+  // Targets and weights of the relative problem: t_i = D_hat_i exp(-bias_i), wt_i = 1 / sd_i, with the
+  // EDF-based weights at a white-rate slope when the caller gives none.
+  double target[kMaxPoints];
+  double wt[kMaxPoints];
+  {
+    model::Params p;
+    fill_params(w, theta, p);
+    for (std::size_t i = 0; i < w.n; ++i) {
+      target[i] = 1.0;
+      wt[i] = 0.0;
+      if (!w.usable[i]) continue;
+      double var = 0.0;
+      double bias = 0.0;
+      if (o.ln_sd != nullptr) {
+        point_weight(w, i, p, var, bias);
+      } else {
+        const double nu = w.nu_fixed[i] > 0.0 ? w.nu_fixed[i] : std::fmax(point_edf(w.pts[i], 1.0), 0.5);
+        var = log_chi2_variance(nu);
+        bias = log_chi2_bias(nu);
+      }
+      target[i] = w.pts[i].sf * std::exp(-bias);
+      wt[i] = 1.0 / std::sqrt(var);
+    }
+  }
+  // Grid values per time constant, within its bounds.
+  Grid grid;
+  double taus[kMaxPoints];
+  std::size_t nt = 0;
+  for (std::size_t i = 0; i < w.n; ++i) {
+    if (w.usable[i]) taus[nt++] = w.pts[i].tau_s;
+  }
+  std::sort(taus, taus + nt);
+  double octave[kMaxGrid];  // 1/tau at taus at least a factor 1.9 apart (octaves on octave or half-octave ladders)
+  std::size_t no = 0;
+  double last = 0.0;
+  for (std::size_t i = 0; i < nt && no < kMaxGrid; ++i) {
+    if (last > 0.0 && taus[i] < 1.9 * last) continue;
+    octave[no++] = 1.0 / taus[i];
+    last = taus[i];
+  }
+  std::size_t sin_shape = kMaxFitParams;
+  for (std::size_t j = 0; j < w.np; ++j) {
+    if (!is_rate_param(w.slot[j].c, w.slot[j].k) || w.fixed[j]) continue;
+    const std::size_t s = grid.ns++;
+    grid.shape[s] = j;
+    const double lo = std::exp(w.lo[j]);
+    const double hi = std::exp(w.hi[j]);
+    std::size_t n = 0;
+    if (w.slot[j].c == Component::kSinusoid) {
+      sin_shape = s;
+      const double flo = std::fmax(lo, 0.5 / tau_max);
+      const double fhi = std::fmin(hi, 0.45 / tau_min);
+      for (int i = 0; i < kSinusoidGrid && fhi > flo; ++i) {
+        grid.value[s][n++] = flo * std::pow(fhi / flo, static_cast<double>(i) / (kSinusoidGrid - 1));
+      }
+    } else {
+      for (std::size_t i = no; i-- > 0U;) {  // ascending rates
+        if (octave[i] >= lo && octave[i] <= hi) grid.value[s][n++] = octave[i];
+      }
+    }
+    if (n == 0U) grid.value[s][n++] = std::fmin(hi, std::fmax(lo, std::exp(theta(static_cast<Eigen::Index>(j)))));
+    grid.size[s] = n;
+  }
+  const std::size_t k_runs = o.grid_starts < kMaxStarts ? o.grid_starts : kMaxStarts;
+  const std::size_t cap = k_runs > 3U ? k_runs : 3U;
+  GridStart best[kMaxStarts];
+  std::size_t nbest = 0;
+  grid_pass(w, grid, theta, target, wt, best, nbest, cap);
+  // The sinusoid's D^N oscillates in tau (nulls at multiples of 1/f), so chi2 is rugged in f: refine around the
+  // 3 best coarse points on a grid 20x finer (41 values over +-1 coarse step).
+  if (sin_shape < grid.ns && grid.size[sin_shape] > 1U && nbest > 0U) {
+    const std::size_t j = grid.shape[sin_shape];
+    const double step = std::log(grid.value[sin_shape][1] / grid.value[sin_shape][0]);
+    double fine[kMaxGrid];
+    std::size_t nf = 0;
+    for (std::size_t b = 0; b < nbest && b < 3U; ++b) {
+      const double lf = best[b].theta(static_cast<Eigen::Index>(j));
+      for (int i = -kSinusoidFine; i <= kSinusoidFine && nf < kMaxGrid; ++i) {
+        const double f = lf + step * i / kSinusoidFine;
+        if (f >= w.lo[j] && f <= w.hi[j]) fine[nf++] = std::exp(f);
+      }
+    }
+    std::sort(fine, fine + nf);
+    if (nf > 0U) {
+      for (std::size_t i = 0; i < nf; ++i) grid.value[sin_shape][i] = fine[i];
+      grid.size[sin_shape] = nf;
+      grid_pass(w, grid, theta, target, wt, best, nbest, cap);
+    }
+  }
+  LmOutcome out;
+  if (nbest == 0U) {
+    out = levenberg_marquardt(w, theta, o.max_iterations, o.tolerance);
+    return out;
+  }
+  Vec best_theta = theta;
+  Vec best_start = theta;
+  for (std::size_t r = 0; r < nbest && r < k_runs; ++r) {
+    Vec th = best[r].theta;
+    start_bounds(w, th, rate_lo, rate_hi);
+    clamp(w, th);
+    const Vec start = th;
+    const LmOutcome lm = levenberg_marquardt(w, th, o.max_iterations, o.tolerance);
+    if (lm.chi2 < out.chi2 || r == 0U) {
+      out = lm;
+      best_theta = th;
+      best_start = start;
+    }
+  }
+  start_bounds(w, best_start, rate_lo, rate_hi);
+  theta = best_theta;
+  return out;
 }
 
 }  // namespace
@@ -447,12 +769,20 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
   Workspace w;
   w.pts = points;
   w.set = &set;
-  // Parameter slots.
+  w.opt = &options;
+  // Parameter slots (parameters held by options.fixed get none: they live in w.base).
   for (std::size_t ci = 0; ci < model::kComponentCount; ++ci) {
     if (!set.on[ci]) continue;
     const auto c = static_cast<Component>(ci);
-    if (!fittable(c)) return out.status = FitStatus::kNotFittable;
+    // A bias step has a D^N only over a given record, with its time known: the caller's model, `at` fixed.
+    const bool step_ok = c == Component::kBiasStep && options.fixed[ci][1] && options.model.eval != nullptr;
+    if (!fittable(c) && !step_ok) return out.status = FitStatus::kNotFittable;
+    w.base.present[ci] = true;
     for (std::size_t k = 0; k < model::info(c).param_count; ++k) {
+      if (options.fixed[ci][k]) {
+        w.base.value[ci][k] = options.fixed_value[ci][k];
+        continue;
+      }
       if (w.np >= kMaxFitParams) return out.status = FitStatus::kTooManyParams;
       w.slot[w.np++] = Slot{c, k};
     }
@@ -472,14 +802,24 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
       out.bad_point = i;
       return out.status = FitStatus::kBadPoint;
     }
-    if (!(p.edf > 0.0) && !(p.sf_var > 0.0) && (p.count == 0U || p.m == 0U || p.decimation == 0U)) {
+    if (options.ln_sd != nullptr && !(options.ln_sd[i] > 0.0 && std::isfinite(options.ln_sd[i]))) {
+      out.bad_point = i;
+      return out.status = FitStatus::kBadPoint;
+    }
+    if (options.ln_bias != nullptr && !std::isfinite(options.ln_bias[i])) {
+      out.bad_point = i;
+      return out.status = FitStatus::kBadPoint;
+    }
+    if (options.ln_sd == nullptr && !(p.edf > 0.0) && !(p.sf_var > 0.0) &&
+        (p.count == 0U || p.m == 0U || p.decimation == 0U)) {
       out.bad_point = i;
       return out.status = FitStatus::kNoWeight;
     }
     w.y[i] = std::log(p.sf);
     w.nu_fixed[i] = p.edf > 0.0 ? p.edf : (p.sf_var > 0.0 ? 2.0 * p.sf * p.sf / p.sf_var : 0.0);
     bool usable = true;
-    for (std::size_t ci = 0; ci < model::kComponentCount; ++ci) {
+    // The caller's model is defined at every point (it covers the finite record's non-stationary terms).
+    for (std::size_t ci = 0; ci < model::kComponentCount && options.model.eval == nullptr; ++ci) {
       if (!set.on[ci]) continue;
       const double ones[model::kMaxParams] = {1.0, 1.0};
       if (p.order < model::min_order(static_cast<Component>(ci), ones)) usable = false;
@@ -497,7 +837,7 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
 
   // Start values. Rates: the geometric middle of 1/tau; amplitudes from the data.
   Vec theta = Vec::Zero();
-  model::Params p0;
+  model::Params p0 = w.base;
   for (std::size_t j = 0; j < w.np; ++j) {
     const auto ci = static_cast<std::size_t>(w.slot[j].c);
     p0.present[ci] = true;
@@ -538,19 +878,7 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
   }
   const double rate_lo = std::log(0.1 / tau_max);
   const double rate_hi = std::log(10.0 / tau_min);
-  auto set_bounds = [&](const Vec& th) {
-    for (std::size_t j = 0; j < w.np; ++j) {
-      const double t = th(static_cast<Eigen::Index>(j));
-      if (is_rate_param(w.slot[j].c, w.slot[j].k)) {
-        w.lo[j] = rate_lo - 2.3;  // rates within 1/(100 tau_max) .. 100/tau_min
-        w.hi[j] = rate_hi + 2.3;
-      } else {
-        w.lo[j] = t - kLowerSpan;
-        w.hi[j] = t + kUpperSpan;
-      }
-      w.active[j] = !w.fixed[j];
-    }
-  };
+  auto set_bounds = [&](const Vec& th) { start_bounds(w, th, rate_lo, rate_hi); };
   set_bounds(theta);
 
   // Amplitudes (re-)started from the data for the current time constants.
@@ -566,7 +894,7 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
   // Grid over each time constant (sequentially): short LM runs from data-driven amplitudes; keep the rates
   // of the best run only (its amplitudes may have collapsed while the rates were wrong).
   constexpr int kGrid = 6;
-  for (std::size_t j = 0; j < w.np; ++j) {
+  for (std::size_t j = 0; j < w.np && options.grid_starts == 0U; ++j) {
     if (!is_rate_param(w.slot[j].c, w.slot[j].k)) continue;
     Vec best = theta;
     double best_chi2 = HUGE_VAL;
@@ -587,7 +915,8 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
   }
   restart_amplitudes(theta);
   set_bounds(theta);
-  const LmOutcome o = levenberg_marquardt(w, theta, options.max_iterations, options.tolerance);
+  const LmOutcome o = options.grid_starts > 0U ? grid_search_fit(w, theta, rate_lo, rate_hi, tau_min, tau_max)
+                                               : levenberg_marquardt(w, theta, options.max_iterations, options.tolerance);
   out.iterations = o.iterations;
   out.converged = o.converged;
   out.chi2 = o.chi2;
@@ -627,7 +956,8 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
     const Mat ainv = ldlt.solve(Mat::Identity());
     // Sandwich A^-1 B A^-1 with B = sum_ab (J_a / v_a) Sigma_ab (J_b / v_b)^T: the estimates of one record
     // are correlated across tau and order; the diagonal weights ignore that, the covariance must not.
-    bool can_correlate = true;
+    // The correlations come from the closed forms' variograms: not with a caller's model.
+    bool can_correlate = options.model.eval == nullptr;
     for (std::size_t i = 0; i < w.n; ++i) {
       if (w.usable[i] && (w.pts[i].m == 0U || w.pts[i].count == 0U || w.pts[i].decimation == 0U)) can_correlate = false;
     }

@@ -82,9 +82,48 @@ enum class FitStatus : std::uint8_t {
 
 const char* to_string(FitStatus s);
 
+// A caller's model of the expected measured D^N in place of the stationary closed forms (e.g. a finite
+// record's deterministic and low-frequency terms, host-sim/explain/expected_sf.hpp). It receives the whole
+// parameter set (components may interact: deterministic terms are formed jointly) and returns D^N in rad^2,
+// or a value <= 0 or not finite where the model is undefined. It must be pure and thread-safe (fits may run on
+// several threads); the fit calls it O(iterations * points * params) times.
+struct SfModelFn {
+  double (*eval)(const void* context, const model::Params& params, unsigned order, double tau_s) = nullptr;
+  const void* context = nullptr;
+};
+
 struct FitOptions {
   unsigned max_iterations = 300;
   double tolerance = 1e-10;  // relative chi2 change and scaled step for convergence
+
+  // Everything below is optional and off by default (driftlab fit uses none of it).
+  // The model: with `model.eval` set, every point is used (no min_order skip), the Jacobian is taken on the
+  // whole model, and bias_step can be fitted when its `at` is fixed.
+  SfModelFn model;
+  // Per-point log-domain weights, arrays of `count` (the caller's, e.g. from a Monte Carlo band): ln_sd[i] the
+  // standard deviation of ln D_hat_i (replaces sqrt(psi'(nu/2))), ln_bias[i] the mean of ln D_hat_i - ln D_i
+  // (replaces psi(nu/2) - ln(nu/2); 0 when ln_sd is given without it and the point has no EDF information).
+  const double* ln_sd = nullptr;
+  const double* ln_bias = nullptr;
+  // Parameters held at a value (not fitted, not counted as free, stderr 0), e.g. bias_step.at from a
+  // change-point estimate.
+  bool fixed[model::kComponentCount][model::kMaxParams] = {};
+  double fixed_value[model::kComponentCount][model::kMaxParams] = {};
+  // Bounds (SI, > 0) replacing the defaults where set (> 0): amplitudes 1e-20..1e10 x start, time constants
+  // 1/(100 tau_max)..100/tau_min.
+  double lower[model::kComponentCount][model::kMaxParams] = {};
+  double upper[model::kComponentCount][model::kMaxParams] = {};
+  // Earlier values of the components (e.g. the previous model's fit): used for amplitudes the start search
+  // below switches off (only components present with amplitude > 0).
+  const model::Params* prior = nullptr;
+  // Start search over a grid of the time constants (grid_starts > 0; replaces the default 6-point grid):
+  // every component's D^N is linear in its squared amplitude, so for each grid point of the shape parameters
+  // (gm_angle alpha, gm_rate beta: 1/tau at octave-spaced taus of the points, within the bounds; sinusoid f:
+  // 96 log-spaced values in [0.5/tau_max, 0.45/tau_min] within the bounds, then 41 finer values around the 3
+  // best) the amplitudes come from a non-negative least-squares solve of the weighted relative residuals
+  // (nnls.hpp). Levenberg-Marquardt runs from the `grid_starts` best (distinct) grid points; the best result is
+  // kept. Cost: grid size x (points x amplitudes^2) plus grid_starts LM runs.
+  unsigned grid_starts = 0;
 };
 
 struct FitResult {
