@@ -2,10 +2,12 @@
 #include "io/recording.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
 
+#include "fixed/wide_arith.hpp"
 #include "io/byte_source.hpp"
 #include "io/decimal.hpp"
 #include "io/input_error.hpp"
@@ -14,7 +16,9 @@ namespace driftwatch::io {
 
 namespace {
 
-__extension__ typedef __int128 Int128;
+// Exact counts in 128 bits on every target (32-bit ARM has no __int128): core/fixed's two-word values.
+using Int128 = wide::I128;
+using wide::compare;
 
 constexpr std::int32_t kMissingExp = std::numeric_limits<std::int32_t>::min();
 
@@ -83,42 +87,67 @@ std::string join_names(const std::vector<std::string>& names) {
   return r;
 }
 
-Int128 pow10_i128(int k) {
-  Int128 p = 1;
-  for (int i = 0; i < k; ++i) p *= 10;
-  return p;
+// 10^k, 0 <= k <= 38 (10^38 < 2^127).
+wide::U128 pow10_u128(int k) {
+  static const auto table = [] {
+    std::array<wide::U128, 39> t{};
+    t[0] = wide::U128{1, 0};
+    for (std::size_t i = 1; i < t.size(); ++i) (void)wide::checked_mul(t[i], t[i - 1], wide::U128{10, 0});
+    return t;
+  }();
+  return table[static_cast<std::size_t>(k)];
+}
+
+// +-magnitude, for magnitudes below 2^127.
+Int128 with_sign(wide::U128 magnitude, bool negative) {
+  const wide::U128 bits = negative ? wide::negate_bits(magnitude) : magnitude;
+  return Int128{bits.lo, static_cast<std::int64_t>(bits.hi)};
 }
 
 // round(mantissa * 10^(exp - lsb_exp)), half away from zero; `exact` cleared when a remainder is dropped.
-// Caller guarantees |result| < 10^37.
+// Caller guarantees |result| < 10^37 (so the product below never overflows: 10^37 < 2^127).
 Int128 to_counts(const Decimal& d, int lsb_exp, bool& exact) {
-  if (d.mantissa == 0) return 0;
+  if (d.mantissa == 0) return Int128{};
+  const bool negative = d.mantissa < 0;
+  const std::uint64_t m = wide::magnitude(d.mantissa);
   const int shift = d.exponent - lsb_exp;
-  if (shift >= 0) return static_cast<Int128>(d.mantissa) * pow10_i128(shift);
+  if (shift >= 0) {
+    wide::U128 p{};
+    (void)wide::checked_mul(p, wide::U128{m, 0}, pow10_u128(std::min(shift, 38)));
+    return with_sign(p, negative);
+  }
   const int down = -shift;
   if (down > 19) {  // |mantissa| < 10^18 < half of 10^down
     exact = false;
-    return 0;
+    return Int128{};
   }
-  const Int128 p = pow10_i128(down);
-  const Int128 m = d.mantissa < 0 ? -static_cast<Int128>(d.mantissa) : static_cast<Int128>(d.mantissa);
-  Int128 q = m / p;
-  const Int128 r = m % p;
-  if (r != 0) exact = false;
-  if (2 * r >= p) ++q;
-  return d.mantissa < 0 ? -q : q;
+  const std::uint64_t p = pow10_u128(down).lo;  // 10^19 < 2^64
+  std::uint64_t q = m / p;
+  const std::uint64_t r = m % p;
+  if (r != 0U) exact = false;
+  if (r >= p - r) ++q;  // 2 r >= p, without overflowing 64 bits
+  return with_sign(wide::U128{q, 0}, negative);
 }
 
-long double abs_ld(Int128 v) { return static_cast<long double>(v < 0 ? -v : v); }
+long double abs_ld(Int128 v) { return wide::to_long_double(wide::magnitude(v)); }
+
+Int128 plus(Int128 a, Int128 b) {
+  (void)wide::checked_add(a, b);  // the LSB rule keeps every sum below 10^37 (see quantise)
+  return a;
+}
+Int128 minus(Int128 a, Int128 b) {
+  (void)wide::checked_sub(a, b);
+  return a;
+}
 
 // round(total / n), half away from zero: the rule of sf_batch.cpp's rate bias (same result for the same counts).
 Int128 rounded_mean(Int128 total, std::size_t n) {
-  if (n == 0U) return 0;
-  const Int128 d = static_cast<Int128>(n);
-  const Int128 a = total < 0 ? -total : total;
-  Int128 q = a / d;
-  if (2 * (a % d) >= d) ++q;
-  return total < 0 ? -q : q;
+  if (n == 0U) return Int128{};
+  const std::uint64_t d = n;
+  std::uint64_t rem = 0;
+  wide::U128 q = wide::divmod(wide::magnitude(total), d, rem);
+  if (rem >= d - rem) (void)wide::add(q, wide::U128{1, 0});  // 2 rem >= d
+  return with_sign(q, wide::is_negative(total));
 }
 
 struct ParsedColumn {
@@ -167,15 +196,15 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
   const long double growth = std::ldexp(1.0L, static_cast<int>(std::min(opt.max_order, 60U)));
   const long double limit =
       std::min(std::ldexp(1.0L, 62), std::ldexp(1.0L, 63) / std::sqrt(static_cast<long double>(std::max<std::uint64_t>(points, 1U))));
-  std::vector<Int128> c(n, 0);
-  Int128 offset = 0;
+  std::vector<Int128> c(n, Int128{});
+  Int128 offset{};
   bool fits = false;
   for (int attempt = 0; attempt < 64 && !fits; ++attempt) {
     bool exact = true;
-    Int128 lo = 0;
-    Int128 hi = 0;
+    Int128 lo{};
+    Int128 hi{};
     bool first = true;
-    Int128 total = 0;
+    Int128 total{};
     long double bound = 0.0L;
     long double largest = 0.0L;  // max |count|: the counts themselves must fit int64 with headroom
     for (std::size_t i = 0; i < n; ++i) {
@@ -183,9 +212,9 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
       if (d.exponent == kMissingExp) continue;
       c[i] = to_counts(d, lsb_exp, exact);
       largest = std::max(largest, abs_ld(c[i]));
-      total += c[i];
-      if (first || c[i] < lo) lo = c[i];
-      if (first || c[i] > hi) hi = c[i];
+      if (opt.integrate) total = plus(total, c[i]);  // (only used there; angles may sum past 2^127)
+      if (first || compare(c[i], lo) < 0) lo = c[i];
+      if (first || compare(c[i], hi) > 0) hi = c[i];
       first = false;
     }
     if (opt.integrate) {
@@ -193,16 +222,18 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
       // rate adds exactly c m to every first increment and nothing to higher ones, and is added back to
       // D^1 there): the headroom is that of the de-biased running sum.
       const Int128 bias = rounded_mean(total, valid);
-      Int128 run = 0;
+      Int128 run{};
       for (std::size_t i = 0; i < n; ++i) {
         if (in.values[i].exponent == kMissingExp) continue;
-        run += c[i] - bias;
+        run = plus(run, minus(c[i], bias));
         bound = std::max(bound, abs_ld(run));
       }
       bound = std::max(bound, 2.0L * largest);
     } else {
-      offset = lo + (hi - lo) / 2;
-      bound = std::max(abs_ld(hi - offset), abs_ld(lo - offset));
+      // lo + (hi - lo) / 2, with hi - lo >= 0
+      const wide::U128 half_span = wide::shift_right(wide::magnitude(minus(hi, lo)), 1);
+      offset = plus(lo, wide::from_unsigned(half_span));
+      bound = std::max(abs_ld(minus(hi, offset)), abs_ld(minus(lo, offset)));
     }
     const long double need = std::max(growth * bound, largest);
     if (need <= limit) {
@@ -218,9 +249,10 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
   q.lsb = static_cast<double>(std::pow(10.0L, static_cast<long double>(lsb_exp)));
   if (!fits || !std::isfinite(q.lsb) || !(q.lsb > 0.0)) return false;
   for (std::size_t i = 0; i < n; ++i) {
-    if (out.status[i] == sf::SampleStatus::kValid) out.counts[i] = static_cast<std::int64_t>(c[i] - offset);
+    // |c - offset| <= 2^62 here (the fit test above): the low word is the value.
+    if (out.status[i] == sf::SampleStatus::kValid) out.counts[i] = static_cast<std::int64_t>(minus(c[i], offset).lo);
   }
-  out.offset = static_cast<double>(static_cast<long double>(offset) * std::pow(10.0L, static_cast<long double>(lsb_exp)));
+  out.offset = static_cast<double>(wide::to_long_double(offset) * std::pow(10.0L, static_cast<long double>(lsb_exp)));
   q.error_bound = q.exact ? 0.0 : 0.5 * q.lsb;
   q.rel_error_to_rms = q.rms > 0.0 ? q.error_bound / q.rms : 0.0;
   return true;

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "fixed/wide_arith.hpp"
 #include "io/input_error.hpp"
 #include "sf/tau_ladder.hpp"
 
@@ -44,38 +45,31 @@ struct alignas(sf::Estimator::kStorageAlign) Block {
   unsigned char bytes[sf::Estimator::kStorageAlign];
 };
 
-__extension__ typedef __int128 Int128;
-__extension__ typedef unsigned __int128 UInt128;
-
 // Eq. 3: every used first increment of the de-biased angle lacks exactly b m counts (it spans m valid
 // rates). Restores the exact sums of the original increments: sum += count b m, sumsq += 2 b m sum +
 // count (b m)^2, so the readout is bit for bit the one of the biased input. False (raw unchanged) when
-// they do not fit 128 bits.
+// they do not fit 128 bits. Exact 128-bit arithmetic on every target (core/fixed/wide_arith.hpp).
 bool restore_bias(sf::RawEstimate& raw, std::int64_t bias) {
-  const Int128 bm = static_cast<Int128>(bias) * static_cast<Int128>(raw.m);  // |b m| < 2^95
-  const Int128 s1 = static_cast<Int128>((static_cast<UInt128>(static_cast<std::uint64_t>(raw.sum.hi)) << 64U) |
-                                        raw.sum.lo);
-  const UInt128 s2 = (static_cast<UInt128>(raw.sumsq.hi) << 64U) | raw.sumsq.lo;
-  const Int128 cnt = static_cast<Int128>(raw.count);
-  Int128 add_sum = 0;
-  Int128 sum = 0;
-  Int128 cross = 0;
-  if (__builtin_mul_overflow(cnt, bm, &add_sum) || __builtin_add_overflow(s1, add_sum, &sum)) return false;
+  wide::I128 bm{};  // |b m| < 2^95
+  if (!wide::checked_mul(bm, wide::from_int64(bias), wide::I128{raw.m, 0})) return false;
+  const wide::I128 s1 = raw.sum;
+  const wide::I128 cnt{raw.count, 0};
+  wide::I128 add_sum{};
+  wide::I128 sum = s1;
+  if (!wide::checked_mul(add_sum, cnt, bm) || !wide::checked_add(sum, add_sum)) return false;
   // sumsq' = s2 + bm (2 s1 + count bm) = s2 + bm (s1 + sum)
-  Int128 both = 0;
-  if (__builtin_add_overflow(s1, sum, &both) || __builtin_mul_overflow(bm, both, &cross)) return false;
-  UInt128 s2_new = 0;
-  if (cross >= 0) {
-    if (__builtin_add_overflow(s2, static_cast<UInt128>(cross), &s2_new)) return false;
+  wide::I128 both = s1;
+  wide::I128 cross{};
+  if (!wide::checked_add(both, sum) || !wide::checked_mul(cross, bm, both)) return false;
+  wide::U128 s2_new = raw.sumsq;
+  if (!wide::is_negative(cross)) {
+    if (!wide::add(s2_new, wide::magnitude(cross))) return false;
   } else {
-    const UInt128 neg = static_cast<UInt128>(-(cross + 1)) + 1U;
-    if (neg > s2) return false;  // cannot happen for exact sums of squares
-    s2_new = s2 - neg;
+    // False when |cross| > s2, which cannot happen for exact sums of squares.
+    if (!wide::sub(s2_new, wide::magnitude(cross))) return false;
   }
-  raw.sum.lo = static_cast<std::uint64_t>(static_cast<UInt128>(sum));
-  raw.sum.hi = static_cast<std::int64_t>(sum >> 64);
-  raw.sumsq.lo = static_cast<std::uint64_t>(s2_new);
-  raw.sumsq.hi = static_cast<std::uint64_t>(s2_new >> 64U);
+  raw.sum = sum;
+  raw.sumsq = s2_new;
   return true;
 }
 
@@ -122,30 +116,33 @@ void add_statistics(std::vector<SfEstimate>& all, unsigned order, bool stable32_
 }  // namespace
 
 std::int64_t rate_bias_counts(const std::vector<std::int64_t>& counts, const std::vector<sf::SampleStatus>& status) {
-  Int128 total = 0;
+  wide::I128 total{};  // |total| < n 2^63 <= 2^127: never overflows
   std::uint64_t n = 0;
   std::int64_t lo = INT64_MAX;
   std::int64_t hi = INT64_MIN;
   for (std::size_t i = 0; i < counts.size(); ++i) {
     if (!status.empty() && status[i] != sf::SampleStatus::kValid) continue;
-    total += counts[i];
+    (void)wide::add(total, counts[i]);
     lo = std::min(lo, counts[i]);
     hi = std::max(hi, counts[i]);
     ++n;
   }
   if (n == 0U) return 0;
-  const Int128 d = static_cast<Int128>(n);
-  const Int128 a = total < 0 ? -total : total;
-  Int128 q = a / d;
-  if (2 * (a % d) >= d) ++q;
-  const Int128 bias = total < 0 ? -q : q;
+  // round(total / n), half away from zero. The mean lies between lo and hi, so it fits int64.
+  std::uint64_t rem = 0;
+  wide::U128 q = wide::divmod(wide::magnitude(total), n, rem);
+  if (rem >= n - rem) (void)wide::add(q, wide::U128{1, 0});  // 2 rem >= n
+  const std::int64_t bias = static_cast<std::int64_t>(wide::is_negative(total) ? ~q.lo + 1U : q.lo);  // q <= 2^63
   // Only when every de-biased count stays far inside int64 (it lies between lo and hi, so this holds
   // unless the counts span more than 2^62).
-  const Int128 span_hi = static_cast<Int128>(hi) - bias;
-  const Int128 span_lo = static_cast<Int128>(lo) - bias;
-  const Int128 lim = static_cast<Int128>(1) << 62;
-  if (span_hi > lim || span_lo < -lim) return 0;
-  return static_cast<std::int64_t>(bias);
+  wide::I128 span_hi = wide::from_int64(hi);
+  wide::I128 span_lo = wide::from_int64(lo);
+  (void)wide::checked_sub(span_hi, wide::from_int64(bias));  // |hi - bias| < 2^64: never overflows
+  (void)wide::checked_sub(span_lo, wide::from_int64(bias));
+  const wide::I128 lim{std::uint64_t{1} << 62U, 0};
+  const wide::I128 minus_lim{~(std::uint64_t{1} << 62U) + 1U, -1};
+  if (wide::compare(span_hi, lim) > 0 || wide::compare(span_lo, minus_lim) < 0) return 0;
+  return bias;
 }
 
 bool sf_stats_available() {
