@@ -1,10 +1,14 @@
 // The deliberately naive batch reference the estimator is tested against: the whole record in memory,
-// every increment written out from Eq. 4's binomial sum (not the estimator's difference table), sums in
-// __int128 or in long double. Slow and obvious on purpose.
+// every increment written out from Eq. 4's binomial sum (not the estimator's difference table), sums exact
+// in the test's own 256-bit integers (exact_int256.hpp: 32-bit limbs, shares no code with core/fixed, so it
+// runs on 32-bit ARM too). Slow and obvious on purpose.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
+
+#include "exact_int256.hpp"
 
 namespace driftwatch::testing {
 
@@ -15,9 +19,8 @@ struct NaiveSample {
 
 struct NaiveResult {
   std::uint64_t count = 0;
-  __int128 sum = 0;
-  unsigned __int128 sumsq = 0;
-  long double sumsq_ld = 0;  // the same sum of squares in floating point
+  Int256 sum;    // exact, never wraps
+  Int256 sumsq;  // exact: an estimator sum of squares that does not fit 128 bits must be flagged
 };
 
 inline std::int64_t binom(unsigned n, unsigned k) {
@@ -60,28 +63,29 @@ inline NaiveRecord naive_record(const std::vector<NaiveSample>& s, bool rate) {
 }
 
 // Sums over increments starting at t = 0, d, 2d, ... with t + N m <= last point (Eq. 4, Eq. 5).
-inline NaiveResult naive_sums(const NaiveRecord& r, unsigned order, std::uint64_t m, std::uint64_t d) {
+inline NaiveResult naive_sums(const NaiveRecord& r, unsigned order, std::uint64_t m64, std::uint64_t d64) {
   NaiveResult out;
-  const std::uint64_t n_points = r.x.size();
-  const std::uint64_t span = order * m;
-  for (std::uint64_t t = 0; t + span < n_points; t += d) {
+  // Indices in size_t (32 bits on armhf); the records are small.
+  const auto m = static_cast<std::size_t>(m64);
+  const auto d = static_cast<std::size_t>(d64);
+  const std::size_t n_points = r.x.size();
+  const std::size_t span = order * m;
+  for (std::size_t t = 0; t + span < n_points; t += d) {
     bool ok = true;
     if (r.rate) {
-      for (std::uint64_t k = t + 1; k <= t + span && ok; ++k) ok = !r.rate_gap[k];
+      for (std::size_t k = t + 1; k <= t + span && ok; ++k) ok = !r.rate_gap[k];
     } else {
       for (unsigned j = 0; j <= order && ok; ++j) ok = !r.point_missing[t + j * m];
     }
     if (!ok) continue;
-    __int128 inc = 0;
+    Int256 inc;
     for (unsigned j = 0; j <= order; ++j) {
-      const __int128 c = binom(order, j) * (((order - j) % 2U) != 0U ? -1 : 1);
-      inc += c * r.x[t + j * m];
+      const std::int64_t c = binom(order, j) * (((order - j) % 2U) != 0U ? -1 : 1);
+      inc += Int256::from_i64(c) * Int256::from_i64(r.x[t + j * m]);
     }
     ++out.count;
     out.sum += inc;
-    const unsigned __int128 mag = static_cast<unsigned __int128>(inc < 0 ? -inc : inc);
-    out.sumsq += mag * mag;
-    out.sumsq_ld += static_cast<long double>(inc) * static_cast<long double>(inc);
+    out.sumsq += inc * inc;
   }
   return out;
 }

@@ -45,10 +45,10 @@ struct Harness {
 
 std::uint64_t as_u64_lo(driftwatch::wide::U128 v) { return v.lo; }
 
-unsigned __int128 to_u128(driftwatch::wide::U128 v) { return (static_cast<unsigned __int128>(v.hi) << 64) | v.lo; }
-__int128 to_i128(driftwatch::wide::I128 v) {
-  return static_cast<__int128>((static_cast<unsigned __int128>(static_cast<std::uint64_t>(v.hi)) << 64) | v.lo);
-}
+// The estimator's 128-bit words as the reference's exact integers (reads the words, no arithmetic).
+using driftwatch::testing::Int256;
+Int256 exact(driftwatch::wide::U128 v) { return Int256::from_words(v.lo, v.hi); }
+Int256 exact(driftwatch::wide::I128 v) { return Int256::from_signed_words(v.lo, v.hi); }
 
 std::vector<NaiveSample> random_record(std::mt19937_64& rng, std::size_t n, double gap_prob, std::int64_t amp) {
   std::uniform_int_distribution<std::int64_t> val(-amp, amp);
@@ -75,8 +75,8 @@ void check_against_naive(const Harness& h, const driftwatch::testing::NaiveRecor
       CAPTURE(l, n, e.m, e.decimation);
       REQUIRE(e.order == n);
       REQUIRE(e.count == ref.count);
-      REQUIRE(to_i128(e.sum) == ref.sum);
-      REQUIRE(to_u128(e.sumsq) == ref.sumsq);
+      REQUIRE(exact(e.sum) == ref.sum);
+      REQUIRE(exact(e.sumsq) == ref.sumsq);
       REQUIRE_FALSE(e.overflowed);
     }
   }
@@ -208,8 +208,8 @@ TEST_CASE("sum of squares that would pass 2^128 is flagged, not wrapped", "[sf]"
   REQUIRE(e.count < 39U);
   REQUIRE(e.count + e.skipped == 39U);
   // What was kept is exact: count * (3 * 2^61)^2.
-  const unsigned __int128 sq = static_cast<unsigned __int128>(a) * static_cast<unsigned __int128>(a);
-  REQUIRE(to_u128(e.sumsq) == sq * e.count);
+  const Int256 sq = Int256::from_i64(a) * Int256::from_i64(a);
+  REQUIRE(exact(e.sumsq) == sq * Int256::from_u64(e.count));
 }
 
 TEST_CASE("rate integration overflow re-bases the angle and skips spanning increments", "[sf]") {
@@ -255,21 +255,24 @@ TEST_CASE("live window holds the increments of the last W..2W points, exactly", 
       const RawEstimate live = h.est.live(l, order);
       // Reference: increments whose last point index is >= window_start_points.
       std::uint64_t count = 0;
-      __int128 sum = 0;
-      const std::uint64_t span = order * live.m;
-      for (std::uint64_t t = 0; t + span < rec.x.size(); ++t) {
+      Int256 sum;
+      const std::size_t lm = live.m;
+      const std::size_t span = order * lm;
+      for (std::size_t t = 0; t + span < rec.x.size(); ++t) {
         if (t + span < window_start_points) continue;
         bool ok = true;
-        for (std::uint64_t k = t + 1; k <= t + span && ok; ++k) ok = !rec.rate_gap[k];
+        for (std::size_t k = t + 1; k <= t + span && ok; ++k) ok = !rec.rate_gap[k];
         if (!ok) continue;
-        __int128 inc = order == 1 ? rec.x[t + live.m] - rec.x[t]
-                                  : rec.x[t + 2 * live.m] - 2 * static_cast<__int128>(rec.x[t + live.m]) + rec.x[t];
+        const Int256 inc = order == 1 ? Int256::from_i64(rec.x[t + lm]) - Int256::from_i64(rec.x[t])
+                                      : Int256::from_i64(rec.x[t + 2 * lm]) -
+                                            Int256::from_i64(2) * Int256::from_i64(rec.x[t + lm]) +
+                                            Int256::from_i64(rec.x[t]);
         ++count;
         sum += inc;
       }
       CAPTURE(l, order, live.m);
       REQUIRE(live.count == count);
-      REQUIRE(to_i128(live.sum) == sum);
+      REQUIRE(exact(live.sum) == sum);
     }
   }
 }
