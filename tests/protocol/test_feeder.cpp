@@ -27,8 +27,8 @@ namespace {
 
 std::vector<Sample> random_samples(std::uint64_t n, std::uint64_t seed, std::int32_t amplitude) {
   std::mt19937_64 g(seed);
-  std::vector<Sample> out(n);
-  for (std::uint64_t i = 0; i < n; ++i) {
+  std::vector<Sample> out(static_cast<std::size_t>(n));  // size_t is 32 bits on armhf
+  for (std::size_t i = 0; i < out.size(); ++i) {
     out[i].index = i;
     for (int a = 0; a < 3; ++a) {
       out[i].rate_counts[a] = static_cast<std::int32_t>(g() % (2u * static_cast<std::uint32_t>(amplitude) + 1)) - amplitude;
@@ -37,6 +37,9 @@ std::vector<Sample> random_samples(std::uint64_t n, std::uint64_t seed, std::int
   }
   return out;
 }
+
+// The sample a frame or fault event names (its index is 64-bit; vector indices are size_t).
+const Sample& sample_at(const std::vector<Sample>& s, std::uint64_t index) { return s.at(static_cast<std::size_t>(index)); }
 
 std::vector<TimedFrame> run(Feeder& f, const std::vector<Sample>& samples) {
   std::vector<TimedFrame> out;
@@ -121,7 +124,7 @@ TEST_CASE("feed.feeder: without faults every sample arrives once, in order, with
       REQUIRE(protocol::decode(tf.frame, m) == DecodeStatus::kOk);
       CHECK(m.sequence == tf.sample_index);
       CHECK(tf.sample_index % 100 == 0);
-      CHECK(m.temperature == samples[tf.sample_index].temperature);
+      CHECK(m.temperature == sample_at(samples, tf.sample_index).temperature);
       CHECK(m.counter == info_counter);
       info_counter = static_cast<std::uint8_t>((info_counter + 1) % 16);
       ++info;
@@ -134,7 +137,7 @@ TEST_CASE("feed.feeder: without faults every sample arrives once, in order, with
     const auto r = track[m.axis].push(m.sequence);
     CHECK((r.event == protocol::SequenceEvent::kNext || r.event == protocol::SequenceEvent::kFirst));
     CHECK(r.index == static_cast<std::int64_t>(tf.sample_index));
-    const std::int32_t in = samples[tf.sample_index].rate_counts[m.axis];
+    const std::int32_t in = sample_at(samples, tf.sample_index).rate_counts[m.axis];
     const std::int32_t want = std::clamp(in, -(1 << 23), (1 << 23) - 1);
     CHECK(m.rate_counts == want);
     CHECK(m.saturated == (in != want));
@@ -160,7 +163,7 @@ TEST_CASE("feed.feeder: angle frames unwrap to the running sum of the rate count
     REQUIRE(protocol::decode(tf.frame, m) == DecodeStatus::kOk);
     REQUIRE(m.kind == protocol::NativeKind::kAngle);
     REQUIRE(m.axis < 2);
-    truth[m.axis] += samples[tf.sample_index].rate_counts[m.axis];
+    truth[m.axis] += sample_at(samples, tf.sample_index).rate_counts[m.axis];
     // The first sample starts from angle 0 (|counts| < 2^23), later ones unwrap from the previous angle.
     unwrapped[m.axis] = tf.sample_index == 0 ? protocol::wrap_delta24(m.angle_counts, 0)
                                              : protocol::unwrap_angle24(unwrapped[m.axis], m.angle_counts);
@@ -182,7 +185,7 @@ TEST_CASE("feed.feeder: ARI frames carry the rate in 1/128 deg/s", "[feed][feede
     protocol::AngularRateInfo m;
     REQUIRE(protocol::decode(tf.frame, m) == DecodeStatus::kOk);
     for (int a = 0; a < 3; ++a) {
-      const double deg_s = samples[tf.sample_index].rate_counts[a] * 1e-6 * 57.295779513082321;
+      const double deg_s = sample_at(samples, tf.sample_index).rate_counts[a] * 1e-6 * 57.295779513082321;
       const double want = std::min(32255.0, std::max(-32000.0, std::round(deg_s * 128.0)));
       CAPTURE(tf.sample_index, a, deg_s);
       CHECK(m.rate_counts[a] == static_cast<std::int32_t>(want));
@@ -235,7 +238,7 @@ TEST_CASE("feed.feeder: the receiver observes exactly the logged faults", "[feed
           for (std::uint64_t k = 0; k < e.count; ++k) {
             const auto it = o.value.find({a, idx + static_cast<std::int64_t>(k)});
             if (it == o.value.end()) continue;  // lost to another fault
-            CHECK(it->second == samples[e.sample_index].rate_counts[a]);
+            CHECK(it->second == sample_at(samples, e.sample_index).rate_counts[a]);
           }
         }
         break;
@@ -265,7 +268,7 @@ TEST_CASE("feed.feeder: the receiver observes exactly the logged faults", "[feed
   for (const auto& kv : o.value) {
     const auto i = static_cast<std::uint64_t>(kv.first.second);
     if (i >= 12000 && i < 13500) continue;
-    REQUIRE(kv.second == samples[i].rate_counts[kv.first.first]);
+    REQUIRE(kv.second == sample_at(samples, i).rate_counts[kv.first.first]);
   }
   // Silence removes the info frames too: 200 without faults, minus those at samples 4000, 4100, 4200 (first
   // window, 4000..4249) and 9500 (second window, 9500..9509).
