@@ -66,7 +66,7 @@ FitData make_data(const RecordSf& meas, const Band& band, const model::Params& f
   return d;
 }
 
-ModelView view_of(const FitResult& fit, const RecordSf& meas, const FitData& d, double z) {
+ModelView view_of(const ModelFit& fit, const RecordSf& meas, const FitData& d, double z) {
   ModelView v;
   v.fit = fit;
   const std::size_t n = meas.points.size();
@@ -359,7 +359,7 @@ double holdout_error(const std::vector<Component>& cs, const Halves& h, int a, i
     const StepEstimate st = change_point(h.rate[a], full.tau0_s);
     fixed.set(Component::kBiasStep, 0.0, st.at_s);
   }
-  FitResult f = fit_model(cs, da, fixed);
+  ModelFit f = fit_model(cs, da, fixed);
   if (!f.ok) return NAN;
   model::Params pred = f.params;
   // A step seen in half a lies outside half b (absolute time), so it adds nothing there.
@@ -491,7 +491,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
   d0.shape = shape;
   d0.sd_ln = rough_sd(meas, opt.sd_floor);
   model::Params fixed;
-  FitResult f0 = fit_model(opt.baseline, d0, fixed);
+  ModelFit f0 = fit_model(opt.baseline, d0, fixed);
   if (!f0.ok) throw std::runtime_error(in.name + ": the baseline fit failed (no finite model matches the data)");
   BandOptions bo;
   bo.runs = opt.mc_runs;
@@ -501,7 +501,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
   const Band band0 = monte_carlo_band(f0.params, meas, bo);
   std::vector<double> bias;
   FitData d1 = make_data(meas, band0, f0.params, opt.sd_floor, bias);
-  FitResult f1 = fit_model(opt.baseline, d1, fixed, &f0.params);
+  ModelFit f1 = fit_model(opt.baseline, d1, fixed, &f0.params);
   // Keep the better of the two fits on the band's weights (chi2 of f0 was on the rough weights).
   f0.chi2 = chi2_of(f0.params, d1);
   if (!f1.ok || f1.chi2 > f0.chi2) f1 = f0;
@@ -518,7 +518,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
 
   // 4. Causes, greedy.
   std::vector<Component> model_cs = opt.baseline;
-  FitResult current = f1;
+  ModelFit current = f1;
   FitData dc = d1;           // band data (sd, bias) of the current model
   bool dc_is_current = false;  // dc comes from a band of `current` (not of the baseline)
   const bool misfits = !res.baseline.misfit.empty();
@@ -541,7 +541,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
           fx.set(Component::kBiasStep, 0.0, res.change_point.at_s);
         Candidate cd;
         cd.component = c;
-        const FitResult fr = fit_model(cs, dc, fx, &current.params);
+        const ModelFit fr = fit_model(cs, dc, fx, &current.params);
         cd.ok = fr.ok;
         if (fr.ok) {
           cd.chi2 = fr.chi2;
@@ -632,7 +632,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       dc_is_current = true;
       // Refit with the extended model's own band (sd, bias): the baseline's band misstates both when the
       // added component dominates.
-      const FitResult refit = fit_model(model_cs, dc, fx, &current.params);
+      const ModelFit refit = fit_model(model_cs, dc, fx, &current.params);
       if (refit.ok && refit.chi2 <= chi2_of(current.params, dc)) {
         current = refit;
         Cause& last = res.causes.back();
@@ -735,8 +735,8 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
   }
   g.loop.spec = opt.loop;
   g.loop.measured_ms_rad2 = measured_loop_ms(rate, okv, opt.loop, in.tau0_s);
-  g.loop.baseline = predict_loop(res.baseline.fit.params, opt.loop, in.tau0_s, shape.duration_s);
-  g.loop.extended = predict_loop(res.extended.fit.params, opt.loop, in.tau0_s, shape.duration_s);
+  g.loop.baseline = predict_loop(res.baseline.fit.params, opt.loop, in.tau0_s);
+  g.loop.extended = predict_loop(res.extended.fit.params, opt.loop, in.tau0_s);
   return res;
 }
 

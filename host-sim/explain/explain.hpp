@@ -1,7 +1,7 @@
 // driftlab explain: given a measured record, show what the drift model gets wrong, name the cause, extend the
 // model and measure the gain (issue 6). Pipeline (docs/explain.md has the reasoning and the calibration):
 //  1. D^N(tau), N = 1..3, of the record (record_sf.hpp, the core estimator).
-//  2. Fit the baseline (default: the paper's model, Eq. 14: bias + arw + gm_angle; fit.hpp), Monte Carlo band
+//  2. Fit the baseline (default: the paper's model, Eq. 14: bias + arw + gm_angle; sf_fit.hpp, i.e. core/fit), Monte Carlo band
 //     of the fitted model (band.hpp), refit with the band's sd and bias as weights.
 //  3. Misfit: every run of adjacent taus (per order) where ln D leaves center +- z sd_total,
 //     sd_total = sqrt(sd_MC^2 + sd_floor^2) (the floor covers model approximations such as the finite-record
@@ -20,7 +20,7 @@
 //     [(ln D - ln E - b) / sd]^2, sd and b of the half from the full record's band scaled by sqrt(2) and 2;
 //     D^1 is left out because it carries the record's turn-on bias, PAPER-NOTES item 7, which no model
 //     predicts from another record),
-//     AIC/BIC deltas on the full record, and the loop view (loop.hpp).
+//     AIC/BIC deltas on the full record, and the loop view (loop_view.hpp, i.e. core/loop).
 // Errors (too short, constant data, no valid samples): std::runtime_error with one clear message; no causes.
 #pragma once
 
@@ -29,9 +29,9 @@
 #include <vector>
 
 #include "explain/band.hpp"
-#include "explain/fit.hpp"
-#include "explain/loop.hpp"
+#include "explain/loop_view.hpp"
 #include "explain/record_sf.hpp"
+#include "explain/sf_fit.hpp"
 #include "model/components.hpp"
 #include "sf/estimator.hpp"
 
@@ -75,7 +75,7 @@ struct Misfit {
 };
 
 struct ModelView {
-  FitResult fit;
+  ModelFit fit;
   std::vector<double> center_ln;  // band center per point (ln E + b)
   std::vector<double> sd_ln;      // sd_total per point
   double chi2_dof = 0.0;          // with this model's own band

@@ -93,6 +93,8 @@ std::string param_text(Component c, const double* p, const double* se) {
     s += std::string(ci.params[k].name) + " = " + g(p[k]);
     if (se != nullptr && se[k] > 0.0 && std::isfinite(se[k])) s += " ± " + g(se[k], 2);
     s += " " + std::string(ci.params[k].unit);
+    // core/fit's `unresolved`: the data cannot tell the parameter from zero (amplitudes are then reported as 0).
+    if (se != nullptr && !std::isfinite(se[k])) s += " (unresolved)";
   }
   return s;
 }

@@ -138,3 +138,47 @@ TEST_CASE("the JSON has the shape of issue 6", "[explain]") {
   CHECK(j["causes"][0]["evidence"].is_string());
   for (const char* k : {"holdout_error_baseline", "holdout_error_extended", "aic_delta", "loop"}) CHECK(j["gain"].contains(k));
 }
+
+// explain's fits go through core/fit with explain's finite-record model: on exact expectations of a known
+// model (including a bias step at a held time and bias instability at N = 1) the parameters come back.
+TEST_CASE("explain's fit through core/fit recovers a model from its exact finite-record expectation", "[explain]") {
+  const explain::RecordShape shape{0.01, test::kSamples * 0.01};
+  model::Params truth = test::paper_truth();
+  truth.set(Component::kBiasInstability, 3e-4);
+  truth.set(Component::kBiasStep, 2e-3, 150.0);
+  std::vector<explain::SfPoint> pts;
+  for (std::uint32_t m : explain::half_octave_ladder(test::kSamples))
+    for (unsigned n = 1; n <= 3; ++n) pts.push_back({n, m, m * 0.01, explain::expected_sf(truth, n, m * 0.01, shape), 1});
+  explain::FitData d;
+  d.points = &pts;
+  d.shape = shape;
+  d.sd_ln.assign(pts.size(), 0.01);
+  model::Params fixed;
+  fixed.set(Component::kBiasStep, 0.0, 150.0);
+  const std::vector<Component> cs{Component::kBias, Component::kArw, Component::kGmAngle, Component::kBiasInstability,
+                                  Component::kBiasStep};
+  const explain::ModelFit f = explain::fit_model(cs, d, fixed);
+  REQUIRE(f.ok);
+  CHECK(f.chi2 < 1e-6);
+  CHECK(f.free_params == 6U);
+  for (Component c : cs) {
+    CAPTURE(model::info(c).name);
+    CHECK(f.params.get(c, 0) == Approx(truth.get(c, 0)).epsilon(1e-4));
+  }
+  CHECK(f.params.get(Component::kGmAngle, 1) == Approx(0.5).epsilon(1e-4));
+  CHECK(f.params.get(Component::kBiasStep, 1) == 150.0);
+}
+
+// The loop view's prediction is core/loop's: for a ramp in the type-2 example loop the mean error is
+// a2 / wn^2 (Eq. 20), and arw adds N^2 / (4 zeta wn) (Eq. 21: int N^2 / w^2 |H|^2 dw / 2 pi, closed form).
+TEST_CASE("the loop view predicts Eq. 20 and Eq. 21 for the example loop", "[explain]") {
+  const explain::LoopSpec spec;
+  const double wn = 2.0 * 3.14159265358979323846 * spec.natural_hz;
+  model::Params p;
+  p.set(Component::kRamp, 1e-6);
+  p.set(Component::kArw, 1e-3);
+  const explain::LoopPrediction lp = explain::predict_loop(p, spec, 0.01);
+  CHECK(lp.status == loop::LoopStatus::kOk);
+  CHECK(lp.mean_rad == Approx(1e-6 / (wn * wn)).epsilon(1e-9));
+  CHECK(lp.sigma2_random_rad2 == Approx(1e-6 / (4.0 * spec.zeta * wn)).epsilon(1e-4));
+}

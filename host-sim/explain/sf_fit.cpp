@@ -1,0 +1,122 @@
+#include "explain/sf_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace driftwatch::explain {
+namespace {
+
+using model::Component;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+// Correlation rates (gm_angle alpha, gm_rate beta) are kept below 0.5 / tau0: a correlation time under two
+// samples is white noise (white angle, white rate), which has components of its own.
+constexpr double kMaxRateTau0 = 0.5;
+
+std::size_t idx(Component c) { return static_cast<std::size_t>(c); }
+
+// The fit's model: explain's finite-record expectation (FitOptions::model).
+double expected_eval(const void* context, const model::Params& params, unsigned order, double tau_s) {
+  return expected_sf(params, order, tau_s, *static_cast<const RecordShape*>(context));
+}
+
+}  // namespace
+
+double ModelFit::bic() const {
+  return chi2 + static_cast<double>(free_params) * std::log(static_cast<double>(std::max<std::size_t>(points, 1)));
+}
+
+std::size_t free_param_count(Component c) {
+  switch (c) {
+    case Component::kGmAngle:
+    case Component::kGmRate:
+    case Component::kSinusoid: return 2;
+    default: return 1;
+  }
+}
+
+std::string component_list(const std::vector<Component>& cs) {
+  std::string s;
+  for (Component c : cs) {
+    if (!s.empty()) s += " + ";
+    s += model::info(c).name;
+  }
+  return s;
+}
+
+std::vector<double> residuals(const model::Params& params, const FitData& data) {
+  const std::vector<SfPoint>& pts = *data.points;
+  std::vector<double> r(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double e = expected_sf(params, pts[i].order, pts[i].tau_s, data.shape);
+    const double b = data.bias_ln.empty() ? 0.0 : data.bias_ln[i];
+    const double le = e > 0.0 ? std::log(e) : -700.0;
+    r[i] = (le + b - std::log(pts[i].sf)) / data.sd_ln[i];
+  }
+  return r;
+}
+
+double chi2_of(const model::Params& params, const FitData& data) {
+  double s = 0.0;
+  for (double v : residuals(params, data)) s += v * v;
+  return std::isfinite(s) ? s : kInf;
+}
+
+ModelFit fit_model(const std::vector<Component>& cs, const FitData& data, const model::Params& fixed,
+                   const model::Params* start) {
+  ModelFit out;
+  out.components = cs;
+  const std::vector<SfPoint>& pts = *data.points;
+  out.points = pts.size();
+  for (Component c : cs) out.free_params += free_param_count(c);
+  if (out.points <= out.free_params || cs.empty()) return out;
+
+  // The points carry no EDF information: their weights are the band's (ln_sd, ln_bias).
+  std::vector<model::SfPoint> mp(pts.size());
+  double tau_max = 0.0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    mp[i].order = pts[i].order;
+    mp[i].tau_s = pts[i].tau_s;
+    mp[i].sf = pts[i].sf;
+    tau_max = std::max(tau_max, pts[i].tau_s);
+  }
+  fit::ComponentSet set;
+  for (Component c : cs) set.add(c);
+  fit::FitOptions o;
+  o.max_iterations = 60;
+  o.tolerance = 1e-9;
+  o.model = {&expected_eval, &data.shape};
+  o.ln_sd = data.sd_ln.data();
+  if (!data.bias_ln.empty()) o.ln_bias = data.bias_ln.data();
+  if (std::find(cs.begin(), cs.end(), Component::kBiasStep) != cs.end()) {
+    o.fixed[idx(Component::kBiasStep)][1] = true;
+    o.fixed_value[idx(Component::kBiasStep)][1] = fixed.get(Component::kBiasStep, 1);
+  }
+  for (Component c : {Component::kGmAngle, Component::kGmRate}) {
+    o.lower[idx(c)][1] = 1.0 / (8.0 * tau_max);
+    o.upper[idx(c)][1] = kMaxRateTau0 / data.shape.tau0_s;
+  }
+  o.lower[idx(Component::kSinusoid)][1] = 0.5 / data.shape.duration_s;
+  o.upper[idx(Component::kSinusoid)][1] = 0.5 / data.shape.tau0_s;
+  o.prior = start;
+  o.grid_starts = 4;
+  fit::FitResult r;
+  out.status = fit::fit_sf(mp.data(), mp.size(), set, o, r);
+  // Not converged within the iteration limit or a singular normal matrix still leave a usable best fit (chi2
+  // decides between models); every other status is a misuse or a data problem.
+  const bool usable_status = out.status == fit::FitStatus::kOk || out.status == fit::FitStatus::kNotConverged ||
+                             out.status == fit::FitStatus::kSingular;
+  if (!usable_status || !std::isfinite(r.chi2)) return out;
+  out.ok = true;
+  out.chi2 = r.chi2;
+  out.params = r.params;
+  const double scale = std::sqrt(std::max(1.0, out.chi2_dof()));
+  for (Component c : cs) {
+    out.stderr_si.present[idx(c)] = true;
+    for (std::size_t k = 0; k < model::kMaxParams; ++k) out.stderr_si.value[idx(c)][k] = r.stderr_si[idx(c)][k] * scale;
+  }
+  return out;
+}
+
+}  // namespace driftwatch::explain
