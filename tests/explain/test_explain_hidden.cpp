@@ -9,6 +9,9 @@
 // Detectability threshold: effect size z >= 300 (hidden_effect.hpp: the hidden component lifts ln D^N by
 // 300 standard deviations of the estimate at its most visible point);
 // required there: >= 95 % correct per component kind (over 2 magnitudes x seeds), controls <= 5 % false.
+// The threshold was chosen after looking at the detection table of the default seeds (offset 0). It is
+// validated on seeds never used to choose it: DRIFTWATCH_EXPLAIN_SEED_OFFSET=N adds N to every case and
+// control seed (docs/explain.md: the validation run with N = 1000000 and its table).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -37,6 +40,17 @@ unsigned seeds_per_cell() {
 bool full_table() {
   const char* e = std::getenv("DRIFTWATCH_EXPLAIN_FULL");
   return e != nullptr && e[0] == '1';
+}
+// Added to every seed (0: the seeds the threshold was chosen on).
+std::uint64_t seed_offset() {
+  const char* e = std::getenv("DRIFTWATCH_EXPLAIN_SEED_OFFSET");
+  return e != nullptr ? std::strtoull(e, nullptr, 10) : 0U;
+}
+// Control records: 30 in CI, 60 with the full table; DRIFTWATCH_EXPLAIN_CONTROLS=K: K.
+unsigned control_count() {
+  const char* e = std::getenv("DRIFTWATCH_EXPLAIN_CONTROLS");
+  if (e != nullptr && std::atoi(e) > 0) return static_cast<unsigned>(std::atoi(e));
+  return full_table() ? 60U : 30U;
 }
 
 explain::ExplainOptions suite_options(std::uint64_t seed) {
@@ -115,7 +129,8 @@ void run_kind(Component kind) {
     }
     unsigned ok = 0;
     for (unsigned s = 0; s < seeds; ++s) {
-      const std::uint64_t seed = 1000U * static_cast<unsigned>(kind) + 10U * s + static_cast<std::uint64_t>(std::log(size) * 7.0);
+      const std::uint64_t seed = seed_offset() + 1000U * static_cast<unsigned>(kind) + 10U * s +
+                                 static_cast<std::uint64_t>(std::log(size) * 7.0);
       const test::HiddenCase hc = test::make_case(kind, size, seed);
       const explain::ExplainResult r = run_case(hc);
       const Verdict v = judge(hc, r);
@@ -138,7 +153,7 @@ void run_kind(Component kind) {
   char tail[64];
   std::snprintf(tail, sizeof tail, " %u/%u |", extra, judged);
   row += tail;
-  std::printf("%s\n", row.c_str());
+  std::printf("%s (seed offset %llu, %u seeds per cell)\n", row.c_str(), static_cast<unsigned long long>(seed_offset()), seeds);
   std::fflush(stdout);
   CAPTURE(model::info(kind).name, above_ok, above_total);
   CHECK(static_cast<double>(above_ok) >= 0.95 * static_cast<double>(above_total));
@@ -155,15 +170,17 @@ TEST_CASE("explain names a hidden sinusoid", "[explain][hidden]") { run_kind(Com
 TEST_CASE("explain names a hidden bias step", "[explain][hidden]") { run_kind(Component::kBiasStep); }
 
 TEST_CASE("explain reports no cause on control records", "[explain][hidden]") {
-  const unsigned n = full_table() ? 60U : 30U;
+  const unsigned n = control_count();
+  const std::uint64_t first = 90000U + seed_offset();
   unsigned false_pos = 0;
   for (unsigned s = 0; s < n; ++s) {
-    const test::HiddenCase hc = test::make_control(90000U + s);
+    const std::uint64_t seed = first + s;
+    const test::HiddenCase hc = test::make_control(seed);
     const explain::ExplainResult r = run_case(hc);
     if (!r.causes.empty()) {
       ++false_pos;
-      std::printf("  control seed %u: named %s (dBIC %.3g)\n", 90000U + s, model::info(r.causes[0].component).name,
-                  r.causes[0].delta_bic);
+      std::printf("  control seed %llu: named %s (dBIC %.3g)\n", static_cast<unsigned long long>(seed),
+                  model::info(r.causes[0].component).name, r.causes[0].delta_bic);
     }
     double best = -1e300;
     const char* bn = "";
@@ -172,9 +189,11 @@ TEST_CASE("explain reports no cause on control records", "[explain][hidden]") {
         best = c.delta_bic;
         bn = model::info(c.component).name;
       }
-    std::printf("  control seed %u: misfit runs %zu, best candidate %s dBIC %.3g\n", 90000U + s, r.baseline.misfit.size(), bn, best);
+    std::printf("  control seed %llu: misfit runs %zu, best candidate %s dBIC %.3g\n", static_cast<unsigned long long>(seed),
+                r.baseline.misfit.size(), bn, best);
   }
-  std::printf("| controls (no hidden effect) | false positives %u/%u |\n", false_pos, n);
+  std::printf("| controls (no hidden effect) | false positives %u/%u | seeds %llu..%llu |\n", false_pos, n,
+              static_cast<unsigned long long>(first), static_cast<unsigned long long>(first + n - 1U));
   CAPTURE(false_pos, n);
   CHECK(static_cast<double>(false_pos) <= 0.05 * static_cast<double>(n));
 }
