@@ -61,7 +61,25 @@ using Setter = std::function<void(const std::string&, DaemonConfig&)>;
 struct Key {
   const char* name;  // "section.key"
   Setter set;
+  bool list = false;  // takes several values (CLI11 splits "1,2,3" and "1 2 3"); the setter gets them joined by ','
 };
+
+// "1,2,4" -> order bits; each 1..4, no repeats.
+std::uint8_t order_list(const std::string& v) {
+  std::uint8_t mask = 0;
+  std::size_t pos = 0;
+  while (pos <= v.size()) {
+    const std::size_t comma = v.find(',', pos);
+    const std::string item = v.substr(pos, comma == std::string::npos ? std::string::npos : comma - pos);
+    const auto n = static_cast<unsigned>(to_integer(item, 1, 4));
+    const auto bit = static_cast<std::uint8_t>(1U << (n - 1U));
+    if ((mask & bit) != 0U) throw KeyError("order " + item + " given twice");
+    mask = static_cast<std::uint8_t>(mask | bit);
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return mask;
+}
 
 std::vector<Key> keys() {
   using C = DaemonConfig;
@@ -156,6 +174,25 @@ std::vector<Key> keys() {
          if (s > 3600.0) throw KeyError("must be <= 3600 s");
          c.monitor.silent_timeout_ns = static_cast<std::int64_t>(s * 1e9);
        }},
+      {"telemetry.period_s", [](const std::string& v, C& c) {
+         const double p = to_double(v);
+         if (!(p == 0.0 || (p >= 1.0 && p <= 86400.0))) throw KeyError("must be 0 (off) or 1..86400 s, got " + v);
+         c.telemetry.period_s = p;
+       }},
+      {"telemetry.orders", [](const std::string& v, C& c) { c.telemetry.order_mask = order_list(v); }, true},
+      {"telemetry.windows", [](const std::string& v, C& c) {
+         if (v == "live" || v == "cumulative" || v == "both") {
+           c.telemetry.live = v != "cumulative";
+           c.telemetry.cumulative = v != "live";
+         } else {
+           throw KeyError("'" + v + "' is not one of live, cumulative, both");
+         }
+       }},
+      {"telemetry.model_params", [](const std::string& v, C& c) { c.telemetry.model_params = to_bool(v); }},
+      {"telemetry.max_frames_per_s", [](const std::string& v, C& c) {
+         c.telemetry.max_frames_per_s = positive(v);
+         if (c.telemetry.max_frames_per_s > 1000.0) throw KeyError("must be <= 1000 frames/s");
+       }},
       {"state.file", [](const std::string& v, C& c) { c.state_file = v; }},
       {"state.period_s", [](const std::string& v, C& c) { c.state_period_s = positive(v); }},
       {"gpio.chip", [](const std::string& v, C& c) { c.gpio_chip = v; }},
@@ -230,10 +267,13 @@ std::string parse_config(const std::string& text, const std::string& where, Daem
     for (const std::string& s : seen)
       if (s == full) return "config " + where + ": " + label + ": given twice";
     seen.push_back(full);
-    if (it.inputs.size() != 1) return "config " + where + ": " + label + ": expected one value, got " + std::to_string(it.inputs.size()) +
+    if (it.inputs.empty() || (!key->list && it.inputs.size() != 1))
+      return "config " + where + ": " + label + ": expected one value, got " + std::to_string(it.inputs.size()) +
              " (the key given twice, a list, or a comment on the value's line; comments go on their own line)";
+    std::string value = it.inputs[0];
+    for (std::size_t i = 1; i < it.inputs.size(); ++i) value += "," + it.inputs[i];
     try {
-      key->set(it.inputs[0], c);
+      key->set(value, c);
     } catch (const KeyError& e) {
       return "config " + where + ": " + label + ": " + e.what();
     }

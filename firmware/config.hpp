@@ -13,6 +13,16 @@ namespace driftwatch::firmware {
 
 enum class InputFormat : std::uint8_t { kNativeRate = 0, kAri = 1 };
 
+// [telemetry]: what the daemon publishes besides the health frames (docs/driftwatch.md, "Telemetry").
+struct TelemetryConfig {
+  double period_s = 10.0;          // SF report period, s; 0: no SF telemetry and no model-parameter frames
+  std::uint8_t order_mask = 0x3;   // orders reported: bit N-1 set = D^N (default N = 1, 2)
+  bool live = true;                // windows reported: the sliding-window estimate ...
+  bool cumulative = true;          // ... and the estimate over all samples since the first start
+  bool model_params = true;        // the reference model's parameters (PGN 0xFF31) at the start of each report
+  double max_frames_per_s = 25.0;  // cap on SF + model frames, frames/s (a report that needs more is an error)
+};
+
 struct DaemonConfig {
   // [can]
   std::string iface = "can0";
@@ -41,6 +51,8 @@ struct DaemonConfig {
   std::uint32_t bias_m = 1;       // mean of d^1 at this m gives the bias a1
   double confidence = 0.95;       // of the intervals the rules compare
   health::AxisMonitorConfig monitor{};
+  // [telemetry]
+  TelemetryConfig telemetry{};
   // [state]
   std::string state_file;         // empty: no persistence
   double state_period_s = 60.0;

@@ -94,7 +94,8 @@ hal::CanSocketConfig socket_config(const firmware::DaemonConfig& c) {
 
 int run(const firmware::DaemonConfig& config, bool check_only) {
   model::Params reference;
-  const std::string merr = firmware::load_reference_model(config.model_file, reference);
+  firmware::ReferenceQuality quality;
+  const std::string merr = firmware::load_reference_model(config.model_file, reference, &quality);
   if (!merr.empty()) {
     log("%s", merr.c_str());
     return 1;
@@ -103,11 +104,17 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
   firmware::Monitor monitor;
   const std::string ierr = monitor.init(config, reference, [&can](const protocol::CanFrame& f) {
     (void)can.send(f.id, f.extended, f.data, f.dlc);
-  });
+  }, &quality);
   if (!ierr.empty()) {
     log("config: %s", ierr.c_str());
     return 1;
   }
+  if (config.telemetry.period_s > 0.0)
+    log("telemetry: heartbeat 1 Hz; a report of %zu frames (SF and model) every %g s = %.2f frames/s (cap %g)",
+        monitor.report_frames(), config.telemetry.period_s, static_cast<double>(monitor.report_frames()) / config.telemetry.period_s,
+        config.telemetry.max_frames_per_s);
+  else
+    log("telemetry: heartbeat 1 Hz; SF reports off ([telemetry] period_s = 0)");
   if (check_only) {
     log("configuration and model OK (%u axes at %g Hz on %s)", config.axes, config.rate_hz, config.iface.c_str());
     return 0;

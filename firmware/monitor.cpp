@@ -1,6 +1,7 @@
 #include "monitor.hpp"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -13,6 +14,7 @@
 #include "protocol/j1939_id.hpp"
 #include "protocol/message.hpp"
 #include "protocol/native.hpp"
+#include "protocol/telemetry.hpp"
 #include "sf/readout.hpp"
 #include "stats/chi2.hpp"
 #include "stats/edf.hpp"
@@ -80,15 +82,24 @@ struct Monitor::Axis {
 Monitor::Monitor() = default;
 Monitor::~Monitor() = default;
 
-std::string Monitor::init(const DaemonConfig& config, const model::Params& reference, SendFn send) {
+std::string Monitor::init(const DaemonConfig& config, const model::Params& reference, SendFn send,
+                          const ReferenceQuality* quality) {
   config_ = config;
   send_ = std::move(send);
   publish_period_ns_ = static_cast<std::int64_t>(config.publish_period_s * 1e9);
   m_list_.clear();
   for (std::uint32_t m = 1; m <= config.max_m; m *= 2U) m_list_.push_back(m);
+  const TelemetryConfig& tc = config.telemetry;
+  const bool reports = tc.period_s > 0.0;
+  // The health checks need D^1 and D^2; the telemetry may ask for higher orders (a different estimator
+  // configuration: a persisted state of the other one is refused at import, never misread).
+  unsigned max_order = 2;
+  if (reports)
+    for (unsigned n = 1; n <= protocol::kMaxSfOrder; ++n)
+      if ((tc.order_mask & (1U << (n - 1U))) != 0U) max_order = std::max(max_order, n);
   sf::Config ec;
   ec.kind = sf::InputKind::kRateCounts;
-  ec.max_order = 2;
+  ec.max_order = max_order;
   ec.m_list = m_list_.data();
   ec.m_count = m_list_.size();
   ec.overlap_p = config.overlap_p;
@@ -149,6 +160,66 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
     if (st != sf::ConfigStatus::kOk) return std::string("estimator init: ") + sf::to_string(st);
     a->monitor.configure(config.monitor, ref);
     axes_.push_back(std::move(a));
+  }
+
+  // The report's frames in send order: model parameters (per axis), then per axis, window (live, cumulative),
+  // order and tau the SF estimates. The values are filled at each snapshot.
+  report_.clear();
+  report_period_ns_ = reports ? static_cast<std::int64_t>(tc.period_s * 1e9) : 0;
+  ticked_ = false;
+  report_active_ = false;
+  if (reports) {
+    for (unsigned ax = 0; ax < config.axes && tc.model_params; ++ax) {
+      for (std::size_t c = 0; c < model::kComponentCount; ++c) {
+        if (!reference.present[c]) continue;
+        for (std::size_t k = 0; k < model::kComponents[c].param_count; ++k) {
+          const double v = reference.value[c][k];
+          if (!(std::fabs(v) <= static_cast<double>(FLT_MAX)))
+            return std::string("reference model: ") + model::kComponents[c].name + "." + model::kComponents[c].params[k].name +
+                   " = " + std::to_string(v) + " does not fit the binary32 model-parameter frame";
+          Pending p;
+          p.model = true;
+          p.mp.axis = static_cast<std::uint8_t>(ax);
+          p.mp.component = static_cast<std::uint8_t>(c);
+          p.mp.param_index = static_cast<std::uint8_t>(k);
+          // The daemon does not fit: its model is the reference it compares against (a driftlab fit or given
+          // by hand), "fitted" unless the file says the parameter is poorly constrained.
+          p.mp.state = quality != nullptr && quality->poorly_constrained[c][k] ? protocol::Level::kDegraded : protocol::Level::kNominal;
+          p.mp.value = static_cast<float>(v);
+          p.mp.source_address = config.monitor_address;
+          report_.push_back(p);
+        }
+      }
+    }
+    for (unsigned ax = 0; ax < config.axes; ++ax) {
+      for (int w = 0; w < 2; ++w) {
+        const bool live = w == 0;
+        if (live ? !tc.live : !tc.cumulative) continue;
+        for (unsigned n = 1; n <= protocol::kMaxSfOrder; ++n) {
+          if ((tc.order_mask & (1U << (n - 1U))) == 0U) continue;
+          for (std::size_t level = 0; level < m_list_.size(); ++level) {
+            Pending p;
+            p.sf.axis = static_cast<std::uint8_t>(ax);
+            p.sf.order = static_cast<std::uint8_t>(n);
+            p.sf.window = live ? protocol::SfWindow::kLive : protocol::SfWindow::kCumulative;
+            p.sf.tau_index = static_cast<std::uint8_t>(level);
+            p.sf.state = protocol::Level::kNotAvailable;
+            p.sf.source_address = config.monitor_address;
+            report_.push_back(p);
+          }
+        }
+      }
+    }
+    const double need = static_cast<double>(report_.size()) / tc.period_s;
+    if (need > tc.max_frames_per_s) {
+      char msg[256];
+      std::snprintf(msg, sizeof(msg),
+                    "[telemetry] max_frames_per_s: a report of %zu frames every %g s needs %.2f frames/s, above the cap of %g "
+                    "(fewer orders, windows or axes, a smaller max_m, a longer period_s, or a higher cap)",
+                    report_.size(), tc.period_s, need, tc.max_frames_per_s);
+      return msg;
+    }
+    pacer_.configure(report_period_ns_, tc.max_frames_per_s, std::max(1.0, tc.max_frames_per_s * config.tick_period_s));
   }
   return "";
 }
@@ -261,10 +332,14 @@ void Monitor::on_socket_drops(std::uint64_t n) {
     for (auto& a : axes_) a->monitor.on_lost(n);
 }
 
-void Monitor::evaluate(Axis& a) {
+sf::Scale Monitor::scale() const {
   const double tau0 = 1.0 / config_.rate_hz;
   const double lsb = config_.input == InputFormat::kAri ? protocol::kAriRateLsbDegS * M_PI / 180.0 : config_.rate_lsb_rad_s;
-  const sf::Scale scale{tau0, lsb * tau0};
+  return sf::Scale{tau0, lsb * tau0};
+}
+
+void Monitor::evaluate(Axis& a) {
+  const sf::Scale scale = this->scale();
   auto level_of = [](std::uint32_t m) { return static_cast<std::size_t>(log2_u32(m)); };
   auto sf_check = [&](std::uint32_t m, int alpha) {
     const sf::RawEstimate raw = a.estimator.live(level_of(m), 2);
@@ -326,6 +401,124 @@ void Monitor::tick(std::int64_t now_ns) {
       a.dirty = false;
     }
   }
+  // After the health frames, so that they leave first in every tick.
+  telemetry_tick(now_ns);
+}
+
+protocol::MonitorMode Monitor::mode() const {
+  if (counters_.samples == 0U) return protocol::MonitorMode::kStarting;
+  health::Level data = health::Level::kNominal;
+  bool warm = true;
+  for (const auto& a : axes_) {
+    const health::AxisFlags f = a->monitor.flags();
+    for (std::size_t i = health::kFirstDataFlag; i < health::kFlagCount; ++i) data = health::worse(data, f.level[i]);
+    if (a->estimator.counters().points < config_.live_window_points) warm = false;
+  }
+  if (data == health::Level::kFault) return protocol::MonitorMode::kFault;
+  if (data == health::Level::kDegraded) return protocol::MonitorMode::kDegradedInput;
+  return warm ? protocol::MonitorMode::kMonitoring : protocol::MonitorMode::kWarmingUp;
+}
+
+void Monitor::send_heartbeat(std::int64_t now_ns) {
+  protocol::Heartbeat hb;
+  const std::int64_t up_s = (now_ns - first_tick_ns_) / 1'000'000'000;
+  hb.uptime_s = static_cast<std::uint32_t>(std::min<std::int64_t>(std::max<std::int64_t>(up_s, 0), 0xFFFFFFFFLL));
+  hb.mode = mode();
+  health::Level worst = health::Level::kNominal;
+  for (const auto& a : axes_) worst = health::worse(worst, a->monitor.flags().overall());
+  hb.overall = static_cast<protocol::Level>(worst);
+  hb.counter = hb_counter_;
+  hb.source_address = config_.monitor_address;
+  protocol::CanFrame out;
+  if (protocol::encode(hb, out) != protocol::EncodeStatus::kOk) return;
+  hb_counter_ = protocol::next_counter(hb_counter_);
+  ++counters_.heartbeats;
+  if (send_) send_(out);
+}
+
+void Monitor::snapshot_report() {
+  const sf::Scale sc = scale();
+  for (Pending& p : report_) {
+    if (p.model) continue;
+    const Axis& a = *axes_[p.sf.axis];
+    const sf::RawEstimate raw = p.sf.window == protocol::SfWindow::kLive ? a.estimator.live(p.sf.tau_index, p.sf.order)
+                                                                         : a.estimator.cumulative(p.sf.tau_index, p.sf.order);
+    const sf::Readout r = sf::read(raw, sc);
+    p.sf.value_rad2 = 0.0f;
+    if (raw.count == 0U) {
+      p.sf.state = protocol::Level::kNotAvailable;
+      continue;
+    }
+    // Eq. 5 from the exact sums; binary32 on the bus (a value beyond its range is saturated and flagged).
+    if (!(r.sf <= static_cast<double>(FLT_MAX))) {
+      p.sf.value_rad2 = FLT_MAX;
+      p.sf.state = protocol::Level::kFault;
+      continue;
+    }
+    p.sf.value_rad2 = static_cast<float>(r.sf);
+    const double independent = static_cast<double>(raw.count) * static_cast<double>(raw.decimation) /
+                               (static_cast<double>(raw.order) * static_cast<double>(raw.m));
+    if (raw.overflowed)
+      p.sf.state = protocol::Level::kFault;
+    else if (independent < kMinIndependentTerms)
+      p.sf.state = protocol::Level::kDegraded;
+    else
+      p.sf.state = protocol::Level::kNominal;
+  }
+}
+
+void Monitor::send_report_frame(std::size_t i) {
+  Pending& p = report_[i];
+  protocol::CanFrame out;
+  if (p.model) {
+    p.mp.counter = mp_counter_;
+    if (protocol::encode(p.mp, out) != protocol::EncodeStatus::kOk) return;
+    mp_counter_ = protocol::next_counter(mp_counter_);
+    ++counters_.model_frames;
+  } else {
+    p.sf.counter = sf_counter_;
+    if (protocol::encode(p.sf, out) != protocol::EncodeStatus::kOk) return;
+    sf_counter_ = protocol::next_counter(sf_counter_);
+    ++counters_.sf_frames;
+  }
+  if (send_) send_(out);
+}
+
+void Monitor::telemetry_tick(std::int64_t now_ns) {
+  if (!ticked_) {
+    ticked_ = true;
+    first_tick_ns_ = now_ns;
+    next_heartbeat_ns_ = now_ns;
+    next_report_ns_ = now_ns + report_period_ns_;
+  }
+  if (now_ns >= next_heartbeat_ns_) {
+    send_heartbeat(now_ns);
+    // On schedule: exactly 1 Hz on average. A whole period late (a stalled loop): restart the schedule.
+    next_heartbeat_ns_ += kHeartbeatPeriodNs;
+    if (now_ns >= next_heartbeat_ns_) next_heartbeat_ns_ = now_ns + kHeartbeatPeriodNs;
+  }
+  if (report_period_ns_ <= 0 || report_.empty()) return;
+  // First what is due of the running report, so that a report ending at its period's end (its last frames
+  // are due in the last tick) lets the next one start in the same tick, on time.
+  if (report_active_) {
+    const std::size_t first = pacer_.sent();
+    const std::size_t n = pacer_.take(now_ns);
+    for (std::size_t k = 0; k < n; ++k) send_report_frame(first + k);
+    if (pacer_.done()) report_active_ = false;
+  }
+  if (!report_active_ && now_ns >= next_report_ns_) {
+    snapshot_report();
+    pacer_.start(now_ns, report_.size());
+    report_active_ = true;
+    ++counters_.reports;
+    // Late when the previous report (or a stalled loop) kept this one from starting within two ticks of its time.
+    if (static_cast<double>(now_ns - next_report_ns_) > 2.0 * config_.tick_period_s * 1e9) ++counters_.late_reports;
+    next_report_ns_ += report_period_ns_;
+    if (next_report_ns_ <= now_ns) next_report_ns_ = now_ns + report_period_ns_;
+    const std::size_t n = pacer_.take(now_ns);
+    for (std::size_t k = 0; k < n; ++k) send_report_frame(k);
+    if (pacer_.done()) report_active_ = false;
+  }
 }
 
 bool Monitor::healthy() const {
@@ -381,17 +574,20 @@ std::string Monitor::import_state(const std::vector<AxisState>& state) {
 
 std::string Monitor::status_text() const {
   std::string s;
-  char line[512];
+  char line[768];
   std::snprintf(line, sizeof(line),
                 "frames=%llu samples=%llu gaps=%llu missing=%llu duplicates=%llu late=%llu rejected=%llu invalid=%llu "
-                "saturated=%llu socket_drops=%llu health_frames=%llu evaluations=%llu bus=%s\n",
+                "saturated=%llu socket_drops=%llu health_frames=%llu evaluations=%llu heartbeats=%llu sf_frames=%llu "
+                "model_frames=%llu reports=%llu late_reports=%llu bus=%s\n",
                 static_cast<unsigned long long>(counters_.frames), static_cast<unsigned long long>(counters_.samples),
                 static_cast<unsigned long long>(counters_.gaps), static_cast<unsigned long long>(counters_.missing),
                 static_cast<unsigned long long>(counters_.duplicates), static_cast<unsigned long long>(counters_.late),
                 static_cast<unsigned long long>(counters_.rejected), static_cast<unsigned long long>(counters_.invalid),
                 static_cast<unsigned long long>(counters_.saturated), static_cast<unsigned long long>(counters_.socket_drops),
                 static_cast<unsigned long long>(counters_.health_frames), static_cast<unsigned long long>(counters_.evaluations),
-                health::name(bus_.verdict()));
+                static_cast<unsigned long long>(counters_.heartbeats), static_cast<unsigned long long>(counters_.sf_frames),
+                static_cast<unsigned long long>(counters_.model_frames), static_cast<unsigned long long>(counters_.reports),
+                static_cast<unsigned long long>(counters_.late_reports), health::name(bus_.verdict()));
   s += line;
   for (const auto& a : axes_) {
     std::snprintf(line, sizeof(line), "axis=%u samples=%llu next_index=%lld estimator_samples=%llu", a->index,

@@ -12,6 +12,15 @@
 // Every `block_samples` samples of an axis the live estimates are compared with the reference model
 // (health::AxisMonitor::evaluate_block); every tick the wall-clock flags are updated and health frames are
 // published when the period has passed or a flag changed.
+//
+// Also published from tick(), after the health frames (docs/driftwatch.md, "Telemetry"):
+//   heartbeat (PGN 0xFF3F)  every 1 s from the first tick: uptime since the first tick, mode(), worst overall
+//                           level over the axes, protocol version, its own 4-bit counter
+//   report                  every [telemetry] period_s from the first tick + period_s: a snapshot of the
+//                           reference model's parameters (PGN 0xFF31, per axis) and of D^N(tau) for every axis,
+//                           window (live, cumulative), configured order N and tau of the ladder (PGN 0xFF30),
+//                           in that order, taken at the report's start and sent paced by ReportPacer
+//                           (report_pacer.hpp). SF and model frames each have their own counter stream.
 #pragma once
 
 #include <cstdint>
@@ -26,7 +35,11 @@
 #include "model/components.hpp"
 #include "protocol/can_frame.hpp"
 #include "protocol/sequence.hpp"
+#include "protocol/telemetry.hpp"
+#include "reference_model.hpp"
+#include "report_pacer.hpp"
 #include "sf/estimator.hpp"
+#include "sf/readout.hpp"
 #include "state_file.hpp"
 
 namespace driftwatch::firmware {
@@ -45,7 +58,18 @@ struct MonitorCounters {
   std::uint64_t socket_drops = 0;    // SO_RXQ_OVFL
   std::uint64_t health_frames = 0;   // sent
   std::uint64_t evaluations = 0;
+  std::uint64_t heartbeats = 0;      // heartbeat frames sent
+  std::uint64_t sf_frames = 0;       // SF telemetry frames sent
+  std::uint64_t model_frames = 0;    // model-parameter frames sent
+  std::uint64_t reports = 0;         // reports started
+  std::uint64_t late_reports = 0;    // reports that started after their due time (the previous one was still going)
 };
+
+// A D^N(tau) estimate is "degraded" (few terms) in the telemetry when it holds fewer than this many
+// non-overlapping increments: count * d / (N * m) < kMinIndependentTerms (d: the level's decimation). With
+// 10 such terms the chi-square interval of a white-noise D^N spans roughly 0.5x..2.4x at 95 %.
+inline constexpr double kMinIndependentTerms = 10.0;
+inline constexpr std::int64_t kHeartbeatPeriodNs = 1'000'000'000;
 
 class Monitor {
  public:
@@ -57,8 +81,11 @@ class Monitor {
   Monitor(const Monitor&) = delete;
   Monitor& operator=(const Monitor&) = delete;
 
-  // "" on success, else the reason (an invalid model value for a check, an estimator configuration error).
-  std::string init(const DaemonConfig& config, const model::Params& reference, SendFn send);
+  // "" on success, else the reason (an invalid model value for a check, an estimator configuration error,
+  // a telemetry report that needs more than [telemetry] max_frames_per_s). `quality` (optional) marks poorly
+  // constrained parameters in the model-parameter frames.
+  std::string init(const DaemonConfig& config, const model::Params& reference, SendFn send,
+                   const ReferenceQuality* quality = nullptr);
 
   void on_frame(const protocol::CanFrame& frame, std::int64_t now_ns);
   void on_error_frame(std::uint32_t error_class, std::uint8_t crtl_detail) { bus_.on_error_frame(error_class, crtl_detail); }
@@ -86,11 +113,31 @@ class Monitor {
   // One line per axis: flags and counters (for the status file and the log).
   std::string status_text() const;
 
+  // The heartbeat's mode, by precedence: starting (no sample since init), fault (a data flag of some axis at
+  // fault: frames_lost, silent, stuck, saturation, bus_errors), degraded input (such a flag degraded), warming
+  // up (an axis's estimator holds fewer than live_window_points angle points), monitoring.
+  protocol::MonitorMode mode() const;
+  // Frames per report (model + SF), fixed by the configuration; 0 when telemetry is off.
+  std::size_t report_frames() const { return report_.size(); }
+  const ReportPacer& pacer() const { return pacer_; }
+
  private:
   struct Axis;
   void push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns);
   void evaluate(Axis& a);
   void publish(Axis& a);
+  sf::Scale scale() const;
+  void send_heartbeat(std::int64_t now_ns);
+  void snapshot_report();
+  void send_report_frame(std::size_t i);
+  void telemetry_tick(std::int64_t now_ns);
+
+  // One frame of a report: either a model parameter or an SF estimate (counter set when sent).
+  struct Pending {
+    bool model = false;
+    protocol::ModelParam mp{};
+    protocol::SfTelemetry sf{};
+  };
 
   DaemonConfig config_;
   SendFn send_;
@@ -100,6 +147,18 @@ class Monitor {
   std::vector<std::uint32_t> m_list_;
   std::int64_t publish_period_ns_ = 100'000'000;
   int check_alpha_[3] = {0, -1, -2};  // noise type assumed by the EDF of the arw, bias_instability, rrw checks
+  // Telemetry: report_ holds one report's frames in send order (sized at init, refilled at each snapshot).
+  std::vector<Pending> report_;
+  ReportPacer pacer_;
+  std::int64_t report_period_ns_ = 0;  // 0: no reports
+  std::int64_t first_tick_ns_ = 0;
+  std::int64_t next_report_ns_ = 0;
+  std::int64_t next_heartbeat_ns_ = 0;
+  bool ticked_ = false;
+  bool report_active_ = false;
+  std::uint8_t hb_counter_ = 0;
+  std::uint8_t sf_counter_ = 0;
+  std::uint8_t mp_counter_ = 0;
 };
 
 // Live estimate -> confidence interval of the true value (used by Monitor; exposed for tests).

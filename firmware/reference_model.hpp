@@ -10,8 +10,17 @@
 
 namespace driftwatch::firmware {
 
-// "" on success, else "model <path>: <what and where>".
-std::string load_reference_model(const std::string& path, model::Params& out);
-std::string parse_reference_model(const std::string& text, const std::string& where, model::Params& out);
+// How well the file says each parameter is known; sent in the state field of the model-parameter frames
+// (PGN 0xFF31). A parameter is poorly constrained when the fit marked it "unresolved" or its standard error
+// is not below its magnitude (|value| <= 1 sigma: the data cannot tell it from zero). A plain-shape file
+// carries no uncertainty, so nothing in it is poorly constrained.
+struct ReferenceQuality {
+  bool poorly_constrained[model::kComponentCount][model::kMaxParams] = {};
+};
+
+// "" on success, else "model <path>: <what and where>". `quality` (optional) receives the per-parameter standing.
+std::string load_reference_model(const std::string& path, model::Params& out, ReferenceQuality* quality = nullptr);
+std::string parse_reference_model(const std::string& text, const std::string& where, model::Params& out,
+                                  ReferenceQuality* quality = nullptr);
 
 }  // namespace driftwatch::firmware

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "config.hpp"
+#include "reference_model.hpp"
 
 using driftwatch::firmware::DaemonConfig;
 using driftwatch::firmware::parse_config;
@@ -30,6 +31,8 @@ TEST_CASE("the shipped example configuration parses", "[config]") {
   CHECK(e.empty());
   CHECK(c.iface == "can0");
   CHECK(c.axes == 3U);
+  CHECK(c.telemetry.period_s == 10.0);
+  CHECK(c.telemetry.order_mask == 0x3U);
 }
 
 TEST_CASE("values are read into the configuration", "[config]") {
@@ -75,6 +78,60 @@ TEST_CASE("config errors name the key and the problem", "[config]") {
   }
 }
 
+TEST_CASE("telemetry keys: defaults, values, lists of orders", "[config]") {
+  DaemonConfig d;
+  REQUIRE(parse_config(kMinimal, "t.ini", d).empty());
+  CHECK(d.telemetry.period_s == 10.0);
+  CHECK(d.telemetry.order_mask == 0x3U);
+  CHECK(d.telemetry.live);
+  CHECK(d.telemetry.cumulative);
+  CHECK(d.telemetry.model_params);
+  CHECK(d.telemetry.max_frames_per_s == 25.0);
+  for (const char* orders : {"1,3,4", "1 3 4", "[1,3,4]"}) {
+    DaemonConfig c;
+    const std::string text = std::string(kMinimal) + "[telemetry]\nperiod_s = 2.5\norders = " + orders +
+                             "\nwindows = live\nmodel_params = false\nmax_frames_per_s = 40\n";
+    const std::string e = parse_config(text, "t.ini", c);
+    INFO(orders << ": " << e);
+    REQUIRE(e.empty());
+    CHECK(c.telemetry.period_s == 2.5);
+    CHECK(c.telemetry.order_mask == 0xDU);
+    CHECK(c.telemetry.live);
+    CHECK_FALSE(c.telemetry.cumulative);
+    CHECK_FALSE(c.telemetry.model_params);
+    CHECK(c.telemetry.max_frames_per_s == 40.0);
+  }
+  DaemonConfig off;
+  REQUIRE(parse_config(std::string(kMinimal) + "[telemetry]\nperiod_s = 0\nwindows = cumulative\n", "t.ini", off).empty());
+  CHECK(off.telemetry.period_s == 0.0);
+  CHECK_FALSE(off.telemetry.live);
+  CHECK(off.telemetry.cumulative);
+}
+
+TEST_CASE("telemetry config errors name the key", "[config]") {
+  struct Case {
+    const char* text;
+    const char* must_contain;
+  } cases[] = {
+      {"[telemetry]\nperiod_s = 0.5\n", "[telemetry] period_s: must be 0 (off) or 1..86400 s"},
+      {"[telemetry]\nperiod_s = -1\n", "[telemetry] period_s: must be 0 (off) or 1..86400 s"},
+      {"[telemetry]\norders = 1,5\n", "[telemetry] orders: 5 is outside 1..4"},
+      {"[telemetry]\norders = 2,2\n", "[telemetry] orders: order 2 given twice"},
+      {"[telemetry]\norders = one\n", "[telemetry] orders: 'one' is not an integer"},
+      {"[telemetry]\nwindows = sliding\n", "[telemetry] windows: 'sliding' is not one of live, cumulative, both"},
+      {"[telemetry]\nmax_frames_per_s = 0\n", "[telemetry] max_frames_per_s: must be > 0"},
+      {"[telemetry]\nmax_frames_per_s = 5000\n", "[telemetry] max_frames_per_s: must be <= 1000"},
+      {"[telemetry]\nmodel_params = sometimes\n", "[telemetry] model_params: 'sometimes' is not a boolean"},
+      {"[telemetry]\nperiod_s = 1 2\n", "[telemetry] period_s: expected one value, got 2"},
+      {"[telemetry]\nperiod = 10\n", "[telemetry] period: unknown key"},
+  };
+  for (const Case& k : cases) {
+    const std::string e = err_of(std::string(kMinimal) + k.text);
+    INFO("input: " << k.text << "\nerror: " << e);
+    CHECK(e.find(k.must_contain) != std::string::npos);
+  }
+}
+
 TEST_CASE("a configuration without a reference model is rejected", "[config]") {
   CHECK(err_of("[sensor]\naxes = 1\n").find("[model] file: missing") != std::string::npos);
 }
@@ -83,4 +140,25 @@ TEST_CASE("a missing configuration file is an error naming the path", "[config]"
   DaemonConfig c;
   const std::string e = driftwatch::firmware::load_config("/nonexistent/driftwatch.ini", c);
   CHECK(e.find("/nonexistent/driftwatch.ini") != std::string::npos);
+}
+
+TEST_CASE("reference model quality: unresolved or stderr >= |value| is poorly constrained", "[config]") {
+  using driftwatch::model::Component;
+  const std::string json = R"({"params": {
+      "arw": {"N": {"value": 1e-4, "stderr": 2e-6}},
+      "rrw": {"K": {"value": 1e-7, "stderr": 3e-7}},
+      "gm_rate": {"sigma": {"value": 2e-4, "stderr": 1e-5}, "beta": {"value": 0.5, "stderr": null, "unresolved": true}},
+      "bias": {"a1": 1e-3}}})";
+  driftwatch::model::Params p;
+  driftwatch::firmware::ReferenceQuality q;
+  const std::string e = driftwatch::firmware::parse_reference_model(json, "m.json", p, &q);
+  INFO(e);
+  REQUIRE(e.empty());
+  auto weak = [&q](Component c, std::size_t k) { return q.poorly_constrained[static_cast<std::size_t>(c)][k]; };
+  CHECK_FALSE(weak(Component::kArw, 0));
+  CHECK(weak(Component::kRrw, 0));
+  CHECK_FALSE(weak(Component::kGmRate, 0));
+  CHECK(weak(Component::kGmRate, 1));
+  CHECK_FALSE(weak(Component::kBias, 0));  // a plain number: no uncertainty given
+  CHECK(p.get(Component::kArw) == 1e-4);
 }

@@ -8,6 +8,7 @@
 #include "monitor.hpp"
 #include "protocol/ari.hpp"
 #include "protocol/health.hpp"
+#include "protocol/message.hpp"
 #include "protocol/native.hpp"
 #include "sim/synth.hpp"
 
@@ -53,6 +54,8 @@ struct Rig {
 
   explicit Rig(std::uint64_t seed, unsigned axes = 1) : synth(nominal_model(), 1000.0, seed, effects()) {
     const std::string e = mon.init(test_config(axes), nominal_model(), [this](const protocol::CanFrame& f) {
+      // Heartbeats and telemetry are tested in test_telemetry.cpp; here only the health frames.
+      if (protocol::identify(f) != protocol::MessageKind::kHealth) return;
       protocol::HealthFlags h;
       REQUIRE(protocol::decode(f, h) == protocol::DecodeStatus::kOk);
       published.push_back(h);
@@ -185,7 +188,9 @@ TEST_CASE("J1939 ARI input feeds all three axes from one frame", "[monitor]") {
   c.input = firmware::InputFormat::kAri;
   firmware::Monitor mon;
   std::size_t sent = 0;
-  REQUIRE(mon.init(c, nominal_model(), [&sent](const protocol::CanFrame&) { ++sent; }).empty());
+  REQUIRE(mon.init(c, nominal_model(), [&sent](const protocol::CanFrame& f) {
+                 if (protocol::identify(f) == protocol::MessageKind::kHealth) ++sent;
+               }).empty());
   sim::SensorEffects fx;
   fx.lsb_rad_s = protocol::kAriRateLsbDegS * 3.14159265358979323846 / 180.0;
   sim::MultiSynth synth(nominal_model(), 3, 1000.0, 5, fx);
