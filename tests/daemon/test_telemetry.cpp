@@ -74,7 +74,7 @@ std::uint8_t crc8_definition(const std::vector<std::uint8_t>& msg) {
   unsigned reg = 0xFF;
   for (std::uint8_t byte : msg) {
     for (int b = 7; b >= 0; --b) {
-      const unsigned in = (byte >> b) & 1U;
+      const unsigned in = (static_cast<unsigned>(byte) >> b) & 1U;
       const unsigned top = (reg >> 7) & 1U;
       reg = (reg << 1) & 0xFFU;
       if ((top ^ in) != 0U) reg ^= 0x1DU;
@@ -208,7 +208,7 @@ std::uint64_t live_from(std::uint64_t points) {
 
 unsigned count_orders(std::uint8_t mask) {
   unsigned n = 0;
-  for (unsigned b = 0; b < 4; ++b) n += (mask >> b) & 1U;
+  for (unsigned b = 0; b < 4; ++b) n += (static_cast<unsigned>(mask) >> b) & 1U;
   return n;
 }
 
