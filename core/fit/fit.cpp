@@ -5,8 +5,11 @@
 #include <cmath>
 
 #include "fit/nnls.hpp"
+#include "fit/poly_means.hpp"
 #include "fit/simple_edf.hpp"
+#include "fit/sinusoid_share.hpp"
 #include "fit/special.hpp"
+#include "model/rate_psd.hpp"
 #include "model/structure_function.hpp"
 
 #if defined(DRIFTWATCH_FIT_HAVE_STATS_EDF)
@@ -259,7 +262,7 @@ double smooth_variogram(const model::Params& p, double tau_s) {
 // part of C is summed at a lag stride h = max(1, min(m_a, m_b) / 4) over |L| <= 3 (N_a m_a + N_b m_b) + 8;
 // the white-angle part (a comb of spikes) exactly.
 double estimate_covariance(const model::Params& p, const model::SfPoint& a, const model::SfPoint& b,
-                           double* mean_cov = nullptr) {
+                           double* mean_cov = nullptr, bool lag_sums = true) {
   const double tau0 = a.tau_s / static_cast<double>(a.m);
   double ca[5];
   double cb[5];
@@ -268,13 +271,14 @@ double estimate_covariance(const model::Params& p, const model::SfPoint& a, cons
   const auto ma = static_cast<std::int64_t>(a.m);
   const auto mb = static_cast<std::int64_t>(b.m);
   const std::int64_t span = static_cast<std::int64_t>(a.order) * ma + static_cast<std::int64_t>(b.order) * mb;
-  // The smooth part varies on the scale of the shortest tau in play and of the components' time constants.
+  // The smooth part varies on the scale of the shortest tau in play and of the components' time constants
+  // (a sinusoid's oscillation is summed in closed form below, so it sets neither).
   double t_corr = 1e300;  // shortest time constant, s
   double t_long = 0.0;    // longest, s
-  for (Component c : {Component::kGmAngle, Component::kGmRate, Component::kSinusoid}) {
+  for (Component c : {Component::kGmAngle, Component::kGmRate}) {
     const auto ci = static_cast<std::size_t>(c);
     if (!p.present[ci] || !(p.value[ci][1] > 0.0)) continue;
-    const double t = c == Component::kSinusoid ? 1.0 / (2.0 * 3.14159265358979323846 * p.value[ci][1]) : 1.0 / p.value[ci][1];
+    const double t = 1.0 / p.value[ci][1];
     t_corr = std::fmin(t_corr, t);
     t_long = std::fmax(t_long, t);
   }
@@ -283,26 +287,47 @@ double estimate_covariance(const model::Params& p, const model::SfPoint& a, cons
   const std::int64_t lmax = 3 * span + 8 + static_cast<std::int64_t>(std::fmin(5.0 * t_long / tau0, 1e6));
   const auto wa_i = static_cast<std::size_t>(Component::kWhiteAngle);
   const double q2 = p.present[wa_i] ? p.value[wa_i][0] * p.value[wa_i][0] : 0.0;
-  auto smooth_c = [&](std::int64_t lag) {
+  // The Gaussian part (every random component but the sinusoid, p_noise) and the sinusoid's increment
+  // cross-covariance cs: C = cn + cs, and D_hat's covariance is 2 sum (cn^2 + 2 cn cs) plus the sinusoid's phase
+  // term (sinusoid_share), not 2 sum C^2 (that would treat the sinusoid as a Gaussian line).
+  const auto sin_i = static_cast<std::size_t>(Component::kSinusoid);
+  const bool has_sin = p.present[sin_i] && p.value[sin_i][0] > 0.0 && p.value[sin_i][1] > 0.0;
+  model::Params p_noise = p;
+  p_noise.present[sin_i] = false;
+  auto noise_c = [&](std::int64_t lag) {
     double c = 0.0;
     for (unsigned i = 0; i <= a.order; ++i) {
       for (unsigned j = 0; j <= b.order; ++j) {
         const double d = static_cast<double>(static_cast<std::int64_t>(i) * ma - static_cast<std::int64_t>(j) * mb - lag);
-        c += ca[i] * cb[j] * smooth_variogram(p, d * tau0);
+        c += ca[i] * cb[j] * smooth_variogram(p_noise, d * tau0);
       }
     }
     return -0.5 * c;
   };
-  double s = 0.0;   // sum_L C(L)^2
-  double s1 = 0.0;  // sum_L C(L): the covariance of the mean increments
-  for (std::int64_t lag = -(lmax / h) * h; lag <= lmax; lag += h) {
-    const double c = smooth_c(lag);
-    s += c * c;
-    s1 += c;
+  double s = 0.0;   // sum_L (cn^2 + 2 cn cs)
+  double s1 = 0.0;  // sum_L cn: the covariance of the noise's mean increments
+  for (std::int64_t lag = -(lmax / h) * h; lag <= lmax && lag_sums; lag += h) {
+    const double cn = noise_c(lag);
+    s += cn * cn;
+    s1 += cn;
   }
   s *= static_cast<double>(h);
   s1 *= static_cast<double>(h);
-  if (q2 > 0.0) {
+  // The cross term 2 sum_L cn(L) cs(L) in closed form: cs(L) = (A/w)^2 / 2 Re[H_a conj(H_b) e^{-i theta L}]
+  // (theta = w tau0, H = (e^{i theta m} - 1)^N; the variogram's constant cancels) and
+  // sum_L cn(L) e^{-i theta L} = conj(H_a) H_b S_x(theta), S_x the sampled noise angle's spectrum
+  // (model/rate_psd.hpp), so 2 sum cn cs = (A/w)^2 |H_a|^2 |H_b|^2 S_x(theta): the noise at the sinusoid's
+  // frequency, seen through both estimates' difference filters. Exact (no lag truncation) and cheap, so it is
+  // kept for far-apart taus too.
+  if (has_sin) {
+    const double w = 2.0 * 3.14159265358979323846 * p.value[sin_i][1];
+    const double theta = w * tau0;
+    const double amp = p.value[sin_i][0] / w;
+    const double ha2 = std::pow(2.0 * std::sin(0.5 * theta * static_cast<double>(ma)), 2.0 * static_cast<double>(a.order));
+    const double hb2 = std::pow(2.0 * std::sin(0.5 * theta * static_cast<double>(mb)), 2.0 * static_cast<double>(b.order));
+    s += amp * amp * ha2 * hb2 * model::sampled_angle_psd(p_noise, theta, tau0);
+  }
+  if (q2 > 0.0 && lag_sums) {
     // White angle: C_wa(L) = q^2 sum over (i, j) with i m_a - j m_b = L of c_i c_j; add C_wa^2 + 2 C_wa C_smooth.
     std::int64_t lags[25];
     std::size_t nl = 0;
@@ -322,7 +347,7 @@ double estimate_covariance(const model::Params& p, const model::SfPoint& a, cons
         }
       }
       cw *= q2;
-      s += cw * cw + 2.0 * cw * smooth_c(lags[k]);
+      s += cw * cw + 2.0 * cw * noise_c(lags[k]);
       s1 += cw;
     }
   }
@@ -344,8 +369,11 @@ double estimate_covariance(const model::Params& p, const model::SfPoint& a, cons
   const double ta = static_cast<double>(a.count) * static_cast<double>(a.decimation);
   const double tb = static_cast<double>(b.count) * static_cast<double>(b.decimation);
   const double overlap = std::fmin(ta, tb) / (ta * tb);
-  if (mean_cov != nullptr) *mean_cov = s1 * overlap;  // Cov(mean e_a, mean e_b)
-  return (2.0 * s + 4.0 * mean_increment(a) * mean_increment(b) * s1) * overlap;
+  SinusoidShare sin_share;
+  if (has_sin) sin_share = sinusoid_share(p.value[sin_i][0], p.value[sin_i][1], tau0, a, b);
+  const double mc = s1 * overlap + sin_share.mean_cov;  // Cov(mean e_a, mean e_b)
+  if (mean_cov != nullptr) *mean_cov = mc;
+  return 2.0 * s * overlap + 4.0 * mean_increment(a) * mean_increment(b) * mc + sin_share.square_cov;
 }
 
 // Largest |d ln D_i / d theta_j| over the usable points: the parameter's largest share of the model.
@@ -497,6 +525,7 @@ constexpr std::size_t kMaxGrid = 128;     // values per shape parameter
 constexpr std::size_t kMaxStarts = 16;    // best grid points kept
 constexpr int kSinusoidGrid = 96;         // coarse log-spaced frequencies
 constexpr int kSinusoidFine = 20;         // finer values per coarse step, each side
+constexpr unsigned kSinusoidGridStarts = 2;  // LM runs from the grid's best points when a sinusoid is fitted
 
 struct GridStart {
   double chi2 = HUGE_VAL;
@@ -761,10 +790,9 @@ LmOutcome grid_search_fit(Workspace& w, Vec& theta, double rate_lo, double rate_
   return out;
 }
 
-}  // namespace
-
-FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const ComponentSet& set, const FitOptions& options,
-                 FitResult& out) {
+// The fit proper (fit_sf below chooses the path and the start search).
+FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const ComponentSet& set, const FitOptions& options,
+                     FitResult& out) {
   out = FitResult{};
   Workspace w;
   w.pts = points;
@@ -969,6 +997,10 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
       // With a1 taken from the means, D_hat^1 - a1_hat^2 tau^2 no longer carries the cross term 2 a1 tau e_bar.
       if (a1_points > 0U) pm.present[static_cast<std::size_t>(Component::kBias)] = false;
       const bool has_deterministic = pm.has(Component::kBias) || pm.has(Component::kRamp) || pm.has(Component::kPoly);
+      // A sinusoid correlates every pair of taus (its phase term and its cross term with the noise at its
+      // frequency, both closed forms): far-apart pairs get those terms without the lag sums.
+      const auto sin_i = static_cast<std::size_t>(Component::kSinusoid);
+      const bool has_sinusoid = pm.has(Component::kSinusoid) && pm.value[sin_i][0] > 0.0 && pm.value[sin_i][1] > 0.0;
       Mat bmat = Mat::Zero();
       for (std::size_t i = 0; i < w.n; ++i) {
         if (!w.usable[i]) continue;
@@ -977,8 +1009,9 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
           const double ratio = static_cast<double>(w.pts[i].m) / static_cast<double>(w.pts[k].m);
           // Far-apart taus are weakly correlated through the squares (left out, documented) but not through
           // the deterministic cross term (every mean increment sees the same end-to-end noise).
-          if ((ratio > 8.0 || ratio < 0.125) && !has_deterministic) continue;
-          const double c = estimate_covariance(pm, w.pts[i], w.pts[k]) / (w.dmod[i] * w.dmod[k]);
+          const bool far = (ratio > 8.0 || ratio < 0.125) && !has_deterministic;
+          if (far && !has_sinusoid) continue;
+          const double c = estimate_covariance(pm, w.pts[i], w.pts[k], nullptr, !far) / (w.dmod[i] * w.dmod[k]);
           Vec ji = Vec::Zero();
           Vec jk = Vec::Zero();
           for (std::size_t j = 0; j < w.np; ++j) {
@@ -1045,6 +1078,27 @@ FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const Componen
   if (singular) return out.status = FitStatus::kSingular;
   if (!out.converged) return out.status = FitStatus::kNotConverged;
   return out.status = FitStatus::kOk;
+}
+
+}  // namespace
+
+FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const ComponentSet& set, const FitOptions& options,
+                 FitResult& out) {
+  // Ramp / poly with mean increments: the polynomial from the means, the rest from the centred moments
+  // (poly_means.hpp; it fits the rest through this function).
+  if (poly_means_applies(points, count, set, options)) return fit_sf_poly_means(points, count, set, options, out);
+  // A sinusoid's chi2 is rugged in f: D^N ~ sin^(2N)(pi f tau) has its bump at tau = 1/(2 f) and nulls at
+  // multiples of 1/f, sampled at the ladder's taus, so local minima lie ~1/tau_max apart in f while the bump
+  // alone places f only within the ladder's spacing. Its start therefore always comes from the grid search
+  // (every f on 96 + 41 values scored by the amplitudes' NNLS, i.e. by the whole bump/null pattern, then LM
+  // from the 2 best); the default 6-point grid ended in a wrong basin in about half of the sinusoid recovery
+  // records (tests/fit/test_fit_recovery.cpp).
+  if (set.has(Component::kSinusoid) && options.grid_starts == 0U) {
+    FitOptions with_grid = options;
+    with_grid.grid_starts = kSinusoidGridStarts;
+    return fit_direct(points, count, set, with_grid, out);
+  }
+  return fit_direct(points, count, set, options, out);
 }
 
 }  // namespace driftwatch::fit

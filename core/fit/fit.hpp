@@ -142,6 +142,13 @@ struct FitResult {
   bool converged = false;
   bool correlated_covariance = false;  // stderr from the sandwich with the estimates' correlations
   bool bias_from_mean = false;         // a1 (signed) from the mean first increments, held in the D fit
+  // The polynomial from the mean increments (poly_means.hpp; ramp or poly fitted, points with means):
+  // bias/ramp/poly values signed, by generalised least squares on mean_rows means with residual mean_chi2
+  // on mean_dof degrees of freedom; chi2, dof and points_used are then those of the random part's fit.
+  bool poly_from_mean = false;
+  unsigned mean_rows = 0;
+  double mean_chi2 = 0.0;
+  unsigned mean_dof = 0;
 };
 
 // Fits `set` to points[0..count). Returns out.status.

@@ -57,6 +57,27 @@ inline double model_rate_psd(const Params& params, double omega_rad_s, double ta
   return s;
 }
 
+// The spectrum of the sampled angle x_k = Phi(k tau0) (the estimator's angle points) per unit lag, at
+// theta = omega tau0 (rad per sample): S_x(theta) = sum_L r(L) e^{-i theta L}, r the autocovariance of the
+// x_k (for stationary-increment components, of their increments divided by |1 - e^{i theta}|^2), i.e. the
+// aliasing sum (1/tau0) sum_k S_psi((theta + 2 pi k) / tau0), S_psi = S / omega^2 the angle PSD (Eq. 11).
+// The 1/omega^2 tail of S_psi (c = S at infinity: arw N^2, gm_angle 2 sigma^2 alpha) is summed exactly,
+// sum_k 1 / (theta + 2 pi k)^2 = 1 / (4 sin^2(theta / 2)); the rest falls as 1/omega^3 or faster and is
+// summed over |k| <= 64 (relative error ~1e-6). White angle gives q^2 (its PSD is band-limited: only k = 0).
+// Lines (sinusoid, bias) are not included. theta must not be a multiple of 2 pi. Cost: 129 PSD evaluations.
+inline double sampled_angle_psd(const Params& params, double theta, double tau0_s) {
+  constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+  const double c_inf = model_rate_psd(params, 1e12 / tau0_s, tau0_s);
+  double s = 0.0;
+  for (int k = -64; k <= 64; ++k) {
+    const double w = (theta + kTwoPi * k) / tau0_s;
+    if (w == 0.0) continue;
+    s += (model_rate_psd(params, w, tau0_s) - c_inf) / (w * w);
+  }
+  const double sh = std::sin(0.5 * theta);
+  return s / tau0_s + (sh != 0.0 ? c_inf * tau0_s / (4.0 * sh * sh) : 0.0);
+}
+
 // A spectral line of the rate: total power `power` ((rad/s)^2) split equally between +-omega.
 struct RateLine {
   double omega_rad_s = 0.0;

@@ -1,8 +1,10 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-driftwatch_add_test(fit_tests SOURCES test_fit_exact.cpp test_fit_errors.cpp test_fit_options.cpp LIBS driftwatch_fit)
+driftwatch_add_test(fit_tests SOURCES test_fit_exact.cpp test_fit_errors.cpp test_fit_options.cpp test_fit_poly_means.cpp
+                    LIBS driftwatch_fit)
 # The allocation test compiles the fit's sources itself with EIGEN_RUNTIME_NO_MALLOC, so that any heap use
 # inside Eigen in the fit aborts the test.
 driftwatch_add_test(fit_nomalloc_tests SOURCES test_fit_nomalloc.cpp ${PROJECT_SOURCE_DIR}/core/fit/fit.cpp
+                    ${PROJECT_SOURCE_DIR}/core/fit/poly_means.cpp
                     ${PROJECT_SOURCE_DIR}/core/fit/special.cpp ${PROJECT_SOURCE_DIR}/core/fit/simple_edf.cpp
                     LIBS driftwatch_model Eigen3::Eigen)
 target_compile_definitions(fit_nomalloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
