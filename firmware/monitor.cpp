@@ -69,6 +69,9 @@ struct Monitor::Axis {
   unsigned char* storage = nullptr;
   std::size_t storage_bytes = 0;
   protocol::SequenceTracker sequence;
+  bool held = false;  // a frame with a far sequence waits for the next frame's confirmation
+  protocol::NativeSample held_sample;
+  std::int64_t held_ns = 0;
   health::AxisMonitor monitor;
   health::ModelObservation last_obs;
   std::int64_t next_index = -1;
@@ -106,6 +109,10 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
   ec.live_window_points = config.live_window_points;
   const sf::ConfigStatus vs = sf::Estimator::validate(ec);
   if (vs != sf::ConfigStatus::kOk) return std::string("estimator configuration: ") + sf::to_string(vs);
+  // The longest increment spans max_order * max_m samples: that many missing samples end every increment.
+  break_samples_ = max_order * config.max_m;
+  log_.clear();
+  log_dropped_ = 0;
 
   const double tau0 = 1.0 / config.rate_hz;
   health::Reference ref;
@@ -258,41 +265,7 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
       a.monitor.on_lost(1);
       return;
     }
-    const protocol::SequenceResult r = a.sequence.push(s.sequence);
-    switch (r.event) {
-      case protocol::SequenceEvent::kFirst:
-        if (a.next_index >= 0) {
-          // Resumed from a persisted state: the sample index continues modulo 2^24.
-          const std::int64_t d = protocol::wrap_delta24(static_cast<std::uint32_t>(r.index), static_cast<std::uint32_t>(a.next_index & 0xFFFFFF));
-          if (d > 0) {
-            ++counters_.gaps;
-            counters_.missing += static_cast<std::uint64_t>(d);
-            a.monitor.on_lost(static_cast<std::uint64_t>(d));
-            const std::uint64_t push = std::min<std::uint64_t>(static_cast<std::uint64_t>(d), kMaxGapPush);
-            for (std::uint64_t k = 0; k < push; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
-          }
-        }
-        break;
-      case protocol::SequenceEvent::kNext: break;
-      case protocol::SequenceEvent::kGap: {
-        ++counters_.gaps;
-        counters_.missing += r.missing;
-        a.monitor.on_lost(r.missing);
-        const std::uint32_t push = std::min(r.missing, kMaxGapPush);
-        for (std::uint32_t k = 0; k < push; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
-        break;
-      }
-      case protocol::SequenceEvent::kDuplicate: ++counters_.duplicates; return;
-      case protocol::SequenceEvent::kLate:
-      case protocol::SequenceEvent::kStale: ++counters_.late; return;
-    }
-    a.next_index = r.index + 1;
-    if (s.invalid || s.initialising) {
-      ++counters_.invalid;
-      a.estimator.push(0, sf::SampleStatus::kMissing);
-      return;
-    }
-    push_sample(a, s.rate_counts, s.saturated ? sf::SampleStatus::kSaturated : sf::SampleStatus::kValid, s.saturated, now_ns);
+    on_native(a, s, now_ns);
     return;
   }
   if (config_.input == InputFormat::kAri && kind == protocol::MessageKind::kAri) {
@@ -323,6 +296,110 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
     return;
   }
   ++counters_.foreign;
+}
+
+namespace {
+// Sequence distance of `s` ahead of `from`, modulo 2^24: 1 .. 2^23 - 1 ahead, 0 equal, >= 2^23 behind.
+std::uint32_t ahead24(std::uint32_t s, std::uint32_t from) { return (s - from) & protocol::kSequenceMask; }
+}  // namespace
+
+void Monitor::note(const std::string& line) {
+  if (log_.size() < kMaxLogLines)
+    log_.push_back(line);
+  else
+    ++log_dropped_;
+}
+
+std::vector<std::string> Monitor::take_log() {
+  std::vector<std::string> out;
+  out.swap(log_);
+  if (log_dropped_ > 0U) {
+    out.push_back("... and " + std::to_string(log_dropped_) + " more sequence events (see the counters)");
+    log_dropped_ = 0;
+  }
+  return out;
+}
+
+void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+  char line[200];
+  if (a.held) {
+    a.held = false;
+    const std::uint32_t d = ahead24(s.sequence, a.held_sample.sequence);
+    if (d >= 1U && d <= kConfirmSpan) {
+      // Confirmed: the stream really continues from the held frame's sequence.
+      const std::uint32_t newest = static_cast<std::uint32_t>(a.sequence.newest()) & protocol::kSequenceMask;
+      const std::uint32_t jump = ahead24(a.held_sample.sequence, newest);
+      const bool resync = jump >= (1U << 23) || jump - 1U > kMaxGapSamples;
+      if (resync) {
+        ++counters_.resyncs;
+        std::snprintf(line, sizeof(line), "axis %u: sequence resync: %u -> %u (%s %u, confirmed by %u); a break of %u samples",
+                      a.index, newest, a.held_sample.sequence, jump >= (1U << 23) ? "back" : "ahead",
+                      jump >= (1U << 23) ? protocol::kSequenceModulus - jump : jump, s.sequence, break_samples_);
+        note(line);
+        a.sequence.reset();
+        a.monitor.on_lost(1);
+        for (std::uint32_t k = 0; k < break_samples_; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
+      }
+      take_native(a, a.held_sample, a.held_ns, resync);
+      take_native(a, s, now_ns, false);
+      return;
+    }
+    ++counters_.outliers;
+    a.monitor.on_lost(1);
+    std::snprintf(line, sizeof(line), "axis %u: outlier frame dropped: sequence %u, newest %u, next %u", a.index,
+                  a.held_sample.sequence, static_cast<unsigned>(a.sequence.newest() & protocol::kSequenceMask), s.sequence);
+    note(line);
+  }
+  if (a.sequence.started()) {
+    const std::uint32_t d = ahead24(s.sequence, static_cast<std::uint32_t>(a.sequence.newest()) & protocol::kSequenceMask);
+    const bool far_ahead = d < (1U << 23) && d > kConfirmSpan;
+    const bool far_behind = d >= (1U << 23) && protocol::kSequenceModulus - d >= protocol::SequenceTracker::kWindow;
+    if (far_ahead || far_behind) {
+      a.held = true;
+      a.held_sample = s;
+      a.held_ns = now_ns;
+      return;
+    }
+  }
+  take_native(a, s, now_ns, false);
+}
+
+void Monitor::take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync) {
+  const protocol::SequenceResult r = a.sequence.push(s.sequence);
+  switch (r.event) {
+    case protocol::SequenceEvent::kFirst:
+      if (a.next_index >= 0 && !resync) {
+        // Resumed from a persisted state: the sample index continues modulo 2^24.
+        const std::int64_t d = protocol::wrap_delta24(static_cast<std::uint32_t>(r.index), static_cast<std::uint32_t>(a.next_index & 0xFFFFFF));
+        if (d > 0) {
+          ++counters_.gaps;
+          counters_.missing += static_cast<std::uint64_t>(d);
+          a.monitor.on_lost(static_cast<std::uint64_t>(d));
+          const std::uint64_t push = std::min<std::uint64_t>(static_cast<std::uint64_t>(d), kMaxGapPush);
+          for (std::uint64_t k = 0; k < push; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
+        }
+      }
+      break;
+    case protocol::SequenceEvent::kNext: break;
+    case protocol::SequenceEvent::kGap: {
+      // At most kMaxGapSamples: on_native() holds a longer jump and turns it into a resync.
+      ++counters_.gaps;
+      counters_.missing += r.missing;
+      a.monitor.on_lost(r.missing);
+      for (std::uint32_t k = 0; k < r.missing; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
+      break;
+    }
+    case protocol::SequenceEvent::kDuplicate: ++counters_.duplicates; return;
+    case protocol::SequenceEvent::kLate:
+    case protocol::SequenceEvent::kStale: ++counters_.late; return;
+  }
+  a.next_index = r.index + 1;
+  if (s.invalid || s.initialising) {
+    ++counters_.invalid;
+    a.estimator.push(0, sf::SampleStatus::kMissing);
+    return;
+  }
+  push_sample(a, s.rate_counts, s.saturated ? sf::SampleStatus::kSaturated : sf::SampleStatus::kValid, s.saturated, now_ns);
 }
 
 void Monitor::on_socket_drops(std::uint64_t n) {
@@ -576,12 +653,13 @@ std::string Monitor::status_text() const {
   std::string s;
   char line[768];
   std::snprintf(line, sizeof(line),
-                "frames=%llu samples=%llu gaps=%llu missing=%llu duplicates=%llu late=%llu rejected=%llu invalid=%llu "
+                "frames=%llu samples=%llu gaps=%llu missing=%llu duplicates=%llu late=%llu outliers=%llu resyncs=%llu rejected=%llu invalid=%llu "
                 "saturated=%llu socket_drops=%llu health_frames=%llu evaluations=%llu heartbeats=%llu sf_frames=%llu "
                 "model_frames=%llu reports=%llu late_reports=%llu bus=%s\n",
                 static_cast<unsigned long long>(counters_.frames), static_cast<unsigned long long>(counters_.samples),
                 static_cast<unsigned long long>(counters_.gaps), static_cast<unsigned long long>(counters_.missing),
                 static_cast<unsigned long long>(counters_.duplicates), static_cast<unsigned long long>(counters_.late),
+                static_cast<unsigned long long>(counters_.outliers), static_cast<unsigned long long>(counters_.resyncs),
                 static_cast<unsigned long long>(counters_.rejected), static_cast<unsigned long long>(counters_.invalid),
                 static_cast<unsigned long long>(counters_.saturated), static_cast<unsigned long long>(counters_.socket_drops),
                 static_cast<unsigned long long>(counters_.health_frames), static_cast<unsigned long long>(counters_.evaluations),

@@ -4,11 +4,24 @@
 //
 // Per axis, in sample order (the frame's sequence, never arrival time):
 //   next          -> one sample into the estimator and the health monitor
-//   gap of k      -> k missing samples into the estimator (at most kMaxGapPush; the rest only counted),
-//                    k lost samples into the monitor (frames_lost)
+//   gap of k      -> k missing samples into the estimator, k lost samples into the monitor (frames_lost);
+//                    k < kConfirmSpan at once, a larger jump only once confirmed (below)
 //   duplicate     -> dropped (counted)
 //   late, stale   -> dropped (the gap was already counted)
 //   bad CRC / DLC -> dropped, counted as one lost sample of the axis the PGN names
+// Sequence jumps (docs/driftwatch.md, "Sequence jumps"). A garbage frame on a sensor ID passes the CRC-8 with
+// probability 1/256, and its sequence would otherwise be taken as a gap of up to 2^23 samples. So a frame
+// ahead of the newest by more than kConfirmSpan (a gap of kConfirmSpan or more missing samples), or behind it
+// by SequenceTracker::kWindow or more (stale), is held, not used, until the axis's next frame:
+//   next frame ahead of the held one by 1 .. kConfirmSpan -> confirmed: the held frame is taken, then the next
+//       one. A confirmed jump of at most kMaxGapSamples missing samples is a gap (counted exactly); a larger
+//       jump, or one backwards (a sensor restart: its sequence starts again at 0), is a resync: counted in
+//       `resyncs`, logged (take_log()), one lost sample for the monitor, and a break of
+//       max_order * max_m missing samples into the estimator (no increment spans it) instead of the jump.
+//   anything else -> the held frame is an outlier: dropped, counted in `outliers` and as one lost sample
+//       (frames_lost), like a frame with a bad CRC; the next frame is then judged on its own.
+// A held frame is therefore used one frame late; a forged frame whose sequence lands at most kConfirmSpan
+// ahead (probability 64 / 2^24 per forged frame) is still taken, and costs at most 63 missing samples.
 // Every `block_samples` samples of an axis the live estimates are compared with the reference model
 // (health::AxisMonitor::evaluate_block); every tick the wall-clock flags are updated and health frames are
 // published when the period has passed or a flag changed.
@@ -34,6 +47,7 @@
 #include "health/bus_monitor.hpp"
 #include "model/components.hpp"
 #include "protocol/can_frame.hpp"
+#include "protocol/native.hpp"
 #include "protocol/sequence.hpp"
 #include "protocol/telemetry.hpp"
 #include "reference_model.hpp"
@@ -52,6 +66,8 @@ struct MonitorCounters {
   std::uint64_t missing = 0;         // samples missing in gaps
   std::uint64_t duplicates = 0;
   std::uint64_t late = 0;
+  std::uint64_t outliers = 0;        // frames with a far sequence that the next frame did not confirm: dropped
+  std::uint64_t resyncs = 0;         // confirmed sequence jumps beyond kMaxGapSamples or backwards
   std::uint64_t rejected = 0;        // bad CRC, wrong DLC, out-of-range fields of our PGNs
   std::uint64_t invalid = 0;         // samples flagged invalid/initialising by the sensor
   std::uint64_t saturated = 0;
@@ -74,6 +90,12 @@ inline constexpr std::int64_t kHeartbeatPeriodNs = 1'000'000'000;
 class Monitor {
  public:
   using SendFn = std::function<void(const protocol::CanFrame&)>;
+  // A frame ahead of the newest by this many or more, or behind it beyond SequenceTracker::kWindow, needs
+  // confirmation; the confirming frame must be ahead of it by 1 .. kConfirmSpan.
+  static constexpr std::uint32_t kConfirmSpan = protocol::SequenceTracker::kWindow;
+  // The longest confirmed jump taken as a gap (65.5 s at 1 kHz); beyond it a resync.
+  static constexpr std::uint32_t kMaxGapSamples = 1U << 16;
+  // Resuming from a persisted state: the longest gap pushed into the estimator (the rest only counted).
   static constexpr std::uint32_t kMaxGapPush = 1U << 20;
 
   Monitor();
@@ -112,6 +134,10 @@ class Monitor {
 
   // One line per axis: flags and counters (for the status file and the log).
   std::string status_text() const;
+  // Log lines of rare events (sequence resyncs, outlier frames) since the last call, at most kMaxLogLines
+  // (the rest only counted in the counters and in a final "... more" line).
+  static constexpr std::size_t kMaxLogLines = 8;
+  std::vector<std::string> take_log();
 
   // The heartbeat's mode, by precedence: starting (no sample since init), fault (a data flag of some axis at
   // fault: frames_lost, silent, stuck, saturation, bus_errors), degraded input (such a flag degraded), warming
@@ -124,6 +150,9 @@ class Monitor {
  private:
   struct Axis;
   void push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns);
+  void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
+  void take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync);
+  void note(const std::string& line);
   void evaluate(Axis& a);
   void publish(Axis& a);
   sf::Scale scale() const;
@@ -159,6 +188,9 @@ class Monitor {
   std::uint8_t hb_counter_ = 0;
   std::uint8_t sf_counter_ = 0;
   std::uint8_t mp_counter_ = 0;
+  std::uint32_t break_samples_ = 0;  // a resync's break: max_order * max_m missing samples
+  std::vector<std::string> log_;
+  std::uint64_t log_dropped_ = 0;
 };
 
 // Live estimate -> confidence interval of the true value (used by Monitor; exposed for tests).

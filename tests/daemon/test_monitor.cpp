@@ -216,3 +216,96 @@ TEST_CASE("J1939 ARI input feeds all three axes from one frame", "[monitor]") {
   mon.on_frame(f, t);
   CHECK(mon.counters().rejected == 1U);
 }
+
+// Sequence jumps (monitor.hpp, docs/driftwatch.md "Sequence jumps"). The reference values are the test's own
+// counts of what it sent; the twin rig is the same seed fed without the forged frame.
+TEST_CASE("a forged single frame with a far sequence injects no gap and leaves the estimates untouched", "[monitor][sequence]") {
+  for (const std::uint32_t offset : {500000U, 65U, 1U << 23, (1U << 24) - 100000U, (1U << 24) - 65U}) {  // the last: newest - 64, just beyond the late window
+    CAPTURE(offset);
+    Rig r(21);
+    Rig twin(21);
+    r.run(3000);
+    twin.run(3000);
+    // A frame that passes its CRC (encoded properly) with a sequence far from the stream's.
+    r.mon.on_frame(r.frame(4000000, (r.seq + offset) & protocol::kSequenceMask), r.t_ns);
+    r.run(2000);
+    twin.run(2000);
+    CHECK(r.mon.counters().gaps == 0U);
+    CHECK(r.mon.counters().missing == 0U);
+    CHECK(r.mon.counters().late == 0U);
+    CHECK(r.mon.counters().outliers == 1U);
+    CHECK(r.mon.counters().resyncs == 0U);
+    CHECK(r.mon.counters().samples == 5000U);
+    CHECK(r.mon.axis_next_index(0) == 5000);
+    // The estimator saw exactly the twin's samples: the same live D^2 to the last bit.
+    CHECK(r.mon.last_observation(0).arw_sf.value == twin.mon.last_observation(0).arw_sf.value);
+    CHECK(r.mon.last_observation(0).rrw_sf.value == twin.mon.last_observation(0).rrw_sf.value);
+    // Exposed: counted as one lost sample (frames_lost rises like for a bad CRC), in the status text and the log.
+    CHECK(r.mon.flags(0)[health::Flag::kFramesLost] != health::Level::kNominal);
+    CHECK(r.mon.status_text().find("outliers=1 ") != std::string::npos);
+    const std::vector<std::string> log = r.mon.take_log();
+    REQUIRE(log.size() == 1U);
+    CHECK(log[0].find("outlier") != std::string::npos);
+    CHECK(r.mon.take_log().empty());
+  }
+}
+
+TEST_CASE("a real loss of k frames still counts k, at once or after one confirming frame", "[monitor][sequence]") {
+  // 63 missing: taken at once; 64 .. kMaxGapSamples: confirmed by the next frame, still counted exactly.
+  for (const std::uint32_t k : {1U, 30U, 63U, 64U, 1000U, 40000U, firmware::Monitor::kMaxGapSamples}) {
+    CAPTURE(k);
+    Rig r(22);
+    r.run(3000);
+    r.seq += k;
+    r.run(2000);
+    CHECK(r.mon.counters().gaps == 1U);
+    CHECK(r.mon.counters().missing == k);
+    CHECK(r.mon.counters().outliers == 0U);
+    CHECK(r.mon.counters().resyncs == 0U);
+    CHECK(r.mon.counters().samples == 5000U);
+    CHECK(r.mon.axis_next_index(0) == 5000 + static_cast<std::int64_t>(k));
+    CHECK(r.mon.take_log().empty());
+  }
+  // A jump confirmed by a frame that itself follows a small gap (two losses in a row) is still one gap + one gap.
+  Rig r(23);
+  r.run(3000);
+  r.seq += 500;
+  r.mon.on_frame(r.frame(10, r.seq++), r.t_ns);
+  r.seq += 3;
+  r.run(1000);
+  CHECK(r.mon.counters().gaps == 2U);
+  CHECK(r.mon.counters().missing == 503U);
+  CHECK(r.mon.counters().outliers == 0U);
+  CHECK(r.mon.counters().samples == 4001U);
+}
+
+TEST_CASE("a sensor restart (sequence back to 0) or a jump beyond kMaxGapSamples resyncs with a bounded break", "[monitor][sequence]") {
+  SECTION("restart") {
+    Rig r(24);
+    r.run(5000);
+    r.seq = 0;  // the sensor rebooted
+    r.run(3000);
+    CHECK(r.mon.counters().resyncs == 1U);
+    CHECK(r.mon.counters().gaps == 0U);
+    CHECK(r.mon.counters().missing == 0U);
+    CHECK(r.mon.counters().late == 0U);
+    CHECK(r.mon.counters().outliers == 0U);
+    CHECK(r.mon.counters().samples == 8000U);  // every frame after the restart used
+    CHECK(r.mon.axis_next_index(0) == 3000);   // the index follows the sensor's sequence again
+    const std::vector<std::string> log = r.mon.take_log();
+    REQUIRE(log.size() == 1U);
+    CHECK(log[0].find("resync") != std::string::npos);
+    CHECK(r.mon.status_text().find("resyncs=1 ") != std::string::npos);
+  }
+  SECTION("far ahead, confirmed") {
+    Rig r(25);
+    r.run(5000);
+    r.seq += firmware::Monitor::kMaxGapSamples + 1U;
+    r.run(3000);
+    CHECK(r.mon.counters().resyncs == 1U);
+    CHECK(r.mon.counters().gaps == 0U);
+    CHECK(r.mon.counters().missing == 0U);
+    CHECK(r.mon.counters().samples == 8000U);
+    CHECK(r.mon.axis_next_index(0) == 8000 + static_cast<std::int64_t>(firmware::Monitor::kMaxGapSamples) + 1);
+  }
+}
