@@ -150,6 +150,17 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
              " s): " + model::to_string(v.status);
     *c.out = v.value;
   }
+  // Attribution parts (core/health/axis_monitor.hpp, attribute()): the white-rate and flicker components' D^2.
+  auto part = [&](model::Component comp, std::uint32_t m) {
+    if (!reference.has(comp)) return 0.0;
+    const model::SfValue cv = model::component_sf(comp, reference.value[static_cast<std::size_t>(comp)], 2, static_cast<double>(m) * tau0);
+    return cv.ok() ? cv.value : 0.0;
+  };
+  ref.arw_white_sf = part(model::Component::kArw, config.arw_m);
+  ref.bias_instability_white_sf = part(model::Component::kArw, config.bias_instability_m);
+  ref.bias_instability_flicker_sf = part(model::Component::kBiasInstability, config.bias_instability_m);
+  ref.rrw_white_sf = part(model::Component::kArw, config.rrw_m);
+  ref.rrw_flicker_sf = part(model::Component::kBiasInstability, config.rrw_m);
   ref.bias_rad_s = reference.has(model::Component::kBias) ? reference.get(model::Component::kBias) : 0.0;
   ref.ramp_rad_s2 = reference.has(model::Component::kRamp) ? reference.get(model::Component::kRamp) : 0.0;
   // The rules' references are the model's; a bias or ramp check of a model with rate random walk or flicker

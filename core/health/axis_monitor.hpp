@@ -35,6 +35,14 @@ struct Reference {
   double arw_sf = 0.0;               // D^N at the ARW tau; <= 0 disables the check
   double bias_instability_sf = 0.0;  // D^N at the flicker-floor tau; <= 0 disables
   double rrw_sf = 0.0;               // D^N at the long tau; <= 0 disables
+  // Cross-tau attribution (docs/driftwatch.md, "Attribution of the long-tau flags"): the reference model's
+  // white-rate (arw component) and flicker-rate (bias_instability component) parts of D^N at the three taus.
+  // All 0 (the default): no attribution, every check against its total reference as before.
+  double arw_white_sf = 0.0;
+  double bias_instability_white_sf = 0.0;
+  double bias_instability_flicker_sf = 0.0;
+  double rrw_white_sf = 0.0;
+  double rrw_flicker_sf = 0.0;
   double ramp_rad_s2 = 0.0;          // a2 of the model (0 when the model has no ramp)
   double bias_rad_s = 0.0;           // a1 of the model
   bool check_ramp = true;
@@ -65,6 +73,22 @@ struct AxisMonitorConfig {
   std::int64_t silent_timeout_ns = 250'000'000;
 };
 
+// The expectations the long-tau checks compare against, given what the shorter taus observed.
+// Scale factors of the reference components (upper / lower confidence bounds, clamped to >= 1 / >= 0):
+//   white:   rho_w = (D_a - (ref_a - W_a)) / W_a       from the arw tau (everything else there at its reference)
+//   flicker: rho_b = (D_b - (ref_b - W_b - B_b) - rho_w W_b) / B_b   from the bias_instability tau
+// Expected D^N when only the white (and, for rrw, the flicker) level changed:
+//   E_b = ref_b + (rho_w,hi - 1) W_b
+//   E_r = ref_r + (rho_w,hi - 1) W_r + (rho_b,hi - 1) B_r,  rho_b,hi from hi_b and rho_w,lo
+// Upper bounds of the explaining scales make the expectation as large as the shorter taus allow, so a long-tau
+// flag needs an excess that the observed white / flicker level cannot explain at the intervals' confidence.
+struct AttributedReference {
+  double bias_instability_sf = 0.0;
+  double rrw_sf = 0.0;
+  double white_ratio_hi = 1.0;
+  double flicker_ratio_hi = 1.0;
+};
+
 // The live estimates of one evaluation, as confidence intervals for the true values.
 struct ModelObservation {
   Interval arw_sf;
@@ -73,6 +97,28 @@ struct ModelObservation {
   Interval ramp_rad_s2;
   Interval bias_rad_s;
 };
+
+inline AttributedReference attribute(const Reference& r, const ModelObservation& obs) {
+  AttributedReference a;
+  a.bias_instability_sf = r.bias_instability_sf;
+  a.rrw_sf = r.rrw_sf;
+  double white_lo = 1.0;
+  if (obs.arw_sf.valid && r.arw_white_sf > 0.0) {
+    const double rest = r.arw_sf - r.arw_white_sf;
+    const double hi = (obs.arw_sf.hi - rest) / r.arw_white_sf;
+    const double lo = (obs.arw_sf.lo - rest) / r.arw_white_sf;
+    a.white_ratio_hi = hi > 1.0 ? hi : 1.0;
+    white_lo = lo > 0.0 ? lo : 0.0;
+  }
+  if (obs.bias_instability_sf.valid && r.bias_instability_flicker_sf > 0.0) {
+    const double rest = r.bias_instability_sf - r.bias_instability_white_sf - r.bias_instability_flicker_sf;
+    const double hi = (obs.bias_instability_sf.hi - rest - white_lo * r.bias_instability_white_sf) / r.bias_instability_flicker_sf;
+    a.flicker_ratio_hi = hi > 1.0 ? hi : 1.0;
+  }
+  a.bias_instability_sf += (a.white_ratio_hi - 1.0) * r.bias_instability_white_sf;
+  a.rrw_sf += (a.white_ratio_hi - 1.0) * r.rrw_white_sf + (a.flicker_ratio_hi - 1.0) * r.rrw_flicker_sf;
+  return a;
+}
 
 struct AxisMonitorCounters {
   std::uint64_t samples = 0;
@@ -124,8 +170,10 @@ class AxisMonitor {
   bool evaluate_block(const ModelObservation& obs) {
     const AxisFlags before = flags_;
     set(Flag::kArw, classify_excess(obs.arw_sf, reference_.arw_sf, config_.arw));
-    set(Flag::kBiasInstability, classify_excess(obs.bias_instability_sf, reference_.bias_instability_sf, config_.bias_instability));
-    set(Flag::kRrw, classify_excess(obs.rrw_sf, reference_.rrw_sf, config_.rrw));
+    // The long-tau checks against the reference corrected for the white / flicker level seen at shorter taus.
+    attributed_ = attribute(reference_, obs);
+    set(Flag::kBiasInstability, classify_excess(obs.bias_instability_sf, attributed_.bias_instability_sf, config_.bias_instability));
+    set(Flag::kRrw, classify_excess(obs.rrw_sf, attributed_.rrw_sf, config_.rrw));
     set(Flag::kRamp, reference_.check_ramp ? classify_offset(obs.ramp_rad_s2, reference_.ramp_rad_s2, config_.ramp_rad_s2) : Level::kNominal);
     set(Flag::kBiasRange, reference_.check_bias ? classify_offset(obs.bias_rad_s, reference_.bias_rad_s, config_.bias_rad_s) : Level::kNominal);
     set(Flag::kFramesLost, classify_count(block_lost_, block_count_ + block_lost_, config_.lost_fault_fraction));
@@ -157,6 +205,8 @@ class AxisMonitor {
   const AxisMonitorCounters& counters() const { return counters_; }
   const AxisMonitorConfig& config() const { return config_; }
   const Reference& reference() const { return reference_; }
+  // The expectations of the last evaluation's long-tau checks (for logs and tests).
+  const AttributedReference& attributed() const { return attributed_; }
 
  private:
   void set(Flag f, Level instant) {
@@ -171,6 +221,7 @@ class AxisMonitor {
 
   AxisMonitorConfig config_{};
   Reference reference_{};
+  AttributedReference attributed_{};
   FlagState state_[kFlagCount] = {};
   AxisFlags flags_{};
   AxisMonitorCounters counters_{};

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "model/structure_function.hpp"
 #include "monitor.hpp"
 #include "protocol/ari.hpp"
 #include "protocol/health.hpp"
@@ -307,5 +308,97 @@ TEST_CASE("a sensor restart (sequence back to 0) or a jump beyond kMaxGapSamples
     CHECK(r.mon.counters().missing == 0U);
     CHECK(r.mon.counters().samples == 8000U);
     CHECK(r.mon.axis_next_index(0) == 8000 + static_cast<std::int64_t>(firmware::Monitor::kMaxGapSamples) + 1);
+  }
+}
+
+// Cross-tau attribution of the long-tau flags (core/health/axis_monitor.hpp attribute(), docs/driftwatch.md).
+// The expected verdicts come from the closed forms of the feed's and the reference's models (core/model), with the
+// true scale factors of the changed components: a check is expected raised when the true D^2 at its tau exceeds
+// the attributed expectation (reference plus the true white / flicker change) by kRaised or more, nominal when
+// by at most kNominal; every case is built so that no ratio falls in between. (Fault is not asserted: at the rrw
+// tau a true ratio of 11.4 reached fault for one seed of three, degraded for two, the EDF there being small.)
+// The health rule itself is not called.
+namespace {
+
+struct DriftCase {
+  const char* name;
+  model::Params reference;
+  model::Params feed;
+  double white_scale;    // the feed's white-rate PSD / the reference's
+  double flicker_scale;  // the feed's flicker PSD / the reference's
+};
+
+constexpr double kRaised = 2.5;   // 1.25 x degraded_ratio: expected raised (at least degraded)
+constexpr double kNominal = 1.3;  // well below degraded_ratio = 2: expected never raised
+
+double sf2(const model::Params& p, std::uint32_t m) { return model::model_sf(p, 2, m / 1000.0).value; }
+double part(const model::Params& p, model::Component c, std::uint32_t m) {
+  return p.has(c) ? model::component_sf(c, &p.value[static_cast<std::size_t>(c)][0], 2, m / 1000.0).value : 0.0;
+}
+
+}  // namespace
+
+TEST_CASE("long-tau flags are raised only by an excess the observed white and flicker levels do not explain", "[monitor][attribution]") {
+  firmware::DaemonConfig c = test_config(1);
+  c.max_m = 1024;
+  c.live_window_points = 32768;  // enough terms at m = 512 for intervals of a few x
+  model::Params nominal = nominal_model();  // white rate dominates D^2 at every checked tau
+  model::Params strong;                     // flicker at the bias_instability tau, rate random walk at the rrw tau
+  strong.set(model::Component::kBias, 1e-3);
+  strong.set(model::Component::kArw, 1e-4);
+  strong.set(model::Component::kBiasInstability, 8e-4);
+  strong.set(model::Component::kRrw, 2e-3);
+  auto with = [](model::Params p, model::Component comp, double factor) {
+    p.set(comp, p.get(comp) * factor);
+    return p;
+  };
+  const DriftCase cases[] = {
+      {"ARW x4 (PSD), white-dominated model", nominal, with(nominal, model::Component::kArw, 2.0), 4.0, 1.0},
+      {"ARW x4 (PSD), model with flicker and rrw", strong, with(strong, model::Component::kArw, 2.0), 4.0, 1.0},
+      {"RRW x16 (PSD)", strong, with(strong, model::Component::kRrw, 4.0), 1.0, 1.0},
+      {"bias instability x16 (PSD)", strong, with(strong, model::Component::kBiasInstability, 4.0), 1.0, 16.0},
+  };
+  const std::uint32_t ms[3] = {c.arw_m, c.bias_instability_m, c.rrw_m};
+  const health::Flag flags[3] = {health::Flag::kArw, health::Flag::kBiasInstability, health::Flag::kRrw};
+  for (const DriftCase& dc : cases) {
+    CAPTURE(dc.name);
+    // Independent expectation: true D^2 over (reference + the true change of the explaining components).
+    double ratio[3];
+    for (int k = 0; k < 3; ++k) {
+      const double ref = sf2(dc.reference, ms[k]);
+      double explained = ref;
+      if (k > 0) explained += (dc.white_scale - 1.0) * part(dc.reference, model::Component::kArw, ms[k]);
+      if (k > 1) explained += (dc.flicker_scale - 1.0) * part(dc.reference, model::Component::kBiasInstability, ms[k]);
+      ratio[k] = sf2(dc.feed, ms[k]) / explained;
+    }
+    sim::SensorEffects fx;
+    fx.lsb_rad_s = 1e-6;
+    for (const std::uint64_t seed : {31U, 32U, 33U}) {
+    CAPTURE(seed);
+    firmware::Monitor mon;
+    REQUIRE(mon.init(c, dc.reference, [](const protocol::CanFrame&) {}).empty());
+    sim::Synth synth(dc.feed, 1000.0, seed, fx);
+    std::int64_t t = 0;
+    health::Level worst[3] = {};
+    const std::uint32_t warm = 2U * c.live_window_points + 1000U;
+    for (std::uint32_t i = 0; i < warm + 40000U; ++i) {
+      protocol::NativeSample s;
+      s.rate_counts = static_cast<std::int32_t>(synth.next().counts);
+      s.sequence = i & protocol::kSequenceMask;
+      protocol::CanFrame f;
+      REQUIRE(protocol::encode(s, f) == protocol::EncodeStatus::kOk);
+      mon.on_frame(f, t += 1'000'000);
+      if (i % 50U == 0U) mon.tick(t);
+      if (i >= warm)
+        for (int k = 0; k < 3; ++k) worst[k] = health::worse(worst[k], mon.flags(0)[flags[k]]);
+    }
+    for (int k = 0; k < 3; ++k) {
+      INFO(health::name(flags[k]) << ": true / attributed expectation " << ratio[k] << ", worst level " << health::name(worst[k])
+                                  << ", last observation " << mon.status_text());
+      if (ratio[k] >= kRaised) CHECK(worst[k] != health::Level::kNominal);
+      if (ratio[k] <= kNominal) CHECK(worst[k] == health::Level::kNominal);
+      CHECK((ratio[k] >= kRaised || ratio[k] <= kNominal));  // every case decides every flag
+    }
+    }
   }
 }
