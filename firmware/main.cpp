@@ -304,7 +304,7 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
           }
         }
         monitor.tick(now);
-        for (const std::string& line : monitor.take_log()) log("%s", line.c_str());
+        for (const std::string& event : monitor.take_log()) log("%s", event.c_str());
         const bool healthy = monitor.healthy();
         driver.tick(healthy);
         if (healthy != was_healthy && config.verbose) log("overall: %s", healthy ? "healthy" : "not healthy");
