@@ -616,6 +616,11 @@ bool Monitor::healthy() const {
 }
 
 health::AxisFlags Monitor::flags(unsigned axis) const { return axes_.at(axis)->monitor.flags(); }
+unsigned Monitor::held_frames() const {
+  unsigned n = 0;
+  for (const auto& a : axes_) n += a->held ? 1U : 0U;
+  return n;
+}
 std::uint64_t Monitor::axis_samples(unsigned axis) const { return axes_.at(axis)->samples; }
 std::int64_t Monitor::axis_next_index(unsigned axis) const { return axes_.at(axis)->next_index; }
 const health::Reference& Monitor::reference(unsigned axis) const { return axes_.at(axis)->monitor.reference(); }

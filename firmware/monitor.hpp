@@ -121,6 +121,8 @@ class Monitor {
   health::AxisFlags flags(unsigned axis) const;
   unsigned axes() const { return static_cast<unsigned>(axes_.size()); }
   const MonitorCounters& counters() const { return counters_; }
+  // Frames held for confirmation of a sequence jump (at most one per axis; see above).
+  unsigned held_frames() const;
   std::uint64_t axis_samples(unsigned axis) const;
   std::int64_t axis_next_index(unsigned axis) const;
   // The reference values and the last observation (for logs and tests).

@@ -1,4 +1,4 @@
-# libFuzzer targets (clang only, -DDRIFTWATCH_FUZZ=ON): every CAN frame decoder, the daemon's config parser
+# libFuzzer targets (clang only, -DDRIFTWATCH_FUZZ=ON): every CAN frame decoder, the daemon's monitor, its config parser
 # (and the model JSON reader), the state-file decoder. The code under test is compiled into each target with
 # -fsanitize=fuzzer,address,undefined. ctest label `fuzz`: each target runs for DRIFTWATCH_FUZZ_SECONDS
 # (default 20) from its seed corpus; any crash, leak or sanitizer report fails the test.
@@ -37,3 +37,7 @@ driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_f
                 ${PROJECT_SOURCE_DIR}/core/model/structure_function.cpp ${PROJECT_SOURCE_DIR}/host-sim/modelio/model_file.cpp
                 INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/host-sim
                 LIBS CLI11::CLI11 nlohmann_json::nlohmann_json)
+# The monitor itself, with the core it runs on compiled in (fuzz flags on all of it).
+file(GLOB _fz_core_src ${PROJECT_SOURCE_DIR}/core/sf/*.cpp ${PROJECT_SOURCE_DIR}/core/model/*.cpp ${PROJECT_SOURCE_DIR}/core/stats/*.cpp)
+driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_fz_fw}/state_file.cpp ${_fz_protocol_src} ${_fz_core_src}
+                INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal)
