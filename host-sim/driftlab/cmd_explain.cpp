@@ -1,6 +1,5 @@
 // driftlab explain: what the drift model gets wrong on a measured record, its cause, the extended model and
 // the gain (issue 6). The pipeline: explain/explain.hpp; output: explain/report.hpp; docs/explain.md.
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -16,6 +15,7 @@
 #include "explain/explain.hpp"
 #include "explain/report.hpp"
 #include "io/input_error.hpp"
+#include "io/input_options.hpp"
 #include "io/recording.hpp"
 
 namespace driftwatch::host {
@@ -42,25 +42,10 @@ const char* const kUsage =
     "  --loop-hz F    natural frequency of the example loop (default 0.05 Hz, zeta 0.7071)\n"
     "  --max-causes K at most K added components (default 3)\n";
 
-struct UsageError : std::runtime_error {
-  explicit UsageError(const std::string& m) : std::runtime_error(m) {}
-};
-
-double positive_number(const std::string& opt, const std::string& text) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end == nullptr || *end != '\0' || errno == ERANGE || !std::isfinite(v) || !(v > 0.0))
-    throw UsageError(opt + " expects a positive finite number, got '" + text + "'");
-  return v;
-}
+using io::UsageError;
 
 unsigned positive_unsigned(const std::string& opt, const std::string& text, unsigned max) {
-  if (text.empty() || text.size() > 9U || text.find_first_not_of("0123456789") != std::string::npos)
-    throw UsageError(opt + " expects a positive integer, got '" + text + "'");
-  const unsigned long v = std::stoul(text);
-  if (v == 0U || v > max) throw UsageError(opt + " expects an integer in 1.." + std::to_string(max) + ", got '" + text + "'");
-  return static_cast<unsigned>(v);
+  return static_cast<unsigned>(io::parse_count(opt, text, max));
 }
 
 double unit_to_rad_s(const std::string& u) {
@@ -108,66 +93,32 @@ std::vector<model::Component> baseline_from(const std::string& spec) {
 }
 
 int run(int argc, char** argv) {
-  std::string input, column, unit = "rad/s", baseline = "paper", report;
-  bool json = false, have_input = false, have_rate = false;
-  double tau0 = 0.0;
+  std::string unit = "rad/s", baseline = "paper", report;
+  bool json = false;
   explain::ExplainOptions opt;
   std::string cmdline = "driftlab explain";
   for (int i = 1; i < argc; ++i) cmdline += std::string(" ") + argv[i];
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    std::string value;
-    bool inline_value = false;
-    if (a.size() > 2U && a.compare(0, 2U, "--") == 0) {
-      const std::size_t eq = a.find('=');
-      if (eq != std::string::npos) {
-        value = a.substr(eq + 1U);
-        a = a.substr(0, eq);
-        inline_value = true;
-      }
-    } else if (a != "-" && !a.empty() && a[0] == '-') {
-      if (a == "-h") throw UsageError("");
-      throw UsageError("unknown option '" + a + "'");
-    } else {
-      if (have_input) throw UsageError("more than one INPUT ('" + input + "' and '" + a + "')");
-      input = a;
-      have_input = true;
-      continue;
-    }
-    if (a == "--help") throw UsageError("");
-    if (a == "--json" && !inline_value) {
-      json = true;
-      continue;
-    }
-    static const char* const kWithValue[] = {"--column", "--rate", "--tau0", "--unit", "--baseline", "--report",
-                                             "--runs", "--seed", "--threads", "--loop-hz", "--max-causes"};
-    bool known = false;
-    for (const char* k : kWithValue) known = known || a == k;
-    if (!known) throw UsageError("unknown option '" + a + "'");
-    if (!inline_value) {
-      if (i + 1 >= argc) throw UsageError(a + " needs a value");
-      value = argv[++i];
-    }
-    if (a == "--column") column = value;
-    else if (a == "--rate") {
-      if (have_rate) throw UsageError("give exactly one of --rate and --tau0");
-      tau0 = 1.0 / positive_number(a, value);
-      have_rate = true;
-    } else if (a == "--tau0") {
-      if (have_rate) throw UsageError("give exactly one of --rate and --tau0");
-      tau0 = positive_number(a, value);
-      have_rate = true;
-    } else if (a == "--unit") unit = value;
-    else if (a == "--baseline") baseline = value;
-    else if (a == "--report") report = value;
-    else if (a == "--runs") opt.mc_runs = positive_unsigned(a, value, 10000);
-    else if (a == "--seed") opt.seed = positive_unsigned(a, value, 1000000000);
-    else if (a == "--threads") opt.threads = positive_unsigned(a, value, 64);
-    else if (a == "--loop-hz") opt.loop.natural_hz = positive_number(a, value);
-    else if (a == "--max-causes") opt.max_causes = positive_unsigned(a, value, 7);
-  }
-  if (!have_input) throw UsageError("missing INPUT");
-  if (!have_rate) throw UsageError("missing --rate HZ or --tau0 S");
+  // INPUT, --column, --rate / --tau0 and --unit as for driftlab sf (rate samples only: no --kind, no binary,
+  // the estimator's orders and taus are explain's own).
+  io::InputOptionSet accepted;
+  accepted.kind = accepted.orders = accepted.taus = accepted.overlap = accepted.binary = false;
+  const std::vector<io::CommandOption> own = {{"--baseline", true}, {"--report", true},   {"--runs", true},
+                                              {"--seed", true},     {"--threads", true},  {"--loop-hz", true},
+                                              {"--max-causes", true}, {"--json", false}};
+  const io::InputOptions in_opts =
+      io::parse_input_options(argc, argv, accepted, own, [&](const std::string& a, const std::string& value) {
+        if (a == "--json") json = true;
+        else if (a == "--baseline") baseline = value;
+        else if (a == "--report") report = value;
+        else if (a == "--runs") opt.mc_runs = positive_unsigned(a, value, 10000);
+        else if (a == "--seed") opt.seed = positive_unsigned(a, value, 1000000000);
+        else if (a == "--threads") opt.threads = positive_unsigned(a, value, 64);
+        else if (a == "--loop-hz") opt.loop.natural_hz = io::parse_positive(a, value);
+        else if (a == "--max-causes") opt.max_causes = positive_unsigned(a, value, 7);
+      });
+  const std::string& input = in_opts.input;
+  if (!in_opts.unit.empty()) unit = in_opts.unit;
+  const double tau0 = in_opts.tau0_s;
   if (opt.mc_runs < 10U) throw UsageError("--runs must be at least 10 for a band");
   const double to_si = unit_to_rad_s(unit);
   opt.baseline = baseline_from(baseline);
@@ -179,11 +130,7 @@ int run(int argc, char** argv) {
   }
   opt.candidates = cands;
 
-  io::TextOptions to;
-  if (!column.empty()) to.columns.push_back(column);
-  to.integrate = true;
-  to.max_order = 3;
-  io::Recording rec = io::read_text(input, to);
+  io::Recording rec = io::read_input(in_opts, 3);  // rate samples, D^1..D^3
   io::Column& col = rec.columns.at(0);
   explain::ExplainInput in;
   in.name = input + " column '" + col.name + "'";

@@ -13,6 +13,7 @@
 #include "command.hpp"
 #include "fit/fit.hpp"
 #include "io/input_error.hpp"
+#include "io/input_options.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
 #include "model/components.hpp"
@@ -38,131 +39,22 @@ const char* const kUsage =
     "  other options as for driftlab sf (--orders default 1,2,3; octave taus; full overlap)\n"
     "exit status: 0 fit ok; 4 fit flagged (not converged / parameters not separable); 1 input error; 2 usage\n";
 
-struct UsageError : std::runtime_error {
-  explicit UsageError(const std::string& m) : std::runtime_error(m) {}
-};
+using io::UsageError;
 
 struct Options {
-  std::string input;
-  std::string column;
-  bool rate_kind = true;
-  double tau0_s = 0.0;
-  bool have_tau0 = false;
-  std::string unit;
-  std::vector<unsigned> orders{1U, 2U, 3U};
-  io::TauLadder ladder = io::TauLadder::kOctave;
-  std::vector<std::uint32_t> m_list;
-  std::uint32_t overlap_p = 0;
-  bool binary = false;
-  double lsb = 0.0;
+  io::InputOptions in;
   std::string model = "paper";
   bool json = false;
 };
 
-double positive(const std::string& opt, const std::string& s) {
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v) || !(v > 0.0)) {
-    throw UsageError(opt + " expects a positive finite number, got '" + s + "'");
-  }
-  return v;
-}
-
-unsigned long long uint_in(const std::string& opt, const std::string& s, unsigned long long max) {
-  char* end = nullptr;
-  const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
-  if (s.empty() || s[0] == '-' || end != s.c_str() + s.size() || v < 1U || v > max) {
-    throw UsageError(opt + " expects an integer in 1.." + std::to_string(max) + ", got '" + s + "'");
-  }
-  return v;
-}
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  for (char c : s) {
-    if (c == sep) {
-      out.push_back(cur);
-      cur.clear();
-    } else {
-      cur += c;
-    }
-  }
-  out.push_back(cur);
-  return out;
-}
-
 Options parse(int argc, char** argv) {
   Options o;
-  bool have_input = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") throw UsageError("");
-    if (a == "--json") {
-      o.json = true;
-      continue;
-    }
-    static const char* const kWithValue[] = {"--column", "--kind",  "--rate",   "--tau0",  "--unit", "--orders",
-                                             "--taus",   "--overlap", "--binary", "--lsb", "--model"};
-    bool with_value = false;
-    for (const char* k : kWithValue) with_value = with_value || a == k;
-    if (with_value) {
-      if (i + 1 >= argc) throw UsageError(a + " needs a value");
-      const std::string v = argv[++i];
-      if (a == "--column") {
-        o.column = v;
-      } else if (a == "--kind") {
-        if (v != "rate" && v != "angle") throw UsageError("--kind expects rate or angle, got '" + v + "'");
-        o.rate_kind = v == "rate";
-      } else if (a == "--rate") {
-        if (o.have_tau0) throw UsageError("give either --rate HZ or --tau0 S, not both");
-        o.tau0_s = 1.0 / positive(a, v);
-        o.have_tau0 = true;
-      } else if (a == "--tau0") {
-        if (o.have_tau0) throw UsageError("give either --rate HZ or --tau0 S, not both");
-        o.tau0_s = positive(a, v);
-        o.have_tau0 = true;
-      } else if (a == "--unit") {
-        o.unit = v;
-      } else if (a == "--orders") {
-        o.orders.clear();
-        for (const std::string& s : split(v, ',')) o.orders.push_back(static_cast<unsigned>(uint_in(a, s, sf::kMaxOrder)));
-        for (std::size_t k = 1; k < o.orders.size(); ++k) {
-          if (o.orders[k] <= o.orders[k - 1]) throw UsageError("--orders must be ascending, got '" + v + "'");
-        }
-      } else if (a == "--taus") {
-        if (v == "octave") {
-          o.ladder = io::TauLadder::kOctave;
-        } else if (v == "decade") {
-          o.ladder = io::TauLadder::kDecade;
-        } else if (v == "all") {
-          o.ladder = io::TauLadder::kAll;
-        } else {
-          o.ladder = io::TauLadder::kList;
-          for (const std::string& s : split(v, ',')) o.m_list.push_back(static_cast<std::uint32_t>(uint_in(a, s, 0xFFFFFFFFULL)));
-        }
-      } else if (a == "--overlap") {
-        o.overlap_p = v == "full" ? 0U : static_cast<std::uint32_t>(uint_in(a, v, 0xFFFFFFFFULL));
-      } else if (a == "--binary") {
-        if (v != "i32le") throw UsageError("--binary supports only i32le, got '" + v + "'");
-        o.binary = true;
-      } else if (a == "--lsb") {
-        o.lsb = positive(a, v);
-      } else if (a == "--model") {
-        o.model = v;
-      }
-      continue;
-    }
-    if (a.size() > 1U && a[0] == '-' && a != "-") throw UsageError("unknown option '" + a + "'");
-    if (have_input) throw UsageError("more than one INPUT ('" + o.input + "', '" + a + "')");
-    o.input = a;
-    have_input = true;
-  }
-  if (!have_input) throw UsageError("missing INPUT");
-  if (!o.have_tau0) throw UsageError("missing --rate HZ or --tau0 S (the sample period)");
-  if (o.unit.empty()) throw UsageError("missing --unit (deg/s, rad/s, deg or rad): the fit reports SI values");
-  if (o.binary && !(o.lsb > 0.0)) throw UsageError("--binary i32le needs --lsb VALUE (input unit per count)");
-  if (!o.binary && o.lsb > 0.0) throw UsageError("--lsb applies to --binary input only");
+  const std::vector<io::CommandOption> own = {{"--model", true}, {"--json", false}};
+  o.in = io::parse_input_options(argc, argv, io::InputOptionSet{}, own, [&](const std::string& a, const std::string& v) {
+    if (a == "--model") o.model = v;
+    if (a == "--json") o.json = true;
+  });
+  if (o.in.unit.empty()) throw UsageError("missing --unit (deg/s, rad/s, deg or rad): the fit reports SI values");
   return o;
 }
 
@@ -179,7 +71,7 @@ fit::ComponentSet parse_model(const std::string& m) {
   if (m == "paper") return fit::paper_set();
   if (m == "all") return fit::all_set();
   fit::ComponentSet s;
-  for (const std::string& name : split(m, ',')) {
+  for (const std::string& name : io::split_list(m)) {
     model::Component c{};
     if (!model::component_from_name(name.c_str(), c)) {
       std::string known;
@@ -216,7 +108,7 @@ Display ieee_unit(model::Component c, std::size_t k) {
 }
 
 // Mean N-th increment per window at one tau, for the polynomial-order test (Eq. 16-17).
-void poly_order_json(const Options& o, const io::Column& col, double factor, unsigned max_order, nlohmann::ordered_json& out) {
+void poly_order_json(const io::InputOptions& o, const io::Column& col, double factor, unsigned max_order, nlohmann::ordered_json& out) {
   constexpr std::size_t kWindows = 4;
   const std::size_t n = col.counts.size() / kWindows;
   std::uint32_t m = 1;
@@ -276,30 +168,14 @@ void poly_order_json(const Options& o, const io::Column& col, double factor, uns
 }
 
 int run(int argc, char** argv) {
-  const Options o = parse(argc, argv);
+  const Options opts = parse(argc, argv);
+  const io::InputOptions& o = opts.in;
   const double factor = si_factor(o.unit, o.rate_kind);  // input unit -> SI
-  const fit::ComponentSet set = parse_model(o.model);
+  const fit::ComponentSet set = parse_model(opts.model);
   const unsigned max_order = o.orders.back();
-  io::Recording rec;
-  if (o.binary) {
-    rec = io::read_binary_i32le(o.input, o.lsb);
-  } else {
-    io::TextOptions t;
-    if (!o.column.empty()) t.columns.push_back(o.column);
-    t.integrate = o.rate_kind;
-    t.max_order = max_order;
-    rec = io::read_text(o.input, t);
-  }
+  const io::Recording rec = io::read_input(o, max_order);
   const io::Column& col = rec.columns.front();
-  io::SfRequest req;
-  req.kind = o.rate_kind ? sf::InputKind::kRateCounts : sf::InputKind::kAngleCounts;
-  req.orders = o.orders;
-  req.ladder = o.ladder;
-  req.m_list = o.m_list;
-  req.overlap_p = o.overlap_p;
-  req.tau0_s = o.tau0_s;
-  req.lsb = col.quant.lsb;
-  req.sample_error_bound = col.quant.error_bound;
+  const io::SfRequest req = io::sf_request(o, col);
   const io::SfResult res = io::run_sf(col.counts, col.status, req);
 
   // SF estimates -> SI points (angle unit^2 -> rad^2).
@@ -364,15 +240,24 @@ int run(int argc, char** argv) {
                   {"stderr_method", fr.correlated_covariance ? "sandwich with the estimates' model correlations"
                                                               : "(J^T W J)^-1, estimates taken as independent"},
                   {"bias_from_mean", fr.bias_from_mean},
-                  {"note", fr.bias_from_mean ? "a1 (signed) from the mean first increments; a2..a4 are magnitudes"
-                                             : "a1..a4 are magnitudes: D^N carries a_N squared"}};
+                  {"poly_from_mean", fr.poly_from_mean},
+                  {"note", fr.poly_from_mean
+                               ? "the fitted a1..a4 (signed) from the mean increments by generalised least squares "
+                                 "(core/fit/poly_means.hpp); the random part from the centred second moments"
+                               : (fr.bias_from_mean ? "a1 (signed) from the mean first increments; a2..a4 are magnitudes"
+                                                    : "a1..a4 are magnitudes: D^N carries a_N squared")}};
+  if (fr.poly_from_mean) {
+    extra["fit"]["mean_rows"] = fr.mean_rows;
+    extra["fit"]["mean_chi2"] = fr.mean_chi2;
+    extra["fit"]["mean_dof"] = fr.mean_dof;
+  }
   extra["input"] = {{"source", rec.source}, {"column", col.name}, {"kind", o.rate_kind ? "rate" : "angle"},
                     {"unit", o.unit}, {"tau0_s", o.tau0_s}, {"samples", rec.rows}};
   extra["poly_order"] = poly;
   const std::string body = extra.dump();
   mf.extra_json = body.substr(1, body.size() - 2);
 
-  if (o.json) {
+  if (opts.json) {
     std::printf("%s\n", modelio::write_model(mf, 1).c_str());
   } else {
     std::printf("driftlab fit %s (column '%s', %zu samples, tau0 %.6g s, input %s): %s\n", rec.source.c_str(),

@@ -2,7 +2,6 @@
 // the increments (the deterministic term of Eq. 8) and the deviations (TIE rms, OADEV, OHDEV, ...).
 // Reading and the LSB rule: io/recording.hpp; the driver of the core estimator: io/sf_batch.hpp.
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -16,6 +15,7 @@
 
 #include "command.hpp"
 #include "io/input_error.hpp"
+#include "io/input_options.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
 
@@ -59,42 +59,7 @@ const char* const kUsage =
     "sqrt(D^N / (C(2N-2,N-1) tau^2)) (N >= 2, angle_unit/s: N = 2 overlapping Allan, N = 3 overlapping\n"
     "Hadamard deviation); count = increments used.\n";
 
-struct UsageError : std::runtime_error {
-  explicit UsageError(const std::string& m) : std::runtime_error(m) {}
-};
-
-double positive_number(const std::string& opt, const std::string& text) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end == nullptr || *end != '\0' || errno == ERANGE || !std::isfinite(v) || !(v > 0.0)) {
-    throw UsageError(opt + " expects a positive finite number, got '" + text + "'");
-  }
-  return v;
-}
-
-std::uint64_t positive_integer(const std::string& opt, const std::string& text, std::uint64_t max) {
-  if (text.empty() || text.size() > 19U || text.find_first_not_of("0123456789") != std::string::npos) {
-    throw UsageError(opt + " expects a positive integer, got '" + text + "'");
-  }
-  const std::uint64_t v = std::stoull(text);
-  if (v == 0U || v > max) {
-    throw UsageError(opt + " expects an integer in 1.." + std::to_string(max) + ", got '" + text + "'");
-  }
-  return v;
-}
-
-std::vector<std::string> split_list(const std::string& s) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t c = s.find(',', start);
-    out.push_back(s.substr(start, c == std::string::npos ? std::string::npos : c - start));
-    if (c == std::string::npos) break;
-    start = c + 1U;
-  }
-  return out;
-}
+using io::UsageError;
 
 // Units: the angle unit the estimator integrates to, and the unit of dev for N >= 2 (angle unit per s).
 struct Units {
@@ -130,133 +95,28 @@ Units units_for(const std::string& unit, bool rate) {
 }
 
 struct Options {
-  std::string input;
-  std::string column;
+  io::InputOptions in;
   std::string unit = "unspecified";
-  std::vector<unsigned> orders{1U, 2U, 3U};
-  std::vector<std::uint32_t> m_list;
-  double tau0_s = 0.0;
-  double lsb = 0.0;
-  std::uint32_t overlap_p = 0;
-  io::TauLadder ladder = io::TauLadder::kOctave;
-  bool rate_kind = true;
-  bool have_tau0 = false;
-  bool have_unit = false;
   bool csv = false;
-  bool binary = false;
-  bool have_lsb = false;
   bool timing = false;
   bool stable32_edf = false;
 };
 
 Options parse(int argc, char** argv) {
   Options o;
-  bool have_rate = false;
-  bool have_period = false;
-  bool have_input = false;
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    std::string value;
-    bool inline_value = false;
-    if (a.size() > 2U && a.compare(0, 2U, "--") == 0) {
-      const std::size_t eq = a.find('=');
-      if (eq != std::string::npos) {
-        value = a.substr(eq + 1U);
-        a.resize(eq);
-        inline_value = true;
-      }
-    } else if (a != "-" && !a.empty() && a[0] == '-') {
-      if (a == "-h") throw UsageError("");
-      throw UsageError("unknown option '" + a + "'");
-    } else {
-      if (have_input) throw UsageError("more than one INPUT ('" + o.input + "' and '" + a + "')");
-      o.input = a;
-      have_input = true;
-      continue;
-    }
-    if (a == "--help") throw UsageError("");
-    if (a == "--timing" && !inline_value) {
+  const std::vector<io::CommandOption> own = {{"--format", true}, {"--edf", true}, {"--timing", false}};
+  o.in = io::parse_input_options(argc, argv, io::InputOptionSet{}, own, [&](const std::string& a, const std::string& v) {
+    if (a == "--timing") {
       o.timing = true;
-      continue;
-    }
-    static const char* const kWithValue[] = {"--column", "--kind",    "--rate",   "--tau0",   "--unit", "--orders",
-                                             "--taus",   "--overlap", "--format", "--binary", "--lsb",  "--edf"};
-    bool known = false;
-    for (const char* k : kWithValue) known = known || a == k;
-    if (!known) throw UsageError("unknown option '" + a + "'");
-    if (!inline_value) {
-      if (i + 1 >= argc) throw UsageError(a + " needs a value");
-      value = argv[++i];
-    }
-    if (a == "--column") {
-      o.column = value;
-    } else if (a == "--kind") {
-      if (value == "rate") {
-        o.rate_kind = true;
-      } else if (value == "angle") {
-        o.rate_kind = false;
-      } else {
-        throw UsageError("--kind expects rate or angle, got '" + value + "'");
-      }
-    } else if (a == "--rate") {
-      o.tau0_s = 1.0 / positive_number(a, value);
-      have_rate = true;
-    } else if (a == "--tau0") {
-      o.tau0_s = positive_number(a, value);
-      have_period = true;
-    } else if (a == "--unit") {
-      if (value.empty()) throw UsageError("--unit expects a unit name");
-      o.unit = value;
-      o.have_unit = true;
-    } else if (a == "--orders") {
-      o.orders.clear();
-      for (const std::string& s : split_list(value)) {
-        o.orders.push_back(static_cast<unsigned>(positive_integer("--orders", s, sf::kMaxOrder)));
-      }
-      std::sort(o.orders.begin(), o.orders.end());
-      o.orders.erase(std::unique(o.orders.begin(), o.orders.end()), o.orders.end());
-    } else if (a == "--taus") {
-      if (value == "octave") {
-        o.ladder = io::TauLadder::kOctave;
-      } else if (value == "decade") {
-        o.ladder = io::TauLadder::kDecade;
-      } else if (value == "all") {
-        o.ladder = io::TauLadder::kAll;
-      } else {
-        o.ladder = io::TauLadder::kList;
-        o.m_list.clear();
-        for (const std::string& s : split_list(value)) {
-          if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos) {
-            throw UsageError("--taus expects octave, decade, all or a comma-separated list of m >= 1, got '" + value + "'");
-          }
-          o.m_list.push_back(static_cast<std::uint32_t>(positive_integer("--taus", s, 0xFFFFFFFFU)));
-        }
-      }
-    } else if (a == "--overlap") {
-      o.overlap_p = value == "full" ? 0U : static_cast<std::uint32_t>(positive_integer("--overlap", value, 0xFFFFFFFFU));
     } else if (a == "--format") {
-      if (value != "json" && value != "csv") throw UsageError("--format expects json or csv, got '" + value + "'");
-      o.csv = value == "csv";
-    } else if (a == "--binary") {
-      if (value != "i32le") throw UsageError("--binary supports only i32le, got '" + value + "'");
-      o.binary = true;
+      if (v != "json" && v != "csv") throw UsageError("--format expects json or csv, got '" + v + "'");
+      o.csv = v == "csv";
     } else if (a == "--edf") {
-      if (value != "point-sampled" && value != "stable32") {
-        throw UsageError("--edf expects point-sampled or stable32, got '" + value + "'");
-      }
-      o.stable32_edf = value == "stable32";
-    } else if (a == "--lsb") {
-      o.lsb = positive_number(a, value);
-      o.have_lsb = true;
+      if (v != "point-sampled" && v != "stable32") throw UsageError("--edf expects point-sampled or stable32, got '" + v + "'");
+      o.stable32_edf = v == "stable32";
     }
-  }
-  if (!have_input) throw UsageError("missing INPUT (a file name, or - for standard input)");
-  if (have_rate && have_period) throw UsageError("give either --rate HZ or --tau0 S, not both");
-  if (!have_rate && !have_period) throw UsageError("missing --rate HZ or --tau0 S (the sample period)");
-  o.have_tau0 = true;
-  if (o.binary && !o.have_lsb) throw UsageError("--binary i32le needs --lsb VALUE (input unit per count)");
-  if (!o.binary && o.have_lsb) throw UsageError("--lsb applies to --binary input only (text input chooses its LSB)");
-  if (o.binary && !o.column.empty()) throw UsageError("--column does not apply to --binary input (one column)");
+  });
+  if (!o.in.unit.empty()) o.unit = o.in.unit;
   return o;
 }
 
@@ -266,33 +126,16 @@ nlohmann::ordered_json number_or_null(double v, bool ok) {
 }
 
 int run(int argc, char** argv) {
-  const Options o = parse(argc, argv);
-  const sf::InputKind kind = o.rate_kind ? sf::InputKind::kRateCounts : sf::InputKind::kAngleCounts;
+  const Options opts = parse(argc, argv);
+  const io::InputOptions& o = opts.in;
   const unsigned max_order = o.orders.back();
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t_start = Clock::now();
-  io::Recording rec;
-  if (o.binary) {
-    rec = io::read_binary_i32le(o.input, o.lsb);
-  } else {
-    io::TextOptions t;
-    if (!o.column.empty()) t.columns.push_back(o.column);
-    t.integrate = o.rate_kind;
-    t.max_order = max_order;
-    rec = io::read_text(o.input, t);
-  }
+  const io::Recording rec = io::read_input(o, max_order);
   const io::Column& col = rec.columns.front();
 
-  io::SfRequest req;
-  req.kind = kind;
-  req.orders = o.orders;
-  req.ladder = o.ladder;
-  req.m_list = o.m_list;
-  req.overlap_p = o.overlap_p;
-  req.tau0_s = o.tau0_s;
-  req.lsb = col.quant.lsb;
-  req.sample_error_bound = col.quant.error_bound;
-  req.stable32_edf = o.stable32_edf;
+  io::SfRequest req = io::sf_request(o, col);
+  req.stable32_edf = opts.stable32_edf;
   const io::SfPlan plan = io::plan_sf(col.counts.size(), req);
   if (plan.state_bytes > (std::size_t{1} << 30U)) {
     std::fprintf(stderr, "driftlab sf: note: estimator state %.2f GiB (full overlap to m = %u)\n",
@@ -301,7 +144,7 @@ int run(int argc, char** argv) {
   const Clock::time_point t_read = Clock::now();
   const io::SfResult res = io::run_sf(col.counts, col.status, req, plan);
   const Clock::time_point t_done = Clock::now();
-  if (o.timing) {
+  if (opts.timing) {
     const double read_s = std::chrono::duration<double>(t_read - t_start).count();
     const double core_s = std::chrono::duration<double>(t_done - t_read).count();
     std::fprintf(stderr,
@@ -310,14 +153,14 @@ int run(int argc, char** argv) {
                  read_s, core_s, core_s * 1e9 / static_cast<double>(std::max<std::size_t>(rec.rows, 1U)),
                  plan.m_values.size(), plan.groups.size(), plan.groups.size() == 1U ? "" : "s", plan.state_bytes);
   }
-  const Units u = units_for(o.unit, o.rate_kind);
+  const Units u = units_for(opts.unit, o.rate_kind);
   const std::string dev1_unit = u.angle;
   auto dev_unit = [&](unsigned n) { return n == 1U ? dev1_unit : u.dev_rate; };
 
   bool any_overflow = false;
   for (const io::SfEstimate& e : res.estimates) any_overflow = any_overflow || e.readout.overflowed;
 
-  if (o.csv) {
+  if (opts.csv) {
     std::printf("# driftlab sf %s column '%s': kind %s, tau0_s %.17g, samples %zu, unit %s, lsb %.15g %s\n",
                 rec.source.c_str(), col.name.c_str(), o.rate_kind ? "rate" : "angle", o.tau0_s, rec.rows,
                 u.input.c_str(), col.quant.lsb, u.input.c_str());
@@ -376,7 +219,7 @@ int run(int argc, char** argv) {
                             "neighbouring taus (core/stats); ci_low/ci_high bound sf, dev_low/dev_high bound dev "
                             "(chi-square, NIST SP 1065 Eq. 45)"
                           : "not available (core/stats not built): edf and ci are null";
-    if (io::sf_stats_available()) j["edf_model"] = o.stable32_edf ? "stable32" : "point-sampled";
+    if (io::sf_stats_available()) j["edf_model"] = opts.stable32_edf ? "stable32" : "point-sampled";
     if (o.rate_kind) j["rate_bias_counts"] = res.rate_bias_counts;  // removed before the core, restored in D^1
     j["state_bytes"] = plan.state_bytes;
     j["counters"] = {{"samples", res.counters.samples}, {"points", res.counters.points},

@@ -1,6 +1,7 @@
 # driftlab sf at its edge: the recording reader's rules (decimal parsing, the LSB rule, cells) as unit tests,
 # and the built binary's error messages and exit codes.
 driftwatch_add_test(test_io_reader SOURCES test_reader.cpp LIBS driftwatch_io LABELS cli)
+driftwatch_add_test(test_input_options SOURCES test_input_options.cpp LIBS driftwatch_io LABELS cli)
 driftwatch_add_test(test_cli_errors SOURCES test_cli_errors.cpp LABELS cli)
 target_compile_definitions(test_cli_errors PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
 add_dependencies(test_cli_errors driftlab)
