@@ -150,7 +150,8 @@ def faults(health, status, fault_log):
         # ... and stays flagged for clear_after ticks once samples flow (C + 1 ticks at speed 5: 1250 samples).
         (("silent",), 0, (C + 1) * 50 * 5 + PUBLISH),
         (("silent",), last, last),
-        (("arw", "bias_instability", "rrw"), 60 * RATE, 80 * RATE + DRIFT_CLEAR + PUBLISH),
+        # ARW doubled: the long-tau flags are attributed (docs/driftwatch.md), so only arw may rise.
+        (("arw",), 60 * RATE, 80 * RATE + DRIFT_CLEAR + PUBLISH),
         # A bias step inside the live window is also a large second difference at long tau.
         (("bias_range", "bias_instability", "rrw"), 100 * RATE, 120 * RATE + DRIFT_CLEAR + PUBLISH),
         (("ramp", "bias_range", "rrw", "bias_instability"), 140 * RATE, 160 * RATE + DRIFT_CLEAR + PUBLISH),
