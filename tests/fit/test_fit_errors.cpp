@@ -1,9 +1,12 @@
 // Bad input to the fit is an error with a reason, never a silent number.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstdint>
+#include <string>
 
 #include "fit/fit.hpp"
 #include "fit/special.hpp"
+#include "model/structure_function.hpp"
 
 using namespace driftwatch;
 using model::Component;
@@ -76,4 +79,48 @@ TEST_CASE("digamma and trigamma against known values") {
   CHECK(fit::trigamma(1.0) == Approx(1.6449340668482264).epsilon(1e-12));
   CHECK(fit::trigamma(0.5) == Approx(4.934802200544679).epsilon(1e-12));
   CHECK(fit::log_chi2_variance(1000.0) == Approx(2.0 / 1000.0).epsilon(2e-3));
+}
+
+TEST_CASE("fit: a fit stopped by its iteration limit is flagged kNotConverged, on both paths") {
+  // Exact white-rate + gm_angle data; one LM iteration from the data-driven start cannot converge.
+  model::Params truth;
+  truth.set(Component::kArw, 1e-4);
+  truth.set(Component::kGmAngle, 3e-3, 0.01);
+  model::SfPoint pts[24];
+  std::size_t n = 0;
+  for (unsigned order = 2; order <= 3; ++order) {
+    for (int i = 0; i < 12; ++i) {
+      model::SfPoint& p = pts[n++];
+      p.order = order;
+      p.tau_s = std::pow(2.0, i);
+      p.m = static_cast<std::uint64_t>(p.tau_s);
+      p.count = 100000;
+      p.decimation = 1;
+      p.sf = model::model_sf(truth, order, p.tau_s).value;
+    }
+  }
+  fit::ComponentSet noise;
+  noise.add(Component::kArw);
+  noise.add(Component::kGmAngle);
+  fit::FitOptions one;
+  one.max_iterations = 1;
+  fit::FitResult r;
+  CHECK(fit::fit_sf(pts, n, noise, one, r) == fit::FitStatus::kNotConverged);
+  CHECK_FALSE(r.converged);
+  CHECK(std::string(fit::to_string(r.status)) == "did not converge");
+  CHECK(fit::fit_sf(pts, n, noise, {}, r) == fit::FitStatus::kOk);  // the same data converge without the limit
+  // The polynomial-from-means path passes the random part's status on (a ramp a2 = 2e-7 added: mean
+  // increment a2 tau^2 at order 2, its square in the raw moment).
+  for (std::size_t i = 0; i < n; ++i) {
+    pts[i].has_mean = true;
+    pts[i].mean = pts[i].order == 2U ? 2e-7 * pts[i].tau_s * pts[i].tau_s : 0.0;
+    pts[i].sf += pts[i].mean * pts[i].mean;
+  }
+  fit::ComponentSet with_ramp = noise;
+  with_ramp.add(Component::kRamp);
+  CHECK(fit::fit_sf(pts, n, with_ramp, one, r) == fit::FitStatus::kNotConverged);
+  CHECK(r.poly_from_mean);
+  CHECK_FALSE(r.converged);
+  CHECK(fit::fit_sf(pts, n, with_ramp, {}, r) == fit::FitStatus::kOk);
+  CHECK(r.params.get(Component::kRamp) == Approx(2e-7).epsilon(1e-6));
 }
