@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The main job: builds driftwatch, then runs a simulated gyro over real SocketCAN (vcan0 inside
-# User-Mode Linux): driftsim feed -> vcan0 -> driftwatch -> health frames, printed as they arrive.
+# User-Mode Linux): driftsim feed -> vcan0 -> driftwatch -> health frames, printed as they arrive, then a
+# heartbeat line and one decoded SF telemetry report.
 #   scripts/run-demo.sh            simulated gyro over vcan (default)
 #   scripts/run-demo.sh --offline  no CAN: generate a record with driftsim, analyse it with driftlab
 set -euo pipefail

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The driftwatch demo: boots User-Mode Linux, creates vcan0, runs `driftsim feed` (3 axes, 1 kHz, one minute
 # of synthetic gyro data at 4x real time, with an ARW increase at 20-35 s and a stuck sensor at 45-50 s)
-# into `driftwatch`, and prints the health frames it publishes on CAN, decoded, as they change.
+# into `driftwatch`, and prints the health frames it publishes on CAN, decoded, as they change, then the
+# heartbeat's mode changes and one structure-function report (candump + canmatrix against docs/driftwatch.dbc).
 #   scripts/uml/run-demo-in-uml.sh [BUILD_DIR]     (default: $DRIFTWATCH_BUILD or build/host)
 # Needs the targets driftwatch, driftsim and health_listen built in BUILD_DIR, and Debian's user-mode-linux.
 set -euo pipefail
