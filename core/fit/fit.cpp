@@ -444,7 +444,10 @@ LmOutcome levenberg_marquardt(Workspace& w, Vec& theta, unsigned max_iter, doubl
         if (j >= w.np || !w.active[j]) gm(static_cast<Eigen::Index>(j)) = 0.0;
       }
       const Eigen::LDLT<Mat> ldlt(m);
-      const Vec delta = ldlt.solve(gm);
+      Vec delta = ldlt.solve(gm);
+      // FitOptions::max_step: each step limited in ln p, so that one step cannot throw an amplitude to its
+      // lower bound (where it is pinned) while a time constant is still far from its value.
+      if (w.opt->max_step > 0.0) delta = delta.cwiseMax(-w.opt->max_step).cwiseMin(w.opt->max_step);
       Vec trial = theta + delta;
       clamp(w, trial);
       const double chi2_new = evaluate(w, trial, nullptr, nullptr);
@@ -590,8 +593,16 @@ void grid_pass(Workspace& w, const Grid& grid, const Vec& theta0, const double* 
       q.value[ci][sl.k] = 1.0;
       for (std::size_t i = 0; i < w.n; ++i) col[a][i] = w.usable[i] ? comp_model(w, q, sl.c, w.pts[i]) : 0.0;
     }
-    if (first) {
-      // Known part: components with no free amplitude (held by the caller or a1 from the means).
+    // Known part: components with no free amplitude (held by the caller or a1 from the means); again when
+    // one of their own time constants moved on the grid.
+    bool redo_known = first;
+    for (std::size_t s = 0; s < grid.ns && !redo_known; ++s) {
+      if (!changed[s]) continue;
+      bool has_amp = false;
+      for (std::size_t a = 0; a < na; ++a) has_amp = has_amp || w.slot[amp[a]].c == w.slot[grid.shape[s]].c;
+      redo_known = !has_amp;
+    }
+    if (redo_known) {
       model::Params kp = cur;
       for (std::size_t a = 0; a < na; ++a) kp.present[static_cast<std::size_t>(w.slot[amp[a]].c)] = false;
       bool any = false;

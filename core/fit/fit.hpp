@@ -124,6 +124,9 @@ struct FitOptions {
   // (nnls.hpp). Levenberg-Marquardt runs from the `grid_starts` best (distinct) grid points; the best result is
   // kept. Cost: grid size x (points x amplitudes^2) plus grid_starts LM runs.
   unsigned grid_starts = 0;
+  // > 0: every Levenberg-Marquardt step limited to this in each ln p (elementwise), a crude trust region:
+  // without it one step on a badly scaled start can send an amplitude to its lower bound, where it stays.
+  double max_step = 0.0;
 };
 
 struct FitResult {
