@@ -101,6 +101,9 @@ ModelFit fit_model(const std::vector<Component>& cs, const FitData& data, const 
   o.upper[idx(Component::kSinusoid)][1] = 0.5 / data.shape.tau0_s;
   o.prior = start;
   o.grid_starts = 4;
+  // LM steps limited to a factor e^3 per parameter: an unlimited step from a grid start can pin an amplitude at
+  // its lower bound while its time constant is still moving (ADIS16405 imu3 z, tests/explain).
+  o.max_step = 3.0;
   fit::FitResult r;
   out.status = fit::fit_sf(mp.data(), mp.size(), set, o, r);
   // Not converged within the iteration limit or a singular normal matrix still leave a usable best fit (chi2

@@ -11,7 +11,10 @@
 #include "explain/band.hpp"
 #include "explain/explain.hpp"
 #include "explain/report.hpp"
+#include "fit/fit.hpp"
 #include "hidden_effect.hpp"
+#include "io/recording.hpp"
+#include "test_data.hpp"
 
 using namespace driftwatch;
 using model::Component;
@@ -181,4 +184,59 @@ TEST_CASE("the loop view predicts Eq. 20 and Eq. 21 for the example loop", "[exp
   CHECK(lp.status == loop::LoopStatus::kOk);
   CHECK(lp.mean_rad == Approx(1e-6 / (wn * wn)).epsilon(1e-9));
   CHECK(lp.sigma2_random_rad2 == Approx(1e-6 / (4.0 * spec.zeta * wn)).epsilon(1e-4));
+}
+
+// A fit regression seen on measured data: on ADIS16405 imu3 z the baseline's best gm_angle sits near its alpha
+// cap (a white-angle-like term), but one unlimited LM step could throw sigma to its lower bound, where it stayed
+// (chi2 8 % worse). Reference: the best of fits with alpha held on a grid (no time constant to search).
+TEST_CASE("explain's baseline fit on ADIS16405 imu3 z reaches the best gm_angle, not sigma = 0", "[explain][adis]") {
+  DRIFTWATCH_REQUIRE_DATA(path, "imudata-adis16405/adis16405_imu3.csv.gz");
+  io::TextOptions to;
+  to.columns.push_back("gyro_z_dps");
+  to.integrate = true;
+  to.max_order = 3;
+  const io::Recording rec = io::read_text(path, to);
+  const io::Column& col = rec.columns.at(0);
+  std::vector<std::int64_t> counts(col.counts.size());
+  for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = col.counts[k] / 5;  // 0.05 deg/s on the 0.01 grid
+  const double lsb = col.quant.lsb * 5.0 * 3.14159265358979323846 / 180.0;
+  const explain::RecordSf meas = explain::record_sf(counts, col.status, lsb, 0.01);
+  explain::FitData d;
+  d.points = &meas.points;
+  d.shape = {0.01, static_cast<double>(counts.size()) * 0.01};
+  for (const explain::SfPoint& p : meas.points) {
+    const double edf = std::max(1.0, static_cast<double>(p.count) / (static_cast<double>(p.order) * p.m));
+    d.sd_ln.push_back(std::sqrt(2.0 / edf + 1e-4));  // explain's rough sd before any band
+  }
+  const std::vector<Component> cs{Component::kBias, Component::kArw, Component::kGmAngle};
+  const explain::ModelFit f = explain::fit_model(cs, d, model::Params{});
+  REQUIRE(f.ok);
+  // Reference: alpha held at each grid value, the rest fitted by core/fit directly.
+  std::vector<model::SfPoint> mp;
+  for (const explain::SfPoint& p : meas.points) {
+    model::SfPoint q;
+    q.order = p.order;
+    q.tau_s = p.tau_s;
+    q.sf = p.sf;
+    mp.push_back(q);
+  }
+  fit::ComponentSet set;
+  for (Component c : cs) set.add(c);
+  double best = HUGE_VAL;
+  for (double alpha : {10.0, 20.0, 30.0, 35.0, 40.0, 45.0, 50.0}) {
+    fit::FitOptions o;
+    o.model = {[](const void* ctx, const model::Params& p, unsigned n, double tau) {
+                 return explain::expected_sf(p, n, tau, *static_cast<const explain::RecordShape*>(ctx));
+               },
+               &d.shape};
+    o.ln_sd = d.sd_ln.data();
+    o.fixed[static_cast<std::size_t>(Component::kGmAngle)][1] = true;
+    o.fixed_value[static_cast<std::size_t>(Component::kGmAngle)][1] = alpha;
+    o.grid_starts = 4;
+    fit::FitResult r;
+    if (fit::fit_sf(mp.data(), mp.size(), set, o, r) == fit::FitStatus::kOk) best = std::fmin(best, r.chi2);
+  }
+  CAPTURE(f.chi2, best, f.params.get(Component::kGmAngle), f.params.get(Component::kGmAngle, 1));
+  CHECK(f.params.get(Component::kGmAngle) > 0.0);
+  CHECK(f.chi2 <= best * 1.001);
 }
