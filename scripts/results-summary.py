@@ -11,8 +11,12 @@ def fmt(v):
     return "%.3g" % v if isinstance(v, (int, float)) else str(v)
 
 
-def params(p):
-    return ", ".join("%s = %s" % (k, fmt(v)) for k, v in p.items())
+def params(p, se=None):
+    # A parameter without a standard error is core/fit's "unresolved": the data cannot tell it from zero.
+    def one(k, v):
+        tag = " (unresolved)" if se is not None and se.get(k) is None else ""
+        return "%s = %s%s" % (k, fmt(v), tag)
+    return ", ".join(one(k, v) for k, v in p.items())
 
 
 rows = []
@@ -48,7 +52,7 @@ for name, j in rows:
           % (imu, axis, name, name, name))
     b = j["baseline"]
     print("Baseline (%s): %s; chi2/dof %.3g.\n" % (" + ".join(b["components"]),
-          "; ".join("%s: %s" % (k, params(v)) for k, v in b["params"].items()), b["chi2_dof"]))
+          "; ".join("%s: %s" % (k, params(v, b["stderr"].get(k, {}))) for k, v in b["params"].items()), b["chi2_dof"]))
     if j["misfit"]:
         print("Misfit (factor = measured / band center at the most extreme point):\n")
         print("| order | tau (s) | direction | factor | points | max abs z |\n|---|---|---|---|---|---|")
