@@ -25,8 +25,10 @@
 // the true value lies within that relative distance of a rounding boundary of the 6th digit.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "sf/estimator.hpp"
@@ -45,7 +47,9 @@ struct SfRequest {
   double tau0_s = 1.0;
   double lsb = 1.0;                          // input unit per count (rate unit or angle unit)
   double sample_error_bound = 0.0;           // max |sample - count * lsb|, input unit (0: exact)
-  std::size_t max_state_bytes = std::size_t{4} << 30U;
+  // 4 GiB, or the whole address space where size_t is 32 bits (armhf: 4 << 30 would wrap to 0).
+  std::size_t max_state_bytes =
+      static_cast<std::size_t>(std::min<std::uint64_t>(std::uint64_t{4} << 30U, std::numeric_limits<std::size_t>::max()));
   // EDF model of core/stats (stats/edf.hpp EdfModel): false = point-sampled angle (exact for integrated
   // rate samples, the default), true = Stable32's GR03 filter F = m (only to compare with Stable32 output).
   bool stable32_edf = false;
