@@ -59,7 +59,7 @@ TEST_CASE("push_block over long calls equals push(), byte for byte", "[sf][prope
   // Bounded octave (rings read as one array; the deep ones point by point) or full overlap with a long
   // history (rings read in place, runs split at the wrap).
   const bool full = rng() % 3 == 0;
-  c.overlap_p = full ? 0U : std::vector<std::uint32_t>{4U, 16U, 64U}[rng() % 3];
+  c.overlap_p = full ? 0U : std::vector<std::uint32_t>{4U, 16U, 64U}[static_cast<std::size_t>(rng() % 3)];
   c.live_window_points = rng() % 2 == 0 ? 0U : static_cast<std::uint32_t>(3000 + rng() % 9000);
   const std::vector<std::uint32_t> ms = full ? octave(512U) : octave(1U << 14);
   CAPTURE(c.max_order, c.overlap_p, c.live_window_points, ms.size());
@@ -71,7 +71,7 @@ TEST_CASE("push_block over long calls equals push(), byte for byte", "[sf][prope
   const std::vector<std::int64_t> amps{3, 32768, 1LL << 22, 1LL << 30};
   std::vector<std::int64_t> run;
   for (long i = 0; i < 120000;) {
-    const std::int64_t amp = amps[rng() % amps.size()];
+    const std::int64_t amp = amps[static_cast<std::size_t>(rng() % amps.size())];
     std::uniform_int_distribution<std::int64_t> val(-amp, amp);
     const long len = 1 + static_cast<long>(rng() % 12000);
     run.clear();
