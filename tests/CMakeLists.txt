@@ -9,6 +9,14 @@ target_compile_definitions(driftwatch_test_main PUBLIC
   DRIFTWATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DRIFTWATCH_BINARY_DIR="${PROJECT_BINARY_DIR}")
 target_include_directories(driftwatch_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Cross builds: tests that start driftlab/driftsim run them under the test's own emulator (tool_command.hpp).
+if(CMAKE_CROSSCOMPILING AND CMAKE_CROSSCOMPILING_EMULATOR)
+  set(_tool_emulator "")
+  foreach(_word IN LISTS CMAKE_CROSSCOMPILING_EMULATOR)
+    string(APPEND _tool_emulator "'${_word}' ")
+  endforeach()
+  target_compile_definitions(driftwatch_test_main PUBLIC "DRIFTWATCH_TOOL_EMULATOR=\"${_tool_emulator}\"")
+endif()
 
 # driftwatch_add_test(name SOURCES ... LIBS ... [LABELS ...])
 function(driftwatch_add_test name)

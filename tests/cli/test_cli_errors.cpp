@@ -9,6 +9,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "tool_command.hpp"
+
 #ifndef DRIFTLAB_EXE
 #error "DRIFTLAB_EXE (path of the driftlab binary) must be defined"
 #endif
@@ -45,7 +47,7 @@ class Scratch {
   Outcome run(const std::string& args, const std::string& stdin_file = "") const {
     const std::string out = dir_ + "/stdout";
     const std::string err = dir_ + "/stderr";
-    std::string cmd = std::string("'") + DRIFTLAB_EXE + "' " + args + " > '" + out + "' 2> '" + err + "'";
+    std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + out + "' 2> '" + err + "'";
     if (!stdin_file.empty()) cmd += " < '" + stdin_file + "'";
     const int st = std::system(cmd.c_str());
     Outcome o;

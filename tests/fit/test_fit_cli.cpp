@@ -12,12 +12,13 @@
 
 #include "modelio/model_file.hpp"
 #include "sim/synth.hpp"
+#include "tool_command.hpp"
 
 using namespace driftwatch;
 using model::Component;
 
 namespace {
-const std::string kTool = std::string(DRIFTWATCH_BINARY_DIR) + "/host-sim/driftlab";
+const std::string kTool = driftwatch::testing::tool_command(std::string(DRIFTWATCH_BINARY_DIR) + "/host-sim/driftlab");
 
 struct Run {
   int status;

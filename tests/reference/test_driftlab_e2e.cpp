@@ -13,6 +13,7 @@
 
 #include "reference_files.hpp"
 #include "test_data.hpp"
+#include "tool_command.hpp"
 
 #ifndef DRIFTLAB_EXE
 #error "DRIFTLAB_EXE (path of the driftlab binary) must be defined"
@@ -24,7 +25,7 @@ std::string run_json(const std::string& args, int& exit_code) {
   const int fd = mkstemp(out_path);
   REQUIRE(fd >= 0);
   close(fd);
-  const std::string cmd = std::string("'") + DRIFTLAB_EXE + "' " + args + " > '" + out_path + "'";
+  const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + out_path + "'";
   const int st = std::system(cmd.c_str());
   exit_code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
   std::ifstream in(out_path);

@@ -16,6 +16,7 @@
 
 #include "model/components.hpp"
 #include "sim/synth.hpp"
+#include "tool_command.hpp"
 
 namespace {
 
@@ -54,7 +55,7 @@ Run run(const std::string& args) {
   const fs::path out = temp_dir() / ("out" + std::to_string(n) + ".bin");
   const fs::path err = temp_dir() / ("err" + std::to_string(n) + ".txt");
   ++n;
-  const std::string cmd = std::string("'") + DRIFTSIM_EXE + "' generate " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const std::string cmd = driftwatch::testing::tool_command(DRIFTSIM_EXE) + " generate " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
   const int status = std::system(cmd.c_str());
   Run r;
   r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -253,7 +254,7 @@ TEST_CASE("generate: driftlab sf reads the CSV as it is, exactly", "[sim][cli]")
                     "--temperature coeff=1e-6,start=20 --out '" + csv + "'");
   REQUIRE(g.rc == 0);
   const std::string out_path = (temp_dir() / "sf.json").string();
-  const std::string cmd = std::string("'") + DRIFTLAB_EXE + "' sf '" + csv + "' --column rate_y --rate 100 --orders 2 --taus 1 >'" +
+  const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " sf '" + csv + "' --column rate_y --rate 100 --orders 2 --taus 1 >'" +
                           out_path + "' 2>&1";
   REQUIRE(std::system(cmd.c_str()) == 0);
   const std::string js = read_file(out_path);
