@@ -9,6 +9,14 @@
 // the noise's mean increment), held fixed in the D fit, with stderr = sd(mean increment) / tau under the
 // fitted model. Without means, |a1| comes from a1^2 tau^2 in D^1, where it trades off against the random part.
 //
+// Ramp / poly with means (and a random component): fit_sf hands the fit to fit_sf_poly_means
+// (fit/poly_means.hpp): the fitted a1..a4 signed, by generalised least squares on the mean increments with
+// their exact finite-record covariance; the random part by this fit on the centred moments sf - mean^2.
+//
+// Sinusoid: with one in the set and grid_starts == 0, the start search below runs with grid_starts = 2 (its
+// chi2 is rugged in f); its share of the sandwich covariance is exact (fit/sinusoid_share.hpp: fixed
+// amplitude, random phase; noise x sinusoid term through model::sampled_angle_psd).
+//
 // Residuals and weights (per point i): an SF estimate is distributed as D chi2(nu_i) / nu_i, nu_i its EDF.
 // The fit works on r_i = ln D_hat_i - [ln D_i(theta) + b(nu_i)] with b(nu) = psi(nu/2) - ln(nu/2) (the mean
 // of ln chi2_nu / nu: no downward bias at small EDF) and weight 1 / psi'(nu/2) (its variance ~ 2 / nu).
