@@ -8,6 +8,9 @@ driftwatch_add_test(fit_nomalloc_tests SOURCES test_fit_nomalloc.cpp ${PROJECT_S
                     ${PROJECT_SOURCE_DIR}/core/fit/special.cpp ${PROJECT_SOURCE_DIR}/core/fit/simple_edf.cpp
                     LIBS driftwatch_model Eigen3::Eigen)
 target_compile_definitions(fit_nomalloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+# Eigen checks "malloc allowed" with eigen_assert, which NDEBUG (Release) compiles out: without -UNDEBUG the
+# test could not fail in the default configuration.
+target_compile_options(fit_nomalloc_tests PRIVATE -UNDEBUG)
 if(TARGET driftwatch_stats)
   target_link_libraries(fit_nomalloc_tests PRIVATE driftwatch_stats)
   target_compile_definitions(fit_nomalloc_tests PRIVATE DRIFTWATCH_FIT_HAVE_STATS_EDF=1)
