@@ -32,7 +32,7 @@ double brute_design(unsigned order, std::uint64_t m, double tau0, std::uint64_t 
   for (std::uint64_t j = 0; j < count; ++j) {
     const long double t = static_cast<long double>(j) * d * tau0;
     for (unsigned l = 0; l <= order; ++l) {
-      sum += difference_coefficient(order, l) * std::pow(t + static_cast<long double>(l) * m * tau0, static_cast<long double>(k)) / k;
+      sum += difference_coefficient(order, l) * std::pow(t + static_cast<long double>(l) * static_cast<long double>(m) * tau0, static_cast<long double>(k)) / k;
     }
   }
   return static_cast<double>(sum / static_cast<long double>(count));
@@ -40,10 +40,11 @@ double brute_design(unsigned order, std::uint64_t m, double tau0, std::uint64_t 
 
 // Weights of the mean N-th increment over the angle points x_0, x_1, ...
 std::vector<double> weights(const model::SfPoint& p) {
-  std::vector<double> w(p.count * p.decimation + p.order * p.m + 1, 0.0);
+  // size_t indices (32 bits on armhf); the test records are short.
+  std::vector<double> w(static_cast<std::size_t>(p.count * p.decimation + p.order * p.m + 1), 0.0);
   for (std::uint64_t j = 0; j < p.count; ++j) {
     for (unsigned l = 0; l <= p.order; ++l) {
-      w[j * p.decimation + l * p.m] += static_cast<double>(difference_coefficient(p.order, l)) / static_cast<double>(p.count);
+      w[static_cast<std::size_t>(j * p.decimation + l * p.m)] += static_cast<double>(difference_coefficient(p.order, l)) / static_cast<double>(p.count);
     }
   }
   return w;
