@@ -87,7 +87,7 @@ Band monte_carlo_band(const model::Params& params, const RecordSf& meas, const B
 
   const model::Params sim_params = to_sim_params(params, static_cast<double>(meas.samples) * meas.tau0_s);
   auto work = [&](unsigned first, unsigned stride) {
-    std::vector<std::int64_t> counts(meas.samples);
+    std::vector<std::int64_t> counts(static_cast<std::size_t>(meas.samples));
     for (unsigned r = first; r < runs; r += stride) {
       sim::Synth s(sim_params, rate_hz, options.seed + r, fx, so);
       for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = s.next().counts;
