@@ -558,9 +558,13 @@ struct Grid {
 };
 
 // One pass over every combination of the grid values (odometer, first shape fastest): for each, the squared
-// amplitudes by NNLS on the weighted relative residuals, then chi2 of the full model.
+// amplitudes by NNLS on the weighted relative residuals, then chi2 of the full model. With fixed weights
+// (fixed_weights: the caller's ln_sd and ln_bias, which do not depend on the parameters) chi2 is summed from the
+// columns (model = known + sum amplitude^2 column): the same number as evaluate() for a model whose components
+// add up (the closed forms; explain's finite-record model unless ramp and bias_step are both present), without
+// one model evaluation per point and grid point; otherwise evaluate() on the full model.
 void grid_pass(Workspace& w, const Grid& grid, const Vec& theta0, const double* target, const double* wt,
-               GridStart* best, std::size_t& nbest, std::size_t cap) {
+               bool fixed_weights, GridStart* best, std::size_t& nbest, std::size_t cap) {
   const FitOptions& o = *w.opt;
   // Amplitude columns: every free amplitude slot; the rest of the model (held amplitudes) is a known part.
   std::size_t amp[kMaxFitParams];
@@ -667,7 +671,19 @@ void grid_pass(Workspace& w, const Grid& grid, const Vec& theta0, const double* 
         }
         st.theta(static_cast<Eigen::Index>(amp[a])) = 0.5 * std::log(amp2);
       }
-      st.chi2 = evaluate(w, st.theta, nullptr, nullptr);
+      if (fixed_weights) {
+        double chi2 = 0.0;
+        for (std::size_t i = 0; i < w.n && std::isfinite(chi2); ++i) {
+          if (!w.usable[i]) continue;
+          double d = known[i];
+          for (std::size_t a = 0; a < na; ++a) d += std::exp(2.0 * st.theta(static_cast<Eigen::Index>(amp[a]))) * col[a][i];
+          const double r = d > 0.0 && std::isfinite(d) ? (std::log(target[i]) - std::log(d)) * wt[i] : HUGE_VAL;
+          chi2 += r * r;
+        }
+        st.chi2 = chi2;
+      } else {
+        st.chi2 = evaluate(w, st.theta, nullptr, nullptr);
+      }
       keep_best(best, nbest, cap, st);
     }
     first = false;
@@ -692,6 +708,7 @@ LmOutcome grid_search_fit(Workspace& w, Vec& theta, double rate_lo, double rate_
   // EDF-based weights at a white-rate slope when the caller gives none.
   double target[kMaxPoints];
   double wt[kMaxPoints];
+  bool fixed_weights = o.ln_sd != nullptr;  // the caller's weights at every point (point_weight's first case)
   {
     model::Params p;
     fill_params(w, theta, p);
@@ -702,6 +719,9 @@ LmOutcome grid_search_fit(Workspace& w, Vec& theta, double rate_lo, double rate_
       double var = 0.0;
       double bias = 0.0;
       if (o.ln_sd != nullptr) {
+        const model::SfPoint& pt = w.pts[i];
+        const bool has_edf = w.nu_fixed[i] > 0.0 || (pt.m > 0U && pt.count > 0U && pt.decimation > 0U);
+        if (o.ln_bias == nullptr && has_edf) fixed_weights = false;
         point_weight(w, i, p, var, bias);
       } else {
         const double nu = w.nu_fixed[i] > 0.0 ? w.nu_fixed[i] : std::fmax(point_edf(w.pts[i], 1.0), 0.5);
@@ -755,7 +775,7 @@ LmOutcome grid_search_fit(Workspace& w, Vec& theta, double rate_lo, double rate_
   const std::size_t cap = k_runs > 3U ? k_runs : 3U;
   GridStart best[kMaxStarts];
   std::size_t nbest = 0;
-  grid_pass(w, grid, theta, target, wt, best, nbest, cap);
+  grid_pass(w, grid, theta, target, wt, fixed_weights, best, nbest, cap);
   // The sinusoid's D^N oscillates in tau (nulls at multiples of 1/f), so chi2 is rugged in f: refine around the
   // 3 best coarse points on a grid 20x finer (41 values over +-1 coarse step).
   if (sin_shape < grid.ns && grid.size[sin_shape] > 1U && nbest > 0U) {
@@ -774,7 +794,7 @@ LmOutcome grid_search_fit(Workspace& w, Vec& theta, double rate_lo, double rate_
     if (nf > 0U) {
       for (std::size_t i = 0; i < nf; ++i) grid.value[sin_shape][i] = fine[i];
       grid.size[sin_shape] = nf;
-      grid_pass(w, grid, theta, target, wt, best, nbest, cap);
+      grid_pass(w, grid, theta, target, wt, fixed_weights, best, nbest, cap);
     }
   }
   LmOutcome out;
