@@ -8,12 +8,16 @@
 #include <thread>
 
 #include "explain/expected_sf.hpp"
+#include "explain/periodogram.hpp"
 
 namespace driftwatch::explain {
 namespace {
 
 using model::Component;
 constexpr double kPi = 3.14159265358979323846;
+// A periodogram peak this many times its local background is a line, not noise: the largest of ~10^5
+// exponential bins is about 12 times their mean, so noise alone does not reach it.
+constexpr double kMinPeakToBackground = 50.0;
 
 std::size_t idx(Component c) { return static_cast<std::size_t>(c); }
 
@@ -303,6 +307,10 @@ std::string evidence_for(Component c, const double* p, const RecordSf& meas, con
     case Component::kSinusoid:
       s = "a sinusoid bumps every order near tau = 0.37/f = " + g3(0.371 / p[1]) + " s with nulls at multiples of 1/f = " +
           g3(1.0 / p[1]) + " s (" + slopes + ")";
+      for (const Candidate& cd : cands)
+        if (cd.component == Component::kSinusoid && cd.peak.found)
+          s += "; f = " + fmt("%.6g", cd.peak.f_hz) + " +- " + g3(cd.peak.f_stderr_hz) +
+               " Hz from the rate's periodogram, a line " + g3(cd.peak.peak_to_background) + " times its local background";
       if (p[1] * meas.tau0_s > 0.1)
         s += "; f is within a factor 5 of the Nyquist frequency, so this may stand for sampling or filter structure "
              "of the sensor rather than a physical oscillation";
@@ -350,14 +358,25 @@ double mean_rate(const std::vector<double>& r) {
 }
 
 // Hold-out error of a model fitted on half `a`, predicting half `b` (see explain.hpp).
-double holdout_error(const std::vector<Component>& cs, const Halves& h, int a, int b, const RecordSf& full,
-                     const FitData& full_data) {
+// A bias step is a one-off event: it is fitted on half a only when the full record's change point lies in
+// half a; when it lies in half b, half a holds no step to fit (a step fitted there anyway sits at a spurious
+// change point and absorbs part of the random drift) and neither model can predict it in half b. In half a
+// the step's time and size are the half's change-point estimate (time domain), held in the fit: a free size
+// trades against the random part on half a record (a step near the half's end took arw's long-tau share).
+double holdout_error(std::vector<Component> cs, const Halves& h, int a, int b, const RecordSf& full,
+                     const FitData& full_data, double step_at_s) {
   const FitData da = half_data(h.sf[a], full, full_data);
   const FitData db = half_data(h.sf[b], full, full_data);
   model::Params fixed;
   if (has(cs, Component::kBiasStep)) {
-    const StepEstimate st = change_point(h.rate[a], full.tau0_s);
-    fixed.set(Component::kBiasStep, 0.0, st.at_s);
+    const double lo = h.offset_s[a];
+    const double hi = lo + static_cast<double>(h.rate[a].size()) * full.tau0_s;
+    if (step_at_s >= lo && step_at_s < hi) {
+      const StepEstimate st = change_point(h.rate[a], full.tau0_s);
+      fixed.set(Component::kBiasStep, st.size_rad_s, st.at_s);
+    } else {
+      cs.erase(std::find(cs.begin(), cs.end(), Component::kBiasStep));
+    }
   }
   ModelFit f = fit_model(cs, da, fixed);
   if (!f.ok) return NAN;
@@ -517,6 +536,14 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
   res.change_point = change_point(rate, in.tau0_s);
 
   // 4. Causes, greedy.
+  // Parameters held in the fits: bias_step's time (the change point), a named sinusoid's f (periodogram).
+  SpectralPeak sinusoid_peak;
+  auto held_for = [&](const std::vector<Component>& cs) {
+    model::Params h;
+    if (has(cs, Component::kBiasStep)) h.set(Component::kBiasStep, 0.0, res.change_point.at_s);
+    if (has(cs, Component::kSinusoid) && sinusoid_peak.found) h.set(Component::kSinusoid, 0.0, sinusoid_peak.f_hz);
+    return h;
+  };
   std::vector<Component> model_cs = opt.baseline;
   ModelFit current = f1;
   FitData dc = d1;           // band data (sd, bias) of the current model
@@ -536,12 +563,24 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
         const Component c = todo[q];
         std::vector<Component> cs = model_cs;
         cs.push_back(c);
-        model::Params fx = fixed;
-        if (c == Component::kBiasStep || has(model_cs, Component::kBiasStep))
-          fx.set(Component::kBiasStep, 0.0, res.change_point.at_s);
+        model::Params fx = held_for(cs);
         Candidate cd;
         cd.component = c;
-        const ModelFit fr = fit_model(cs, dc, fx, &current.params);
+        ModelFit fr = fit_model(cs, dc, fx, &current.params);
+        // A sinusoid's f from the rate's periodogram near the structure functions' estimate, held in a refit.
+        if (c == Component::kSinusoid && fr.ok) {
+          const double f_sf = fr.params.get(Component::kSinusoid, 1);
+          const SpectralPeak pk = spectral_peak(rate, in.tau0_s, f_sf / 3.0, f_sf * 3.0);
+          if (pk.found && pk.peak_to_background >= kMinPeakToBackground) {
+            fx.set(Component::kSinusoid, 0.0, pk.f_hz);
+            const ModelFit fp = fit_model(cs, dc, fx, &current.params);
+            if (fp.ok) {
+              fr = fp;
+              cd.peak = pk;
+              cd.f_sf_hz = f_sf;
+            }
+          }
+        }
         cd.ok = fr.ok;
         if (fr.ok) {
           cd.chi2 = fr.chi2;
@@ -606,8 +645,14 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     cause.component = chosen.component;
     cause.delta_bic = chosen.delta_bic;
     model_cs.push_back(chosen.component);
-    model::Params fx = fixed;
-    if (has(model_cs, Component::kBiasStep)) fx.set(Component::kBiasStep, 0.0, res.change_point.at_s);
+    if (chosen.component == Component::kSinusoid && chosen.peak.found) {
+      sinusoid_peak = chosen.peak;
+      res.notes.push_back("sinusoid f from the rate's periodogram: " + fmt("%.6g", sinusoid_peak.f_hz) + " +- " +
+                          g3(sinusoid_peak.f_stderr_hz) + " Hz (peak " + g3(sinusoid_peak.peak_to_background) +
+                          " x the local background; the structure functions gave " +
+                          g3(chosen.f_sf_hz) + " Hz), held in the fits");
+    }
+    const model::Params fx = held_for(model_cs);
     current = fit_model(model_cs, dc, fx, &current.params);
     for (std::size_t k = 0; k < model::kMaxParams; ++k) {
       cause.params[k] = current.params.get(chosen.component, k);
@@ -617,6 +662,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       cause.params[0] = std::copysign(cause.params[0], res.change_point.size_rad_s);
       cause.stderr_si[1] = 0.0;
     }
+    if (chosen.component == Component::kSinusoid && sinusoid_peak.found) cause.stderr_si[1] = sinusoid_peak.f_stderr_hz;
     cause.evidence = evidence_for(chosen.component, cause.params, meas, res.baseline, cands, opt.z_band, wt);
     res.causes.push_back(cause);
     res.notes.push_back("cause " + std::to_string(round + 1) + ": " + model::info(chosen.component).name +
@@ -644,6 +690,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
           last.params[0] = std::copysign(last.params[0], res.change_point.size_rad_s);
           last.stderr_si[1] = 0.0;
         }
+        if (chosen.component == Component::kSinusoid && sinusoid_peak.found) last.stderr_si[1] = sinusoid_peak.f_stderr_hz;
       }
       current.chi2 = chi2_of(current.params, dc);
       const ModelView check = view_of(current, meas, dc, opt.z_band);
@@ -655,8 +702,6 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
   }
 
   // 5. Extended model and its band.
-  model::Params fx_ext = fixed;
-  if (has(model_cs, Component::kBiasStep)) fx_ext.set(Component::kBiasStep, 0.0, res.change_point.at_s);
   if (res.causes.empty()) {
     res.extended = res.baseline;
   } else {
@@ -705,12 +750,12 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     {
       // The four hold-out fits are independent: two threads when allowed.
       auto first_pair = [&]() {
-        b01 = holdout_error(opt.baseline, h, 0, 1, meas, d1);
-        if (!res.causes.empty()) e01 = holdout_error(model_cs, h, 0, 1, meas, d1);
+        b01 = holdout_error(opt.baseline, h, 0, 1, meas, d1, res.change_point.at_s);
+        if (!res.causes.empty()) e01 = holdout_error(model_cs, h, 0, 1, meas, d1, res.change_point.at_s);
       };
       auto second_pair = [&]() {
-        b10 = holdout_error(opt.baseline, h, 1, 0, meas, d1);
-        if (!res.causes.empty()) e10 = holdout_error(model_cs, h, 1, 0, meas, d1);
+        b10 = holdout_error(opt.baseline, h, 1, 0, meas, d1, res.change_point.at_s);
+        if (!res.causes.empty()) e10 = holdout_error(model_cs, h, 1, 0, meas, d1, res.change_point.at_s);
       };
       if (opt.threads > 1U) {
         std::thread t(second_pair);

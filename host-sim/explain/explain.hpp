@@ -30,6 +30,7 @@
 
 #include "explain/band.hpp"
 #include "explain/loop_view.hpp"
+#include "explain/periodogram.hpp"
 #include "explain/record_sf.hpp"
 #include "explain/sf_fit.hpp"
 #include "model/components.hpp"
@@ -89,6 +90,8 @@ struct Candidate {
   double bic = 0.0;
   double delta_bic = 0.0;  // baseline BIC - candidate BIC (> 0: better)
   model::Params params;
+  SpectralPeak peak;      // sinusoid: the periodogram peak whose f was held (found = false: f from the fit)
+  double f_sf_hz = 0.0;   // sinusoid: the structure functions' f before it was replaced by the peak's
 };
 
 struct Cause {

@@ -89,9 +89,17 @@ ModelFit fit_model(const std::vector<Component>& cs, const FitData& data, const 
   o.model = {&expected_eval, &data.shape};
   o.ln_sd = data.sd_ln.data();
   if (!data.bias_ln.empty()) o.ln_bias = data.bias_ln.data();
-  if (std::find(cs.begin(), cs.end(), Component::kBiasStep) != cs.end()) {
-    o.fixed[idx(Component::kBiasStep)][1] = true;
-    o.fixed_value[idx(Component::kBiasStep)][1] = fixed.get(Component::kBiasStep, 1);
+  // Held parameters: bias_step.at always; any other parameter of `fixed` that is non-zero (bias_step's size,
+  // sinusoid f), for the components of this model.
+  for (Component c : cs) {
+    if (!fixed.has(c) && c != Component::kBiasStep) continue;
+    for (std::size_t k = 0; k < model::info(c).param_count; ++k) {
+      const double v = std::fabs(fixed.get(c, k));
+      if (v > 0.0 || (c == Component::kBiasStep && k == 1U)) {
+        o.fixed[idx(c)][k] = true;
+        o.fixed_value[idx(c)][k] = v;
+      }
+    }
   }
   for (Component c : {Component::kGmAngle, Component::kGmRate}) {
     o.lower[idx(c)][1] = 1.0 / (8.0 * tau_max);

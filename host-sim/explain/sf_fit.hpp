@@ -51,7 +51,8 @@ struct ModelFit {
   double bic() const;
 };
 
-// `fixed` holds bias_step.at when bias_step is in `components`. `start` (optional): an earlier fit whose
+// `fixed` holds bias_step.at when bias_step is in `components`, and any other parameter of a component in
+// `components` whose value in `fixed` is non-zero (|value| is held, not fitted: bias_step's size, sinusoid f). `start` (optional): an earlier fit whose
 // amplitudes seed components the start search switches off.
 ModelFit fit_model(const std::vector<model::Component>& components, const FitData& data, const model::Params& fixed,
                    const model::Params* start = nullptr);

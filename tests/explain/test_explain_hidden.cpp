@@ -142,8 +142,15 @@ void run_kind(Component kind) {
       if (size >= kThreshold) {
         ++above_total;
         if (v.correct()) ++above_ok;
-        if (!v.correct()) std::printf("  miss %s r=%g seed=%llu: %s\n", model::info(kind).name, size,
-                                      static_cast<unsigned long long>(seed), v.why.c_str());
+        if (!v.correct()) {
+          std::printf("  miss %s r=%g seed=%llu: %s\n", model::info(kind).name, size,
+                      static_cast<unsigned long long>(seed), v.why.c_str());
+          for (const std::string& note : r.notes) std::printf("    note: %s\n", note.c_str());
+          for (const explain::Candidate& cd : r.candidates)
+            if (cd.ok)
+              std::printf("    candidate %s: dBIC %.4g params %.3g %.3g\n", model::info(cd.component).name, cd.delta_bic,
+                          cd.params.get(cd.component, 0), cd.params.get(cd.component, 1));
+        }
       }
     }
     char cell[32];

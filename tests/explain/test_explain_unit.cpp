@@ -4,6 +4,7 @@
 // 6's shape.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -239,4 +240,58 @@ TEST_CASE("explain's baseline fit on ADIS16405 imu3 z reaches the best gm_angle,
   CAPTURE(f.chi2, best, f.params.get(Component::kGmAngle), f.params.get(Component::kGmAngle, 1));
   CHECK(f.params.get(Component::kGmAngle) > 0.0);
   CHECK(f.chi2 <= best * 1.001);
+}
+
+TEST_CASE("the periodogram peak finds a sinusoid's f within its Cramer-Rao stderr and rejects noise", "[explain]") {
+  // A sin(2 pi f t + phi) in white noise plus a random walk (coloured background), f off the FFT grid.
+  const double tau0 = 0.01;
+  const std::size_t n = 20000;
+  std::uint64_t s = 42;
+  auto gauss = [&s]() {
+    const double u1 = std::max(test::uniform01(s), 1e-300), u2 = test::uniform01(s);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+  };
+  double sum_z2 = 0.0, sum_ratio = 0.0;
+  unsigned within = 0;
+  const unsigned trials = 40;
+  for (unsigned t = 0; t < trials; ++t) {
+    const double f = 0.7 + 3.1 * test::uniform01(s);  // Hz
+    const double phi = 6.283 * test::uniform01(s);
+    const double a = 0.3, sigma = 1.0;  // peak ~ (a n / 2)^2 / (sigma^2 n) = 450 x background
+    std::vector<double> x(n);
+    double walk = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      walk += 0.01 * gauss();
+      x[i] = a * std::sin(2.0 * 3.14159265358979323846 * f * static_cast<double>(i) * tau0 + phi) + sigma * gauss() + walk;
+    }
+    const explain::SpectralPeak pk = explain::spectral_peak(x, tau0, f / 3.0, f * 3.0);
+    REQUIRE(pk.found);
+    CAPTURE(t, f, pk.f_hz, pk.f_stderr_hz, pk.amplitude, pk.peak_to_background);
+    // Independent value: the Cramer-Rao bound with the generating sigma and A (Kay 1993, Eq. 3.41).
+    const double crlb = std::sqrt(24.0 * sigma * sigma / (a * a * std::pow(static_cast<double>(n), 3))) /
+                        (2.0 * 3.14159265358979323846 * tau0);
+    CHECK(pk.f_stderr_hz == Approx(crlb).epsilon(0.4));  // the background median of ~180 bins: ~6 % sd
+    sum_ratio += pk.f_stderr_hz / crlb;
+    CHECK(pk.amplitude == Approx(a).epsilon(0.2));
+    CHECK(pk.peak_to_background > 50.0);
+    const double z = (pk.f_hz - f) / crlb;
+    sum_z2 += z * z;
+    if (std::fabs(z) < 3.0) ++within;
+  }
+  // Efficient estimator: mean z^2 ~ 1 (40 trials: 0.5..2 holds with probability > 0.999).
+  CHECK(sum_z2 / trials > 0.5);
+  CHECK(sum_z2 / trials < 2.0);
+  CHECK(within >= trials - 1U);
+  CHECK(sum_ratio / trials == Approx(1.0).epsilon(0.15));
+  // Noise only: no bin reaches the line threshold of explain (50 x background).
+  for (unsigned t = 0; t < 20; ++t) {
+    std::vector<double> x(n);
+    for (double& v : x) v = gauss();
+    const explain::SpectralPeak pk = explain::spectral_peak(x, tau0, 0.1, 50.0);
+    REQUIRE(pk.found);
+    CHECK(pk.peak_to_background < 50.0);
+  }
+  // Too short, or an empty range: nothing found.
+  CHECK_FALSE(explain::spectral_peak(std::vector<double>(10, 1.0), tau0, 0.1, 1.0).found);
+  CHECK_FALSE(explain::spectral_peak(std::vector<double>(1000, 1.0), tau0, 2.0, 1.0).found);
 }

@@ -1,0 +1,154 @@
+#include "explain/periodogram.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <cstddef>
+
+namespace driftwatch::explain {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// In-place iterative radix-2 FFT (size a power of two), forward sign.
+void fft(std::vector<std::complex<double>>& a) {
+  const std::size_t n = a.size();
+  for (std::size_t i = 1, j = 0; i < n; ++i) {
+    std::size_t bit = n >> 1U;
+    for (; (j & bit) != 0U; bit >>= 1U) j ^= bit;
+    j ^= bit;
+    if (i < j) std::swap(a[i], a[j]);
+  }
+  for (std::size_t len = 2; len <= n; len <<= 1U) {
+    const double ang = -2.0 * kPi / static_cast<double>(len);
+    const std::complex<double> wl(std::cos(ang), std::sin(ang));
+    for (std::size_t i = 0; i < n; i += len) {
+      std::complex<double> w(1.0, 0.0);
+      for (std::size_t k = 0; k < len / 2; ++k) {
+        const std::complex<double> u = a[i + k];
+        const std::complex<double> v = a[i + k + len / 2] * w;
+        a[i + k] = u + v;
+        a[i + k + len / 2] = u - v;
+        w *= wl;
+      }
+    }
+  }
+}
+
+// |X(f)|^2 by direct summation (f in cycles per sample).
+double power_at(const std::vector<double>& x, double f_cyc) {
+  const double w = 2.0 * kPi * f_cyc;
+  // Recurrence for exp(-i w n), renormalised every 1024 steps against drift.
+  std::complex<double> z(1.0, 0.0);
+  const std::complex<double> step(std::cos(w), -std::sin(w));
+  std::complex<double> s(0.0, 0.0);
+  for (std::size_t n = 0; n < x.size(); ++n) {
+    s += x[n] * z;
+    z *= step;
+    if ((n & 1023U) == 1023U) {
+      const double nn = static_cast<double>(n + 1);
+      z = std::complex<double>(std::cos(w * nn), -std::sin(w * nn));
+    }
+  }
+  return std::norm(s);
+}
+
+}  // namespace
+
+SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz) {
+  SpectralPeak out;
+  const std::size_t n = rate.size();
+  if (n < 16U || !(tau0_s > 0.0) || !(f_hi_hz > f_lo_hz)) return out;
+  double mean = 0.0;
+  for (double v : rate) mean += v;
+  mean /= static_cast<double>(n);
+  std::vector<double> x(n);
+  for (std::size_t i = 0; i < n; ++i) x[i] = rate[i] - mean;
+  std::size_t size = 1;
+  while (size < 2U * n) size <<= 1U;
+  // Hann-windowed periodogram for choosing the peak and measuring the background: its sidelobes fall as k^-6
+  // in power, so a strong line does not lift the background median around it (a rectangular window's k^-2
+  // leakage did, by ~1.8x at 450x background). The refinement below uses the rectangular window (the
+  // maximum-likelihood estimate of f in white noise).
+  std::vector<std::complex<double>> a(size, std::complex<double>(0.0, 0.0));
+  double w2 = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = 0.5 - 0.5 * std::cos(2.0 * kPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n));
+    a[i] = w * x[i];
+    w2 += w * w;
+  }
+  fft(a);
+  const std::size_t half = size / 2;
+  std::vector<double> p(half + 1);
+  for (std::size_t k = 0; k <= half; ++k) p[k] = std::norm(a[k]);
+  const double df_cyc = 1.0 / static_cast<double>(size);  // cycles per sample per bin
+  const double lo_cyc = std::max(f_lo_hz * tau0_s, 0.0);
+  const double hi_cyc = std::min(f_hi_hz * tau0_s, 0.5);
+  const auto k_lo = static_cast<std::size_t>(std::ceil(lo_cyc / df_cyc));
+  const auto k_hi = static_cast<std::size_t>(std::floor(hi_cyc / df_cyc));
+  if (k_lo > k_hi || k_hi > half) return out;
+  constexpr std::size_t kHalfWidth = 96;  // padded bins (48 natural bins of 1/T)
+  constexpr std::size_t kGuard = 8;       // the Hann main lobe is +-4 padded bins
+  // Local background per bin: median over the neighbourhood (a sliding window re-sorted per bin would be
+  // O(W log W) each; the range is searched at every bin, fine for the record sizes explain takes).
+  double best_ratio = 0.0;
+  std::size_t best_k = k_lo;
+  double best_bg = 0.0;
+  std::vector<double> nb;
+  nb.reserve(2 * kHalfWidth);
+  // Only local maxima can be the peak: skip the median for the rest.
+  for (std::size_t k = std::max<std::size_t>(k_lo, 1); k <= std::min(k_hi, half - 1); ++k) {
+    if (!(p[k] >= p[k - 1] && p[k] >= p[k + 1])) continue;
+    nb.clear();
+    const std::size_t a0 = k > kHalfWidth ? k - kHalfWidth : 1;
+    const std::size_t a1 = std::min(half, k + kHalfWidth);
+    for (std::size_t j = a0; j <= a1; ++j)
+      if (j + kGuard < k || j > k + kGuard) nb.push_back(p[j]);
+    if (nb.size() < 8U) continue;
+    std::nth_element(nb.begin(), nb.begin() + static_cast<std::ptrdiff_t>(nb.size() / 2), nb.end());
+    // Median of an exponential variable is ln 2 times its mean.
+    const double bg = nb[nb.size() / 2] / std::log(2.0);
+    if (!(bg > 0.0)) continue;
+    const double ratio = p[k] / bg;
+    if (ratio > best_ratio) {
+      best_ratio = ratio;
+      best_k = k;
+      best_bg = bg;
+    }
+  }
+  if (!(best_ratio > 0.0)) return out;
+  // Golden-section refinement within +-1 padded bin.
+  double l = (static_cast<double>(best_k) - 1.0) * df_cyc, r = (static_cast<double>(best_k) + 1.0) * df_cyc;
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double c = r - g * (r - l), d = l + g * (r - l);
+  double pc = power_at(x, c), pd = power_at(x, d);
+  for (int it = 0; it < 40; ++it) {
+    if (pc > pd) {
+      r = d;
+      d = c;
+      pd = pc;
+      c = r - g * (r - l);
+      pc = power_at(x, c);
+    } else {
+      l = c;
+      c = d;
+      pc = pd;
+      d = l + g * (r - l);
+      pd = power_at(x, d);
+    }
+  }
+  const double f_cyc = 0.5 * (l + r);
+  const double pk = power_at(x, f_cyc);
+  const double nd = static_cast<double>(n);
+  out.found = true;
+  out.f_hz = f_cyc / tau0_s;
+  out.amplitude = 2.0 * std::sqrt(pk) / nd;
+  out.peak_to_background = best_ratio;
+  // Hann periodogram of white noise of variance s2: mean s2 sum w^2.
+  const double s2 = best_bg / w2;
+  const double a2 = out.amplitude * out.amplitude;
+  out.f_stderr_hz = a2 > 0.0 ? std::sqrt(24.0 * s2 / (a2 * nd * nd * nd)) / (2.0 * kPi * tau0_s) : 0.0;
+  return out;
+}
+
+}  // namespace driftwatch::explain

@@ -1,0 +1,30 @@
+// A sinusoid's frequency from the rate's periodogram (explain.hpp, step 4). The structure functions place a
+// sinusoid only within about a half-octave of tau (its bump at tau ~ 0.37/f); the periodogram of the rate
+// resolves f to a fraction of 1/T. Used to hold the sinusoid's f in explain's fits.
+//
+// Peak: |X(f)|^2 of the mean-removed rate, X(f) = sum_n x_n exp(-2 pi i f n tau0), on a 2x zero-padded FFT
+// grid, the bin with the largest ratio to its local background (median of |X|^2 over +-64 padded bins, the
+// central +-4 left out: the rate's PSD is coloured, so a raw maximum would favour the noisiest band), then
+// refined by golden-section search of |X(f)|^2 (direct sums) within +-1 padded bin.
+// Amplitude: A = 2 |X(f)| / n. Frequency standard error: the Cramer-Rao bound for a sinusoid in white noise,
+// var(f) = 24 sigma^2 / (A^2 n^3 (2 pi tau0)^2) (Kay 1993, Eq. 3.41, omega -> f), with sigma^2 = background / sum w^2
+// the local noise variance per sample.
+#pragma once
+
+#include <vector>
+
+namespace driftwatch::explain {
+
+struct SpectralPeak {
+  bool found = false;
+  double f_hz = 0.0;
+  double amplitude = 0.0;      // same unit as the input rate
+  double f_stderr_hz = 0.0;
+  double peak_to_background = 0.0;
+};
+
+// The strongest peak (by ratio to its local background) with f in [f_lo_hz, f_hi_hz]; found = false when the
+// record is shorter than 16 samples or the range holds no bin.
+SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz);
+
+}  // namespace driftwatch::explain
