@@ -9,6 +9,7 @@
 
 #include "explain/expected_sf.hpp"
 #include "explain/periodogram.hpp"
+#include "explain/window_means.hpp"
 
 namespace driftwatch::explain {
 namespace {
@@ -87,114 +88,11 @@ ModelView view_of(const ModelFit& fit, const RecordSf& meas, const FitData& d, d
   return v;
 }
 
-// Window-mean likelihoods: a single step vs a rate random walk (both with a free constant), Gaussian, with the
-// window-mean noise variance of the model's stationary random part, D^1_random(Tw) / Tw^2.
-struct WindowTest {
-  double lnl_step = 0.0;
-  double lnl_rrw = 0.0;
-  bool valid = false;
-};
-
-WindowTest window_test(const std::vector<double>& rate, double tau0, const model::Params& random_part,
-                       double step_at_s) {
-  WindowTest t;
-  const std::size_t w_count = 32;
-  const std::size_t len = rate.size() / w_count;
-  if (len < 4U) return t;
-  const double tw = static_cast<double>(len) * tau0;
-  std::vector<double> mu(w_count, 0.0);
-  for (std::size_t w = 0; w < w_count; ++w) {
-    double s = 0.0;
-    for (std::size_t k = w * len; k < (w + 1) * len; ++k) s += rate[k];
-    mu[w] = s / static_cast<double>(len);
-  }
-  const RecordShape shape{tau0, static_cast<double>(rate.size()) * tau0};
-  const double noise = std::max(expected_sf(random_part, 1, tw, shape) / (tw * tw), 1e-300);
-  // Step: mu = c + s h_w, h_w = fraction of window w after the step; white noise of variance `noise`.
-  {
-    double sh = 0.0, shh = 0.0, sm = 0.0, smh = 0.0;
-    std::vector<double> h(w_count);
-    for (std::size_t w = 0; w < w_count; ++w) {
-      const double a = static_cast<double>(w) * tw;
-      h[w] = std::min(1.0, std::max(0.0, (a + tw - step_at_s) / tw));
-      sh += h[w];
-      shh += h[w] * h[w];
-      sm += mu[w];
-      smh += mu[w] * h[w];
-    }
-    const double n = static_cast<double>(w_count);
-    const double det = n * shh - sh * sh;
-    double c = sm / n;
-    double s = 0.0;
-    if (std::fabs(det) > 1e-12) {
-      s = (n * smh - sh * sm) / det;
-      c = (sm - s * sh) / n;
-    }
-    double rss = 0.0;
-    for (std::size_t w = 0; w < w_count; ++w) rss += (mu[w] - c - s * h[w]) * (mu[w] - c - s * h[w]);
-    t.lnl_step = -0.5 * rss / noise - 0.5 * n * std::log(2.0 * kPi * noise);
-  }
-  // Rate random walk: Cov = K^2 C + noise I, C_ij = cov of window averages of a Brownian motion from 0:
-  // i < j: midpoint of window i; i = j: a_i + Tw / 3. Constant profiled by GLS, K on a grid.
-  {
-    std::vector<double> cmat(w_count * w_count);
-    for (std::size_t i = 0; i < w_count; ++i)
-      for (std::size_t j = 0; j < w_count; ++j) {
-        const std::size_t lo = std::min(i, j);
-        const double a = static_cast<double>(lo) * tw;
-        cmat[i * w_count + j] = (i == j) ? a + tw / 3.0 : a + tw / 2.0;
-      }
-    double best = -HUGE_VAL;
-    const double k2_ref = noise / tw;  // scale of K^2 at which the walk matches the noise in one window
-    for (int g = -40; g <= 80; ++g) {
-      const double k2 = k2_ref * std::pow(10.0, g / 10.0);
-      std::vector<double> a(w_count * w_count);
-      for (std::size_t q = 0; q < a.size(); ++q) a[q] = k2 * cmat[q];
-      for (std::size_t i = 0; i < w_count; ++i) a[i * w_count + i] += noise;
-      // Cholesky.
-      bool okc = true;
-      for (std::size_t j = 0; j < w_count && okc; ++j) {
-        double d = a[j * w_count + j];
-        for (std::size_t k = 0; k < j; ++k) d -= a[j * w_count + k] * a[j * w_count + k];
-        if (!(d > 0.0)) {
-          okc = false;
-          break;
-        }
-        d = std::sqrt(d);
-        a[j * w_count + j] = d;
-        for (std::size_t i = j + 1; i < w_count; ++i) {
-          double s = a[i * w_count + j];
-          for (std::size_t k = 0; k < j; ++k) s -= a[i * w_count + k] * a[j * w_count + k];
-          a[i * w_count + j] = s / d;
-        }
-      }
-      if (!okc) continue;
-      auto fwd = [&](const std::vector<double>& b) {
-        std::vector<double> y(w_count);
-        for (std::size_t i = 0; i < w_count; ++i) {
-          double s = b[i];
-          for (std::size_t k = 0; k < i; ++k) s -= a[i * w_count + k] * y[k];
-          y[i] = s / a[i * w_count + i];
-        }
-        return y;
-      };
-      const std::vector<double> ym = fwd(mu);
-      const std::vector<double> y1 = fwd(std::vector<double>(w_count, 1.0));
-      double s11 = 0.0, s1m = 0.0, smm = 0.0, logdet = 0.0;
-      for (std::size_t i = 0; i < w_count; ++i) {
-        s11 += y1[i] * y1[i];
-        s1m += y1[i] * ym[i];
-        smm += ym[i] * ym[i];
-        logdet += 2.0 * std::log(a[i * w_count + i]);
-      }
-      const double q = smm - s1m * s1m / s11;
-      const double lnl = -0.5 * q - 0.5 * logdet - 0.5 * static_cast<double>(w_count) * std::log(2.0 * kPi);
-      best = std::max(best, lnl);
-    }
-    t.lnl_rrw = best;
-  }
-  t.valid = std::isfinite(t.lnl_step) && std::isfinite(t.lnl_rrw);
-  return t;
+// Window noise of a model's stationary random part for `windows` windows: D^1_random(Tw) / Tw^2.
+double window_noise(const model::Params& random_part, double tau0, std::size_t n, std::size_t windows) {
+  const double tw = static_cast<double>(n / windows) * tau0;
+  const RecordShape shape{tau0, static_cast<double>(n) * tau0};
+  return std::max(expected_sf(random_part, 1, tw, shape) / (tw * tw), 1e-300);
 }
 
 model::Params random_part_of(const model::Params& p) {
@@ -252,7 +150,7 @@ std::string orders_seen(const std::vector<Misfit>& mf, bool above) {
 }
 
 std::string evidence_for(Component c, const double* p, const RecordSf& meas, const ModelView& base,
-                         const std::vector<Candidate>& cands, double z, const WindowTest& wt) {
+                         const std::vector<Candidate>& cands, double z, const StepVsRrw& wt, const GmVsRrw& gr) {
   std::string slopes;
   for (unsigned n = 1; n <= kOrders; ++n) {
     double sl = 0.0, lo = 0.0, hi = 0.0;
@@ -294,13 +192,19 @@ std::string evidence_for(Component c, const double* p, const RecordSf& meas, con
       }
       s = "an exponentially correlated rate adds tau^3 below 1/beta = " + g3(1.0 / p[1]) +
           " s and tau beyond it (" + slopes + ")" + beats(Component::kGmRate, Component::kBiasInstability);
+      if (gr.valid)
+        s += "; the window means decorrelate like a Gauss-Markov rate, not a random walk (lnL " + fmt("%.1f", gr.lnl_gm) +
+             " vs " + fmt("%.1f", gr.lnl_rrw) + ")";
       break;
     case Component::kBiasInstability:
       s = "flicker rate adds tau^2 in D^2 and D^3 (Allan floor) (" + slopes + ")" +
           beats(Component::kBiasInstability, Component::kGmRate);
       break;
     case Component::kRrw:
-      s = "rate random walk adds tau^3 in D^2 and D^3 (" + slopes +
+      s = (gr.valid ? "the window means wander like a random walk, a Gauss-Markov rate does not fit them better (lnL " +
+                          fmt("%.1f", gr.lnl_rrw) + " vs " + fmt("%.1f", gr.lnl_gm) + "); "
+                    : std::string()) +
+          "rate random walk adds tau^3 in D^2 and D^3 (" + slopes +
           "), present in order 3 so not a ramp; window means wander like a random walk (lnL " +
           fmt("%.1f", wt.lnl_rrw) + " vs single step " + fmt("%.1f", wt.lnl_step) + ")";
       break;
@@ -328,6 +232,9 @@ std::string evidence_for(Component c, const double* p, const RecordSf& meas, con
 struct Halves {
   RecordSf sf[2];
   std::vector<double> rate[2];
+  std::vector<std::int64_t> counts[2];
+  std::vector<sf::SampleStatus> status[2];
+  double lsb_rad_s = 0.0;
   double offset_s[2] = {0.0, 0.0};
 };
 
@@ -358,32 +265,41 @@ double mean_rate(const std::vector<double>& r) {
 }
 
 // Hold-out error of a model fitted on half `a`, predicting half `b` (see explain.hpp).
-// A bias step is a one-off event: it is fitted on half a only when the full record's change point lies in
-// half a; when it lies in half b, half a holds no step to fit (a step fitted there anyway sits at a spurious
-// change point and absorbs part of the random drift) and neither model can predict it in half b. In half a
-// the step's time and size are the half's change-point estimate (time domain), held in the fit: a free size
-// trades against the random part on half a record (a step near the half's end took arw's long-tau share).
+// A bias step is a one-off event. When the full record's change point lies in half a, the step (at that
+// time, which the extended model states like its components; size from half a's means before and after it)
+// is subtracted from half a's counts and the rest of the
+// model is fitted to the corrected half's structure functions: fitted together with the step, the random
+// part traded against it (on a half whose long taus the step dominates, arw went to 0 for a short-tau
+// gm_angle and under-predicted the other half). When it lies in half b, half a holds no step to fit (one
+// fitted anyway sits at a spurious change point and absorbs part of the random drift) and neither model can
+// predict it in half b: the step is left out.
 double holdout_error(std::vector<Component> cs, const Halves& h, int a, int b, const RecordSf& full,
                      const FitData& full_data, double step_at_s) {
-  const FitData da = half_data(h.sf[a], full, full_data);
-  const FitData db = half_data(h.sf[b], full, full_data);
-  model::Params fixed;
+  RecordSf corrected;
+  const RecordSf* train = &h.sf[a];
   if (has(cs, Component::kBiasStep)) {
     const double lo = h.offset_s[a];
     const double hi = lo + static_cast<double>(h.rate[a].size()) * full.tau0_s;
-    if (step_at_s >= lo && step_at_s < hi) {
-      const StepEstimate st = change_point(h.rate[a], full.tau0_s);
-      fixed.set(Component::kBiasStep, st.size_rad_s, st.at_s);
-    } else {
-      cs.erase(std::find(cs.begin(), cs.end(), Component::kBiasStep));
+    const auto from = static_cast<std::size_t>(std::llround((step_at_s - lo) / full.tau0_s));
+    if (step_at_s >= lo && step_at_s < hi && from > 0U && from < h.rate[a].size()) {
+      double before = 0.0, after = 0.0;
+      for (std::size_t k = 0; k < h.rate[a].size(); ++k) (k < from ? before : after) += h.rate[a][k];
+      before /= static_cast<double>(from);
+      after /= static_cast<double>(h.rate[a].size() - from);
+      const auto step_counts = static_cast<std::int64_t>(std::llround((after - before) / h.lsb_rad_s));
+      std::vector<std::int64_t> c = h.counts[a];
+      for (std::size_t k = from; k < c.size(); ++k) c[k] -= step_counts;
+      corrected = record_sf(c, h.status[a], h.lsb_rad_s, full.tau0_s);
+      train = &corrected;
     }
+    cs.erase(std::find(cs.begin(), cs.end(), Component::kBiasStep));
   }
+  const FitData da = half_data(*train, full, full_data);
+  const FitData db = half_data(h.sf[b], full, full_data);
+  model::Params fixed;
   ModelFit f = fit_model(cs, da, fixed);
   if (!f.ok) return NAN;
-  model::Params pred = f.params;
-  // A step seen in half a lies outside half b (absolute time), so it adds nothing there.
-  if (pred.has(Component::kBiasStep)) pred.present[idx(Component::kBiasStep)] = false;
-  const std::vector<double> r = residuals(pred, db);
+  const std::vector<double> r = residuals(f.params, db);
   double s = 0.0;
   std::size_t used = 0;
   for (std::size_t i = 0; i < r.size(); ++i) {
@@ -567,10 +483,14 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
         Candidate cd;
         cd.component = c;
         ModelFit fr = fit_model(cs, dc, fx, &current.params);
-        // A sinusoid's f from the rate's periodogram near the structure functions' estimate, held in a refit.
+        // A sinusoid's f from the rate's periodogram, held in a refit: the strongest line within a factor 3 of
+        // the structure functions' estimate, else the strongest line of the whole band (the structure
+        // functions' f can be far off: a z = 1000 line at 1.71 Hz was fitted at the 50 Hz bound).
         if (c == Component::kSinusoid && fr.ok) {
           const double f_sf = fr.params.get(Component::kSinusoid, 1);
-          const SpectralPeak pk = spectral_peak(rate, in.tau0_s, f_sf / 3.0, f_sf * 3.0);
+          SpectralPeak pk = spectral_peak(rate, in.tau0_s, f_sf / 3.0, f_sf * 3.0);
+          if (!pk.found || pk.peak_to_background < kMinPeakToBackground)
+            pk = spectral_peak(rate, in.tau0_s, 2.0 / shape.duration_s, 0.5 / in.tau0_s);
           if (pk.found && pk.peak_to_background >= kMinPeakToBackground) {
             fx.set(Component::kSinusoid, 0.0, pk.f_hz);
             const ModelFit fp = fit_model(cs, dc, fx, &current.params);
@@ -611,32 +531,83 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       break;
     }
     Candidate chosen = *best;
-    WindowTest wt;
-    // A Gauss-Markov rate whose correlation time exceeds the longest tau is a rate random walk on this record
-    // (D^N ~ tau^3 throughout): the simpler component is named.
-    // Likewise when rrw explains the data within 10 of gm_rate's BIC (parsimony: the bend is not supported).
-    if (chosen.component == Component::kGmRate) {
-      const double beta = chosen.params.get(Component::kGmRate, 1);
-      const double gm_dbic = chosen.delta_bic;
+    StepVsRrw wt;
+    GmVsRrw gr;
+    double own_chi2_gm = NAN, own_chi2_rrw = NAN;
+    // A candidate that passed the BIC threshold this round, or nullptr.
+    auto find_ok = [&](Component k) -> const Candidate* {
       for (const Candidate& cd : cands)
-        if (cd.component == Component::kRrw && cd.ok && cd.delta_bic >= opt.min_delta_bic &&
-            (beta * meas.points.back().tau_s < 1.0 || cd.delta_bic >= gm_dbic - 10.0)) {
-          res.notes.push_back("gm_rate (1/beta = " + g3(1.0 / beta) + " s, dBIC " + g3(gm_dbic) +
-                              ") is not better than rrw (dBIC " + g3(cd.delta_bic) + ") by 10: named rrw");
-          chosen = cd;
-        }
+        if (cd.component == k && cd.ok && cd.delta_bic >= opt.min_delta_bic) return &cd;
+      return nullptr;
+    };
+    const double step_noise = window_noise(random_part_of(current.params), in.tau0_s, n, 32);
+    // bias_step vs rrw: both add tau^3 / T-like rises to D^2 and D^3 (a step: tau^3 / T), which the structure
+    // functions alone cannot separate. A best bias step whose window means do not jump like a single step
+    // (the random walk's likelihood is higher) is out, and the best of the other candidates is taken.
+    if (chosen.component == Component::kBiasStep && find_ok(Component::kRrw) != nullptr) {
+      wt = step_vs_rrw(rate, in.tau0_s, step_noise, res.change_point.at_s);
+      if (wt.valid && !(wt.lnl_step > wt.lnl_rrw)) {
+        const Candidate* next = nullptr;
+        for (const Candidate& cd : cands)
+          if (cd.ok && cd.component != Component::kBiasStep && (next == nullptr || cd.delta_bic > next->delta_bic)) next = &cd;
+        chosen = *next;
+      }
+      res.notes.push_back(std::string("bias_step vs rrw: window-mean lnL step ") + fmt("%.1f", wt.lnl_step) + ", rrw " +
+                          fmt("%.1f", wt.lnl_rrw) + " -> " + model::info(chosen.component).name);
     }
-    // rrw vs bias_step: decided by the window means when both explain the structure functions.
-    if (chosen.component == Component::kRrw || chosen.component == Component::kBiasStep) {
-      const Component other = chosen.component == Component::kRrw ? Component::kBiasStep : Component::kRrw;
-      const Candidate* oc = nullptr;
-      for (const Candidate& cd : cands)
-        if (cd.component == other && cd.ok) oc = &cd;
-      wt = window_test(rate, in.tau0_s, random_part_of(current.params), res.change_point.at_s);
-      if (oc != nullptr && oc->delta_bic >= opt.min_delta_bic && wt.valid) {
-        const bool step_wins = wt.lnl_step > wt.lnl_rrw;
-        const Component want = step_wins ? Component::kBiasStep : Component::kRrw;
-        if (want != chosen.component) chosen = *oc;
+    // gm_rate vs rrw: both add tau^3 in D^2 and D^3 up to 1/beta and both beat the baseline by far; the
+    // first-round chi2 uses the baseline's band, whose sd is far too small at the long taus where either
+    // dominates (a rrw record's realised long-tau dip then reads as a gm_rate bend). So each is refitted with
+    // its own Monte Carlo band, and gm_rate is named only when it lowers that chi2 below rrw's by
+    // opt.gm_over_rrw_chi2 and its 1/beta lies within the longest tau (calibrated in docs/explain.md). The
+    // window means' likelihoods (window_means.hpp, exact covariances) are reported as evidence; they separate
+    // the two less well than the own-band chi2 on the calibration records, so they do not decide.
+    if (chosen.component == Component::kGmRate || chosen.component == Component::kRrw) {
+      const Candidate* gm = nullptr;
+      const Candidate* rw = nullptr;
+      for (const Candidate& cd : cands) {
+        if (cd.component == Component::kGmRate && cd.ok && cd.delta_bic >= opt.min_delta_bic) gm = &cd;
+        if (cd.component == Component::kRrw && cd.ok && cd.delta_bic >= opt.min_delta_bic) rw = &cd;
+      }
+      if (gm != nullptr && rw != nullptr) {
+        model::Params rest_gm = random_part_of(gm->params), rest_rw = random_part_of(rw->params);
+        rest_gm.present[idx(Component::kGmRate)] = false;
+        rest_rw.present[idx(Component::kRrw)] = false;
+        gr = gm_vs_rrw(rate, in.tau0_s, window_noise(rest_gm, in.tau0_s, n, 64), window_noise(rest_rw, in.tau0_s, n, 64));
+        // chi2 of a candidate refitted with its own band (sd and bias).
+        auto own_band_chi2 = [&](const Candidate& cd) {
+          std::vector<Component> cs = model_cs;
+          cs.push_back(cd.component);
+          BandOptions bx = bo;
+          bx.seed = opt.seed + 7777U + static_cast<std::uint64_t>(cd.component);
+          const Band bd = monte_carlo_band(cd.params, meas, bx);
+          std::vector<double> bb;
+          const FitData dd = make_data(meas, bd, cd.params, opt.sd_floor, bb);
+          const ModelFit f = fit_model(cs, dd, held_for(cs), &cd.params);
+          const double c2 = chi2_of(cd.params, dd);
+          return f.ok && f.chi2 < c2 ? f.chi2 : c2;
+        };
+        const double c2_gm = own_band_chi2(*gm), c2_rw = own_band_chi2(*rw);
+        const double beta = gm->params.get(Component::kGmRate, 1);
+        const bool bend_seen = beta * meas.points.back().tau_s >= 1.0;
+        const bool gm_wins = bend_seen && c2_rw - c2_gm >= opt.gm_over_rrw_chi2;
+        chosen = gm_wins ? *gm : *rw;
+        res.notes.push_back("gm_rate vs rrw: chi2 with each one's own band gm_rate " + g3(c2_gm) + ", rrw " + g3(c2_rw) +
+                            " (gm_rate needs " + g3(opt.gm_over_rrw_chi2) + " less); window-mean lnL gm_rate " +
+                            fmt("%.1f", gr.lnl_gm) + " (1/beta " + g3(gr.beta > 0.0 ? 1.0 / gr.beta : 0.0) + " s), rrw " +
+                            fmt("%.1f", gr.lnl_rrw) + "; gm_rate's 1/beta " + g3(1.0 / beta) + " s, longest tau " +
+                            g3(meas.points.back().tau_s) + " s -> " + model::info(chosen.component).name);
+        own_chi2_gm = c2_gm;
+        own_chi2_rrw = c2_rw;
+      }
+    }
+    // rrw chosen over gm_rate (or named first) while a bias step also explains the structure functions: the
+    // window means decide between a single jump and a random walk.
+    if (chosen.component == Component::kRrw) {
+      const Candidate* sc = find_ok(Component::kBiasStep);
+      if (sc != nullptr) {
+        if (!wt.valid) wt = step_vs_rrw(rate, in.tau0_s, step_noise, res.change_point.at_s);
+        if (wt.valid && wt.lnl_step > wt.lnl_rrw) chosen = *sc;
         res.notes.push_back(std::string("rrw vs bias_step: window-mean lnL step ") + fmt("%.1f", wt.lnl_step) + ", rrw " +
                             fmt("%.1f", wt.lnl_rrw) + " -> " + model::info(chosen.component).name);
       }
@@ -663,7 +634,11 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       cause.stderr_si[1] = 0.0;
     }
     if (chosen.component == Component::kSinusoid && sinusoid_peak.found) cause.stderr_si[1] = sinusoid_peak.f_stderr_hz;
-    cause.evidence = evidence_for(chosen.component, cause.params, meas, res.baseline, cands, opt.z_band, wt);
+    cause.evidence = evidence_for(chosen.component, cause.params, meas, res.baseline, cands, opt.z_band, wt, gr);
+    if (std::isfinite(own_chi2_gm) && (chosen.component == Component::kGmRate || chosen.component == Component::kRrw))
+      cause.evidence += "; refitted with each one's own Monte Carlo band, chi2 gm_rate " + g3(own_chi2_gm) + " vs rrw " +
+                        g3(own_chi2_rrw) + (chosen.component == Component::kGmRate ? " (the bend is needed)"
+                                                                                   : " (the bend is not needed)");
     res.causes.push_back(cause);
     res.notes.push_back("cause " + std::to_string(round + 1) + ": " + model::info(chosen.component).name +
                         " (dBIC " + g3(chosen.delta_bic) + ")");
@@ -743,6 +718,9 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       if (!in.status.empty())
         st.assign(in.status.begin() + static_cast<std::ptrdiff_t>(b), in.status.begin() + static_cast<std::ptrdiff_t>(e));
       h.sf[k] = record_sf(c, st, in.lsb_rad_s, in.tau0_s);
+      h.counts[k] = std::move(c);
+      h.status[k] = std::move(st);
+      h.lsb_rad_s = in.lsb_rad_s;
       h.rate[k].assign(rate.begin() + static_cast<std::ptrdiff_t>(b), rate.begin() + static_cast<std::ptrdiff_t>(e));
       h.offset_s[k] = static_cast<double>(b) * in.tau0_s;
     }

@@ -51,6 +51,7 @@ struct ExplainOptions {
   double z_band = 2.576;          // 99 % two-sided per point
   double sd_floor = 0.01;         // ln units
   double min_delta_bic = 40.0;    // calibrated on controls (docs/explain.md)
+  double gm_over_rrw_chi2 = 55.0; // own-band chi2 by which gm_rate must beat rrw (docs/explain.md)
   unsigned max_causes = 3;
   bool holdout = true;
   bool extended_band = true;      // Monte Carlo band of the extended model too

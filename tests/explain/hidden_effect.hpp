@@ -74,9 +74,17 @@ inline double amplitude_for(Component c, double shape_param, double z, const mod
   return std::exp(0.5 * (lo + hi));
 }
 
+// splitmix64 (Steele, Lea & Flood 2014): every call advances a Weyl sequence and mixes it. (The suite first
+// used one LCG step of seed * golden: u was then frac(alpha seed + c), so the 10 seeds of a cell, 10 apart,
+// drew shape parameters from a stretch of about 0.28 of their range; e.g. every gm_rate case at seed offset
+// 1000000 had beta T between 9 and 21.)
 inline double uniform01(std::uint64_t& s) {
-  s = s * 6364136223846793005ULL + 1442695040888963407ULL;
-  return static_cast<double>(s >> 11U) * (1.0 / 9007199254740992.0);
+  s += 0x9E3779B97F4A7C15ULL;
+  std::uint64_t z = s;
+  z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+  z ^= z >> 31U;
+  return static_cast<double>(z >> 11U) * (1.0 / 9007199254740992.0);
 }
 
 // A case: the shape parameter (beta, f, at, sign) from the seed, the amplitude from the effect size.
@@ -86,12 +94,16 @@ inline HiddenCase make_case(Component hidden, double effect_size, std::uint64_t 
   hc.effect_size = effect_size;
   hc.seed = seed;
   hc.truth = paper_truth();
-  std::uint64_t s = seed * 0x9E3779B97F4A7C15ULL + 12345U;
+  std::uint64_t s = seed;
   const double u = uniform01(s);
   const double duration = static_cast<double>(kSamples) / kRateHz;
   double shape = 0.0;
   switch (hidden) {
-    case Component::kGmRate: shape = 0.02 * std::pow(10.0, u); break;            // beta 0.02..0.2 1/s
+    // beta T 20..200 (beta 0.061..0.61 1/s): from a record of length T, beta is known to a relative sd of
+    // about sqrt(2 / (beta T)) at best (Cramer-Rao, continuously observed Gauss-Markov process), 0.32 at
+    // beta T = 20, so "within a factor 2" needs beta T >~ 20; with fewer correlation times a Gauss-Markov
+    // rate is also hard to tell from a random walk (docs/explain.md, "gm_rate vs rrw").
+    case Component::kGmRate: shape = 20.0 / duration * std::pow(10.0, u); break;
     case Component::kSinusoid: shape = 0.05 * std::pow(100.0, u); break;        // f 0.05..5 Hz
     case Component::kBiasStep: shape = duration * (0.25 + 0.5 * u); break;      // at 25..75 % of T
     default: break;

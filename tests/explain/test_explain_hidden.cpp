@@ -46,6 +46,11 @@ std::uint64_t seed_offset() {
   const char* e = std::getenv("DRIFTWATCH_EXPLAIN_SEED_OFFSET");
   return e != nullptr ? std::strtoull(e, nullptr, 10) : 0U;
 }
+// DRIFTWATCH_EXPLAIN_VERBOSE=1: every case's verdict and notes.
+bool verbose() {
+  const char* e = std::getenv("DRIFTWATCH_EXPLAIN_VERBOSE");
+  return e != nullptr && e[0] == '1';
+}
 // Control records: 30 in CI, 60 with the full table; DRIFTWATCH_EXPLAIN_CONTROLS=K: K.
 unsigned control_count() {
   const char* e = std::getenv("DRIFTWATCH_EXPLAIN_CONTROLS");
@@ -138,6 +143,11 @@ void run_kind(Component kind) {
       if (v.named) {
         ++judged;
         if (!v.only) ++extra;
+      }
+      if (verbose()) {
+        std::printf("  case %s r=%g seed=%llu: %s %s\n", model::info(kind).name, size, static_cast<unsigned long long>(seed),
+                    v.correct() ? "ok" : "MISS", v.why.c_str());
+        for (const std::string& note : r.notes) std::printf("    note: %s\n", note.c_str());
       }
       if (size >= kThreshold) {
         ++above_total;

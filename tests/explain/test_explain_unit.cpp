@@ -12,6 +12,7 @@
 #include "explain/band.hpp"
 #include "explain/explain.hpp"
 #include "explain/report.hpp"
+#include "explain/window_means.hpp"
 #include "fit/fit.hpp"
 #include "hidden_effect.hpp"
 #include "io/recording.hpp"
@@ -294,4 +295,72 @@ TEST_CASE("the periodogram peak finds a sinusoid's f within its Cramer-Rao stder
   // Too short, or an empty range: nothing found.
   CHECK_FALSE(explain::spectral_peak(std::vector<double>(10, 1.0), tau0, 0.1, 1.0).found);
   CHECK_FALSE(explain::spectral_peak(std::vector<double>(1000, 1.0), tau0, 2.0, 1.0).found);
+}
+
+TEST_CASE("window-mean likelihoods tell a Gauss-Markov rate, a random walk and a step apart", "[explain]") {
+  // Records generated here (exact AR(1) for the Gauss-Markov rate, summed white steps for the walk), plus
+  // white rate noise of known variance per sample; the window noise given to the tests is that variance
+  // over the window length.
+  const double tau0 = 0.01;
+  const std::size_t n = 32768;
+  std::uint64_t s = 7;
+  auto gauss = [&s]() {
+    const double u1 = std::max(test::uniform01(s), 1e-300), u2 = test::uniform01(s);
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+  };
+  const double white_sd = 0.01;  // rad/s per sample
+  unsigned gm_right = 0, rw_right = 0, step_right = 0, beta_within = 0;
+  const unsigned trials = 10;
+  for (unsigned t = 0; t < trials; ++t) {
+    const double beta = 0.3;  // 1/s: beta T = 98
+    const double sigma = 0.05;
+    const double phi = std::exp(-beta * tau0);
+    std::vector<double> gm(n), rw(n), st(n);
+    double x = sigma * gauss(), w = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      x = phi * x + sigma * std::sqrt(1.0 - phi * phi) * gauss();
+      w += 0.002 * gauss();
+      gm[i] = x + white_sd * gauss();
+      rw[i] = w + white_sd * gauss();
+      st[i] = (i >= n / 3 ? 0.05 : 0.0) + white_sd * gauss();
+    }
+    const double len = static_cast<double>(n / 64);
+    const double noise64 = white_sd * white_sd / len;
+    const explain::GmVsRrw a = explain::gm_vs_rrw(gm, tau0, noise64, noise64);
+    const explain::GmVsRrw b = explain::gm_vs_rrw(rw, tau0, noise64, noise64);
+    REQUIRE(a.valid);
+    REQUIRE(b.valid);
+    CAPTURE(t, a.lnl_gm, a.lnl_rrw, a.beta, b.lnl_gm, b.lnl_rrw);
+    if (a.lnl_gm > a.lnl_rrw + 2.0) ++gm_right;
+    if (b.lnl_gm < b.lnl_rrw + 2.0) ++rw_right;
+    if (a.beta > beta / 2.0 && a.beta < beta * 2.0) ++beta_within;
+    const double noise32 = white_sd * white_sd / static_cast<double>(n / 32);
+    const explain::StepVsRrw c = explain::step_vs_rrw(st, tau0, noise32, static_cast<double>(n / 3) * tau0);
+    REQUIRE(c.valid);
+    if (c.lnl_step > c.lnl_rrw) ++step_right;
+  }
+  CHECK(gm_right >= trials - 1U);
+  CHECK(rw_right >= trials - 1U);
+  CHECK(beta_within >= trials - 1U);
+  CHECK(step_right == trials);
+  // profiled_lnl against the closed form for a diagonal covariance: weighted mean, chi2 and log det.
+  const std::vector<double> mu{1.0, 2.0, 4.0};
+  const std::vector<double> var{1.0, 2.0, 4.0};
+  std::vector<double> cov(9, 0.0);
+  for (std::size_t i = 0; i < 3; ++i) cov[i * 3 + i] = var[i];
+  double sw = 0.0, swm = 0.0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    sw += 1.0 / var[i];
+    swm += mu[i] / var[i];
+  }
+  const double m = swm / sw;
+  double q = 0.0, ld = 0.0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    q += (mu[i] - m) * (mu[i] - m) / var[i];
+    ld += std::log(var[i]);
+  }
+  const double expect = -0.5 * q - 0.5 * ld - 1.5 * std::log(2.0 * 3.14159265358979323846);
+  CHECK(explain::profiled_lnl(mu, cov) == Approx(expect).epsilon(1e-12));
+  cov[0] = -1.0;  // not positive definite
+  CHECK(explain::profiled_lnl(mu, cov) == -HUGE_VAL);
 }
