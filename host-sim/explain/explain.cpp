@@ -559,7 +559,9 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     // first-round chi2 uses the baseline's band, whose sd is far too small at the long taus where either
     // dominates (a rrw record's realised long-tau dip then reads as a gm_rate bend). So each is refitted with
     // its own Monte Carlo band, and gm_rate is named only when it lowers that chi2 below rrw's by
-    // opt.gm_over_rrw_chi2 and its 1/beta lies within the longest tau (calibrated in docs/explain.md). The
+    // opt.gm_over_rrw_chi2 and the record holds opt.gm_min_correlation_times of its 1/beta (beta T; with
+    // fewer, a random walk's realisation that dips at long tau fits a Gauss-Markov bend as well; calibrated
+    // in docs/explain.md). The
     // window means' likelihoods (window_means.hpp, exact covariances) are reported as evidence; they separate
     // the two less well than the own-band chi2 on the calibration records, so they do not decide.
     if (chosen.component == Component::kGmRate || chosen.component == Component::kRrw) {
@@ -574,29 +576,46 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
         rest_gm.present[idx(Component::kGmRate)] = false;
         rest_rw.present[idx(Component::kRrw)] = false;
         gr = gm_vs_rrw(rate, in.tau0_s, window_noise(rest_gm, in.tau0_s, n, 64), window_noise(rest_rw, in.tau0_s, n, 64));
-        // chi2 of a candidate refitted with its own band (sd and bias).
-        auto own_band_chi2 = [&](const Candidate& cd) {
+        // chi2 of a candidate refitted with its own band (sd and bias), twice: the first-round fit under the
+        // baseline's band can be far off (a rrw K 4x low), and so is a band built from it.
+        struct OwnFit {
+          double chi2 = 0.0;
+          model::Params params;
+        };
+        auto own_band_fit = [&](const Candidate& cd) {
           std::vector<Component> cs = model_cs;
           cs.push_back(cd.component);
-          BandOptions bx = bo;
-          bx.seed = opt.seed + 7777U + static_cast<std::uint64_t>(cd.component);
-          const Band bd = monte_carlo_band(cd.params, meas, bx);
-          std::vector<double> bb;
-          const FitData dd = make_data(meas, bd, cd.params, opt.sd_floor, bb);
-          const ModelFit f = fit_model(cs, dd, held_for(cs), &cd.params);
-          const double c2 = chi2_of(cd.params, dd);
-          return f.ok && f.chi2 < c2 ? f.chi2 : c2;
+          OwnFit out;
+          out.params = cd.params;
+          for (unsigned it = 0; it < 2U; ++it) {
+            BandOptions bx = bo;
+            bx.seed = opt.seed + 7777U + 101U * it + static_cast<std::uint64_t>(cd.component);
+            const Band bd = monte_carlo_band(out.params, meas, bx);
+            std::vector<double> bb;
+            const FitData dd = make_data(meas, bd, out.params, opt.sd_floor, bb);
+            const ModelFit f = fit_model(cs, dd, held_for(cs), &out.params);
+            out.chi2 = chi2_of(out.params, dd);
+            if (f.ok && f.chi2 < out.chi2) {
+              out.chi2 = f.chi2;
+              out.params = f.params;
+            }
+          }
+          return out;
         };
-        const double c2_gm = own_band_chi2(*gm), c2_rw = own_band_chi2(*rw);
-        const double beta = gm->params.get(Component::kGmRate, 1);
-        const bool bend_seen = beta * meas.points.back().tau_s >= 1.0;
-        const bool gm_wins = bend_seen && c2_rw - c2_gm >= opt.gm_over_rrw_chi2;
+        const OwnFit own_gm = own_band_fit(*gm), own_rw = own_band_fit(*rw);
+        const double c2_gm = own_gm.chi2, c2_rw = own_rw.chi2;
+        const double beta = own_gm.params.get(Component::kGmRate, 1);
+        const bool resolved = beta * shape.duration_s >= opt.gm_min_correlation_times;
+        const bool gm_wins = resolved && c2_rw - c2_gm >= opt.gm_over_rrw_chi2;
         chosen = gm_wins ? *gm : *rw;
         res.notes.push_back("gm_rate vs rrw: chi2 with each one's own band gm_rate " + g3(c2_gm) + ", rrw " + g3(c2_rw) +
                             " (gm_rate needs " + g3(opt.gm_over_rrw_chi2) + " less); window-mean lnL gm_rate " +
                             fmt("%.1f", gr.lnl_gm) + " (1/beta " + g3(gr.beta > 0.0 ? 1.0 / gr.beta : 0.0) + " s), rrw " +
-                            fmt("%.1f", gr.lnl_rrw) + "; gm_rate's 1/beta " + g3(1.0 / beta) + " s, longest tau " +
-                            g3(meas.points.back().tau_s) + " s -> " + model::info(chosen.component).name);
+                            fmt("%.1f", gr.lnl_rrw) + "; gm_rate's beta T " + g3(beta * shape.duration_s) + " (needs " +
+                            g3(opt.gm_min_correlation_times) + "); own-band fits: gm_rate sigma " +
+                            g3(own_gm.params.get(Component::kGmRate, 0)) + " rad/s, beta " +
+                            g3(own_gm.params.get(Component::kGmRate, 1)) + " 1/s; rrw K " +
+                            g3(own_rw.params.get(Component::kRrw, 0)) + " rad/s^1.5 -> " + model::info(chosen.component).name);
         own_chi2_gm = c2_gm;
         own_chi2_rrw = c2_rw;
       }

@@ -10,8 +10,10 @@
 //     it lowers BIC by more than min_delta_bic (calibrated on control records, docs/explain.md) and the baseline
 //     misfits; competing explanations are scored side by side (candidates); rrw and bias_step, which the
 //     structure functions alone cannot separate (both add tau^3 in D^2 and D^3 with D^3/D^2 = 3/2), are
-//     separated by a likelihood test on window means (a single jump vs a random walk); a gm_rate whose 1/beta
-//     lies beyond the longest tau, or whose BIC is not 10 below rrw's, is named rrw. Greedy: up to max_causes, stopping when the model with the
+//     separated by a likelihood test on window means (a single jump vs a random walk); gm_rate and rrw are
+//     refitted with their own Monte Carlo bands, and gm_rate is named only when that chi2 is gm_over_rrw_chi2
+//     below rrw's and beta T >= gm_min_correlation_times. A named sinusoid's f comes from the rate's
+//     periodogram (periodogram.hpp). Greedy: up to max_causes, stopping when the model with the
 //     causes so far leaves no misfit in its own Monte Carlo band (the next candidates are fitted with that
 //     band's sd and bias).
 //  5. The extended model gets its own band; its remaining misfit is reported.
@@ -52,6 +54,7 @@ struct ExplainOptions {
   double sd_floor = 0.01;         // ln units
   double min_delta_bic = 40.0;    // calibrated on controls (docs/explain.md)
   double gm_over_rrw_chi2 = 55.0; // own-band chi2 by which gm_rate must beat rrw (docs/explain.md)
+  double gm_min_correlation_times = 15.0;  // beta T a named gm_rate needs (else: rrw)
   unsigned max_causes = 3;
   bool holdout = true;
   bool extended_band = true;      // Monte Carlo band of the extended model too
