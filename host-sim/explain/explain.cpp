@@ -19,6 +19,9 @@ constexpr double kPi = 3.14159265358979323846;
 // A periodogram peak this many times its local background is a line, not noise: the largest of ~10^5
 // exponential bins is about 12 times their mean, so noise alone does not reach it.
 constexpr double kMinPeakToBackground = 50.0;
+// Monte Carlo runs of the bands that decide gm_rate vs rrw (4 bands per decision): the suite's 30, which the
+// rule was calibrated and validated with.
+constexpr unsigned kDecisionBandRuns = 30;
 
 std::size_t idx(Component c) { return static_cast<std::size_t>(c); }
 
@@ -590,6 +593,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
           for (unsigned it = 0; it < 2U; ++it) {
             BandOptions bx = bo;
             bx.seed = opt.seed + 7777U + 101U * it + static_cast<std::uint64_t>(cd.component);
+            bx.runs = std::min(bo.runs, kDecisionBandRuns);
             const Band bd = monte_carlo_band(out.params, meas, bx);
             std::vector<double> bb;
             const FitData dd = make_data(meas, bd, out.params, opt.sd_floor, bb);

@@ -20,8 +20,12 @@ double log(double x) {
   // log m = 2 atanh(s) = 2 (s + s^3/3 + s^5/5 + ...), s = (m - 1)/(m + 1), |s| <= 0.1716.
   const double s = (m - 1.0) / (m + 1.0);
   const double s2 = s * s;
+  // 1 / (2 j + 1) as constants: the same correctly rounded doubles the division gave at run time (IEEE
+  // division is correctly rounded either way), so the result is bit-identical, without 12 divisions.
+  static constexpr double kInvOdd[12] = {1.0 / 1.0,  1.0 / 3.0,  1.0 / 5.0,  1.0 / 7.0,  1.0 / 9.0,  1.0 / 11.0,
+                                         1.0 / 13.0, 1.0 / 15.0, 1.0 / 17.0, 1.0 / 19.0, 1.0 / 21.0, 1.0 / 23.0};
   double p = 1.0 / 25.0;
-  for (int j = 11; j >= 0; --j) p = 1.0 / static_cast<double>(2 * j + 1) + s2 * p;
+  for (int j = 11; j >= 0; --j) p = kInvOdd[j] + s2 * p;
   const double de = static_cast<double>(e);
   return de * kLn2Hi + (2.0 * s * p + de * kLn2Lo);
 }
