@@ -1,5 +1,7 @@
 #include "explain/periodogram.hpp"
 
+#include "explain/golden_section.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -118,26 +120,8 @@ SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, doubl
   }
   if (!(best_ratio > 0.0)) return out;
   // Golden-section refinement within +-1 padded bin.
-  double l = (static_cast<double>(best_k) - 1.0) * df_cyc, r = (static_cast<double>(best_k) + 1.0) * df_cyc;
-  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double c = r - g * (r - l), d = l + g * (r - l);
-  double pc = power_at(x, c), pd = power_at(x, d);
-  for (int it = 0; it < 40; ++it) {
-    if (pc > pd) {
-      r = d;
-      d = c;
-      pd = pc;
-      c = r - g * (r - l);
-      pc = power_at(x, c);
-    } else {
-      l = c;
-      c = d;
-      pc = pd;
-      d = l + g * (r - l);
-      pd = power_at(x, d);
-    }
-  }
-  const double f_cyc = 0.5 * (l + r);
+  const double f_cyc = golden_argmax([&x](double f) { return power_at(x, f); }, (static_cast<double>(best_k) - 1.0) * df_cyc,
+                                     (static_cast<double>(best_k) + 1.0) * df_cyc, 40);
   const double pk = power_at(x, f_cyc);
   const double nd = static_cast<double>(n);
   out.found = true;

@@ -1,5 +1,7 @@
 #include "explain/window_means.hpp"
 
+#include "explain/golden_section.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -24,26 +26,7 @@ double max_over_amplitude(double ref, int lo_dec, int hi_dec, const std::functio
     }
   }
   if (!std::isfinite(best)) return best;
-  double a = best_l - step, b = best_l + step;
-  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
-  double c = b - g * (b - a), d = a + g * (b - a);
-  double fc = lnl(ref * std::exp(c)), fd = lnl(ref * std::exp(d));
-  for (int it = 0; it < 24; ++it) {
-    if (fc > fd) {
-      b = d;
-      d = c;
-      fd = fc;
-      c = b - g * (b - a);
-      fc = lnl(ref * std::exp(c));
-    } else {
-      a = c;
-      c = d;
-      fc = fd;
-      d = a + g * (b - a);
-      fd = lnl(ref * std::exp(d));
-    }
-  }
-  const double lm = 0.5 * (a + b);
+  const double lm = golden_argmax([&](double l) { return lnl(ref * std::exp(l)); }, best_l - step, best_l + step, 24);
   const double vm = lnl(ref * std::exp(lm));
   if (vm > best) {
     best = vm;

@@ -243,15 +243,20 @@ TEST_CASE("explain's baseline fit on ADIS16405 imu3 z reaches the best gm_angle,
   CHECK(f.chi2 <= best * 1.001);
 }
 
+namespace {
+// A standard normal deviate from the suite's uniform stream (Box-Muller), for records made in these tests.
+double box_muller(std::uint64_t& s) {
+  const double u1 = std::max(test::uniform01(s), 1e-300), u2 = test::uniform01(s);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+}
+}  // namespace
+
 TEST_CASE("the periodogram peak finds a sinusoid's f within its Cramer-Rao stderr and rejects noise", "[explain]") {
   // A sin(2 pi f t + phi) in white noise plus a random walk (coloured background), f off the FFT grid.
   const double tau0 = 0.01;
   const std::size_t n = 20000;
   std::uint64_t s = 42;
-  auto gauss = [&s]() {
-    const double u1 = std::max(test::uniform01(s), 1e-300), u2 = test::uniform01(s);
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
-  };
+  auto gauss = [&s]() { return box_muller(s); };
   double sum_z2 = 0.0, sum_ratio = 0.0;
   unsigned within = 0;
   const unsigned trials = 40;
@@ -304,10 +309,7 @@ TEST_CASE("window-mean likelihoods tell a Gauss-Markov rate, a random walk and a
   const double tau0 = 0.01;
   const std::size_t n = 32768;
   std::uint64_t s = 7;
-  auto gauss = [&s]() {
-    const double u1 = std::max(test::uniform01(s), 1e-300), u2 = test::uniform01(s);
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
-  };
+  auto gauss = [&s]() { return box_muller(s); };
   const double white_sd = 0.01;  // rad/s per sample
   unsigned gm_right = 0, rw_right = 0, step_right = 0, beta_within = 0;
   const unsigned trials = 10;
