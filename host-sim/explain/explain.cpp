@@ -196,16 +196,20 @@ std::string evidence_for(Component c, const double* p, const RecordSf& meas, con
       s = "an exponentially correlated rate adds tau^3 below 1/beta = " + g3(1.0 / p[1]) +
           " s and tau beyond it (" + slopes + ")" + beats(Component::kGmRate, Component::kBiasInstability);
       if (gr.valid)
-        s += "; the window means decorrelate like a Gauss-Markov rate, not a random walk (lnL " + fmt("%.1f", gr.lnl_gm) +
-             " vs " + fmt("%.1f", gr.lnl_rrw) + ")";
+        s += std::string(gr.lnl_gm > gr.lnl_rrw ? "; the window means, too, fit a Gauss-Markov rate better than a random walk"
+                                                : "; the window means alone fit a random walk as well or better") +
+             " (lnL " + fmt("%.1f", gr.lnl_gm) + " vs " + fmt("%.1f", gr.lnl_rrw) + ")";
       break;
     case Component::kBiasInstability:
       s = "flicker rate adds tau^2 in D^2 and D^3 (Allan floor) (" + slopes + ")" +
           beats(Component::kBiasInstability, Component::kGmRate);
       break;
     case Component::kRrw:
-      s = (gr.valid ? "the window means wander like a random walk, a Gauss-Markov rate does not fit them better (lnL " +
-                          fmt("%.1f", gr.lnl_rrw) + " vs " + fmt("%.1f", gr.lnl_gm) + "); "
+      s = (gr.valid ? std::string(gr.lnl_rrw >= gr.lnl_gm
+                                      ? "the window means fit a random walk at least as well as a Gauss-Markov rate"
+                                      : "the window means fit a Gauss-Markov rate slightly better, but its bend is not "
+                                        "supported by the structure functions") +
+                          " (lnL " + fmt("%.1f", gr.lnl_rrw) + " vs " + fmt("%.1f", gr.lnl_gm) + "); "
                     : std::string()) +
           "rate random walk adds tau^3 in D^2 and D^3 (" + slopes +
           "), present in order 3 so not a ramp; window means wander like a random walk (lnL " +
