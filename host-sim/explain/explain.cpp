@@ -589,7 +589,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
           double chi2 = 0.0;
           model::Params params;
         };
-        auto own_band_fit = [&](const Candidate& cd) {
+        auto own_band_fit = [&](const Candidate& cd, unsigned threads) {
           std::vector<Component> cs = model_cs;
           cs.push_back(cd.component);
           OwnFit out;
@@ -598,6 +598,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
             BandOptions bx = bo;
             bx.seed = opt.seed + 7777U + 101U * it + static_cast<std::uint64_t>(cd.component);
             bx.runs = std::min(bo.runs, kDecisionBandRuns);
+            bx.threads = threads;
             const Band bd = monte_carlo_band(out.params, meas, bx);
             std::vector<double> bb;
             const FitData dd = make_data(meas, bd, out.params, opt.sd_floor, bb);
@@ -610,7 +611,18 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
           }
           return out;
         };
-        const OwnFit own_gm = own_band_fit(*gm), own_rw = own_band_fit(*rw);
+        // The two are independent (a band's runs have fixed seeds, whatever the thread count): side by side
+        // when there are threads to spare, so their serial fits overlap too.
+        OwnFit own_gm, own_rw;
+        if (opt.threads > 1U) {
+          const unsigned half = opt.threads / 2U;
+          std::thread t([&]() { own_rw = own_band_fit(*rw, half); });
+          own_gm = own_band_fit(*gm, opt.threads - half);
+          t.join();
+        } else {
+          own_gm = own_band_fit(*gm, 1U);
+          own_rw = own_band_fit(*rw, 1U);
+        }
         const double c2_gm = own_gm.chi2, c2_rw = own_rw.chi2;
         const double beta = own_gm.params.get(Component::kGmRate, 1);
         const bool resolved = beta * shape.duration_s >= opt.gm_min_correlation_times;
