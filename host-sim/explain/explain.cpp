@@ -490,9 +490,9 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
         Candidate cd;
         cd.component = c;
         ModelFit fr = fit_model(cs, dc, fx, &current.params);
-        // A sinusoid's f from the rate's periodogram, held in a refit: the strongest line within a factor 3 of
-        // the structure functions' estimate, else the strongest line of the whole band (the structure
-        // functions' f can be far off: a z = 1000 line at 1.71 Hz was fitted at the 50 Hz bound).
+        // A sinusoid's f from the rate's periodogram, tried in a refit with f held: the strongest line within a
+        // factor 3 of the structure functions' estimate, else the strongest line of the whole band (the
+        // structure functions' f can be far off: a z = 1000 line at 1.71 Hz was fitted at the 50 Hz bound).
         if (c == Component::kSinusoid && fr.ok) {
           const double f_sf = fr.params.get(Component::kSinusoid, 1);
           SpectralPeak pk = spectral_peak(rate, in.tau0_s, f_sf / 3.0, f_sf * 3.0);
@@ -501,10 +501,20 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
           if (pk.found && pk.peak_to_background >= kMinPeakToBackground) {
             fx.set(Component::kSinusoid, 0.0, pk.f_hz);
             const ModelFit fp = fit_model(cs, dc, fx, &current.params);
+            cd.f_sf_hz = f_sf;
+            cd.chi2_f_sf = fr.chi2;
+            cd.peak_line = pk;
+            // The line's f is held when it is the structure functions' line (within 10 %: their f resolution)
+            // or when holding it fits the structure functions better (a grid start far off: in the suite, chi2
+            // 10^5-10^6 with f free against ~10 with the line). Otherwise the structure functions' "sinusoid"
+            // stands for something else than the strongest line (ADIS16405 imu1 z: chi2 5817 with its own f,
+            // 12660 at the line) and keeps its own f.
             if (fp.ok) {
-              fr = fp;
-              cd.peak = pk;
-              cd.f_sf_hz = f_sf;
+              cd.chi2_f_peak = fp.chi2;
+              if (std::fabs(pk.f_hz / f_sf - 1.0) <= 0.1 || fp.chi2 < fr.chi2) {
+                fr = fp;
+                cd.peak = pk;
+              }
             }
           }
         }
