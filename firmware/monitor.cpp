@@ -314,6 +314,13 @@ namespace {
 std::uint32_t ahead24(std::uint32_t s, std::uint32_t from) { return (s - from) & protocol::kSequenceMask; }
 }  // namespace
 
+// The newest sample's sequence: the stream's, or (resumed from a state file, no frame taken yet) the state's
+// last one.
+std::uint32_t Monitor::newest_sequence(const Axis& a) {
+  return a.sequence.started() ? static_cast<std::uint32_t>(a.sequence.newest()) & protocol::kSequenceMask
+                              : static_cast<std::uint32_t>(a.next_index - 1) & protocol::kSequenceMask;
+}
+
 void Monitor::note(const std::string& line) {
   if (log_.size() < kMaxLogLines)
     log_.push_back(line);
@@ -338,7 +345,7 @@ void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t n
     const std::uint32_t d = ahead24(s.sequence, a.held_sample.sequence);
     if (d >= 1U && d <= kConfirmSpan) {
       // Confirmed: the stream really continues from the held frame's sequence.
-      const std::uint32_t newest = static_cast<std::uint32_t>(a.sequence.newest()) & protocol::kSequenceMask;
+      const std::uint32_t newest = newest_sequence(a);
       const std::uint32_t jump = ahead24(a.held_sample.sequence, newest);
       const bool resync = jump >= (1U << 23) || jump - 1U > kMaxGapSamples;
       if (resync) {
@@ -358,11 +365,15 @@ void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t n
     ++counters_.outliers;
     a.monitor.on_lost(1);
     std::snprintf(line, sizeof(line), "axis %u: outlier frame dropped: sequence %u, newest %u, next %u", a.index,
-                  a.held_sample.sequence, static_cast<unsigned>(a.sequence.newest() & protocol::kSequenceMask), s.sequence);
+                  a.held_sample.sequence, static_cast<unsigned>(newest_sequence(a)), s.sequence);
     note(line);
   }
-  if (a.sequence.started()) {
-    const std::uint32_t d = ahead24(s.sequence, static_cast<std::uint32_t>(a.sequence.newest()) & protocol::kSequenceMask);
+  // The newest sample so far: the stream's, or (resumed from a state file, no frame yet) the state's last one,
+  // so that the first frame after a resume is judged like any other (a forged first frame used to be taken
+  // at once, its distance from the state counted as a gap of up to kMaxGapPush samples).
+  const bool resumed = !a.sequence.started() && a.next_index > 0;
+  if (a.sequence.started() || resumed) {
+    const std::uint32_t d = ahead24(s.sequence, newest_sequence(a));
     const bool far_ahead = d < (1U << 23) && d > kConfirmSpan;
     const bool far_behind = d >= (1U << 23) && protocol::kSequenceModulus - d >= protocol::SequenceTracker::kWindow;
     if (far_ahead || far_behind) {

@@ -20,6 +20,7 @@
 //       max_order * max_m missing samples into the estimator (no increment spans it) instead of the jump.
 //   anything else -> the held frame is an outlier: dropped, counted in `outliers` and as one lost sample
 //       (frames_lost), like a frame with a bad CRC; the next frame is then judged on its own.
+// The first frame after a resume from a state file is judged the same way against the state's last sample.
 // A held frame is therefore used one frame late; a forged frame whose sequence lands at most kConfirmSpan
 // ahead (probability 64 / 2^24 per forged frame) is still taken, and costs at most 63 missing samples.
 // Every `block_samples` samples of an axis the live estimates are compared with the reference model
@@ -154,6 +155,7 @@ class Monitor {
   void push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns);
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync);
+  static std::uint32_t newest_sequence(const Axis& a);
   void note(const std::string& line);
   void evaluate(Axis& a);
   void publish(Axis& a);

@@ -402,3 +402,54 @@ TEST_CASE("long-tau flags are raised only by an excess the observed white and fl
     }
   }
 }
+
+TEST_CASE("the first frame after a resume is judged against the state: a forged one injects nothing, a real gap or restart is confirmed", "[monitor][sequence]") {
+  Rig src(31);
+  src.run(6000);
+  const std::vector<firmware::AxisState> st = src.mon.export_state();
+  // A resumed monitor whose first frame is forged (far ahead), then the true continuation, against a twin
+  // resumed the same way without the forged frame.
+  for (const std::uint32_t offset : {500000U, 1U << 22, (1U << 24) - 100000U}) {
+    CAPTURE(offset);
+    Rig r(32);
+    Rig twin(32);
+    REQUIRE(r.mon.import_state(st).empty());
+    REQUIRE(twin.mon.import_state(st).empty());
+    r.seq = twin.seq = src.seq;
+    r.t_ns = twin.t_ns = src.t_ns;
+    r.mon.on_frame(r.frame(4000000, (r.seq + offset) & protocol::kSequenceMask), r.t_ns);
+    r.run(2000);
+    twin.run(2000);
+    CHECK(r.mon.counters().gaps == 0U);
+    CHECK(r.mon.counters().missing == 0U);
+    CHECK(r.mon.counters().outliers == 1U);
+    CHECK(r.mon.counters().resyncs == 0U);
+    CHECK(r.mon.axis_next_index(0) == 8000);
+    CHECK(r.mon.last_observation(0).arw_sf.value == twin.mon.last_observation(0).arw_sf.value);
+    CHECK(r.mon.last_observation(0).rrw_sf.value == twin.mon.last_observation(0).rrw_sf.value);
+  }
+  // A real outage while the daemon was down: 1000 samples missing, confirmed by the next frame, counted exactly.
+  {
+    Rig r(33);
+    REQUIRE(r.mon.import_state(st).empty());
+    r.seq = src.seq + 1000U;
+    r.t_ns = src.t_ns;
+    r.run(500);
+    CHECK(r.mon.counters().gaps == 1U);
+    CHECK(r.mon.counters().missing == 1000U);
+    CHECK(r.mon.counters().outliers == 0U);
+    CHECK(r.mon.axis_next_index(0) == 6000 + 1000 + 500);
+  }
+  // The sensor restarted meanwhile (sequence from 0): a resync with a break, no gap.
+  {
+    Rig r(34);
+    REQUIRE(r.mon.import_state(st).empty());
+    r.seq = 0;
+    r.t_ns = src.t_ns;
+    r.run(500);
+    CHECK(r.mon.counters().resyncs == 1U);
+    CHECK(r.mon.counters().gaps == 0U);
+    CHECK(r.mon.counters().outliers == 0U);
+    CHECK(r.mon.counters().samples == 500U);
+  }
+}
