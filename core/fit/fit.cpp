@@ -445,7 +445,7 @@ LmOutcome levenberg_marquardt(Workspace& w, Vec& theta, unsigned max_iter, doubl
       }
       const Eigen::LDLT<Mat> ldlt(m);
       Vec delta = ldlt.solve(gm);
-      // FitOptions::max_step: each step limited in ln p, so that one step cannot throw an amplitude to its
+      // FitOptions::max_step: each step limited in ln p, so that one step cannot push an amplitude to its
       // lower bound (where it is pinned) while a time constant is still far from its value.
       if (w.opt->max_step > 0.0) delta = delta.cwiseMax(-w.opt->max_step).cwiseMin(w.opt->max_step);
       Vec trial = theta + delta;

@@ -502,15 +502,12 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
             fx.set(Component::kSinusoid, 0.0, pk.f_hz);
             const ModelFit fp = fit_model(cs, dc, fx, &current.params);
             cd.f_sf_hz = f_sf;
-            cd.chi2_f_sf = fr.chi2;
-            cd.peak_line = pk;
             // The line's f is held when it is the structure functions' line (within 10 %: their f resolution)
             // or when holding it fits the structure functions better (a grid start far off: in the suite, chi2
             // 10^5-10^6 with f free against ~10 with the line). Otherwise the structure functions' "sinusoid"
             // stands for something else than the strongest line (ADIS16405 imu1 z: chi2 5817 with its own f,
             // 12660 at the line) and keeps its own f.
             if (fp.ok) {
-              cd.chi2_f_peak = fp.chi2;
               if (std::fabs(pk.f_hz / f_sf - 1.0) <= 0.1 || fp.chi2 < fr.chi2) {
                 fr = fp;
                 cd.peak = pk;
@@ -582,12 +579,8 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     // window means' likelihoods (window_means.hpp, exact covariances) are reported as evidence; they separate
     // the two less well than the own-band chi2 on the calibration records, so they do not decide.
     if (chosen.component == Component::kGmRate || chosen.component == Component::kRrw) {
-      const Candidate* gm = nullptr;
-      const Candidate* rw = nullptr;
-      for (const Candidate& cd : cands) {
-        if (cd.component == Component::kGmRate && cd.ok && cd.delta_bic >= opt.min_delta_bic) gm = &cd;
-        if (cd.component == Component::kRrw && cd.ok && cd.delta_bic >= opt.min_delta_bic) rw = &cd;
-      }
+      const Candidate* gm = find_ok(Component::kGmRate);
+      const Candidate* rw = find_ok(Component::kRrw);
       if (gm != nullptr && rw != nullptr) {
         model::Params rest_gm = random_part_of(gm->params), rest_rw = random_part_of(rw->params);
         rest_gm.present[idx(Component::kGmRate)] = false;

@@ -96,8 +96,6 @@ struct Candidate {
   model::Params params;
   SpectralPeak peak;      // sinusoid: the periodogram peak whose f was held (found = false: f from the fit)
   double f_sf_hz = 0.0;   // sinusoid: the structure functions' own f (grid search and fit)
-  SpectralPeak peak_line; // sinusoid: the periodogram's line that was tried (found = false: none >= 50 x)
-  double chi2_f_sf = 0.0, chi2_f_peak = 0.0;  // sinusoid: chi2 with f free and with f held at the line
 };
 
 struct Cause {

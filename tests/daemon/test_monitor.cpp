@@ -87,6 +87,18 @@ struct Rig {
   }
 };
 
+// A forged frame was dropped as one outlier: no gap, no resync, and the estimator saw exactly the twin's
+// samples (the same live D^N to the last bit).
+void check_one_outlier(Rig& r, Rig& twin, std::int64_t next_index) {
+  CHECK(r.mon.counters().gaps == 0U);
+  CHECK(r.mon.counters().missing == 0U);
+  CHECK(r.mon.counters().outliers == 1U);
+  CHECK(r.mon.counters().resyncs == 0U);
+  CHECK(r.mon.axis_next_index(0) == next_index);
+  CHECK(r.mon.last_observation(0).arw_sf.value == twin.mon.last_observation(0).arw_sf.value);
+  CHECK(r.mon.last_observation(0).rrw_sf.value == twin.mon.last_observation(0).rrw_sf.value);
+}
+
 }  // namespace
 
 TEST_CASE("a nominal gyro stays nominal over 120 s of data", "[monitor]") {
@@ -231,16 +243,9 @@ TEST_CASE("a forged single frame with a far sequence injects no gap and leaves t
     r.mon.on_frame(r.frame(4000000, (r.seq + offset) & protocol::kSequenceMask), r.t_ns);
     r.run(2000);
     twin.run(2000);
-    CHECK(r.mon.counters().gaps == 0U);
-    CHECK(r.mon.counters().missing == 0U);
+    check_one_outlier(r, twin, 5000);
     CHECK(r.mon.counters().late == 0U);
-    CHECK(r.mon.counters().outliers == 1U);
-    CHECK(r.mon.counters().resyncs == 0U);
     CHECK(r.mon.counters().samples == 5000U);
-    CHECK(r.mon.axis_next_index(0) == 5000);
-    // The estimator saw exactly the twin's samples: the same live D^2 to the last bit.
-    CHECK(r.mon.last_observation(0).arw_sf.value == twin.mon.last_observation(0).arw_sf.value);
-    CHECK(r.mon.last_observation(0).rrw_sf.value == twin.mon.last_observation(0).rrw_sf.value);
     // Exposed: counted as one lost sample (frames_lost rises like for a bad CRC), in the status text and the log.
     CHECK(r.mon.flags(0)[health::Flag::kFramesLost] != health::Level::kNominal);
     CHECK(r.mon.status_text().find("outliers=1 ") != std::string::npos);
@@ -420,13 +425,7 @@ TEST_CASE("the first frame after a resume is judged against the state: a forged 
     r.mon.on_frame(r.frame(4000000, (r.seq + offset) & protocol::kSequenceMask), r.t_ns);
     r.run(2000);
     twin.run(2000);
-    CHECK(r.mon.counters().gaps == 0U);
-    CHECK(r.mon.counters().missing == 0U);
-    CHECK(r.mon.counters().outliers == 1U);
-    CHECK(r.mon.counters().resyncs == 0U);
-    CHECK(r.mon.axis_next_index(0) == 8000);
-    CHECK(r.mon.last_observation(0).arw_sf.value == twin.mon.last_observation(0).arw_sf.value);
-    CHECK(r.mon.last_observation(0).rrw_sf.value == twin.mon.last_observation(0).rrw_sf.value);
+    check_one_outlier(r, twin, 8000);
   }
   // A real outage while the daemon was down: 1000 samples missing, confirmed by the next frame, counted exactly.
   {
