@@ -1,7 +1,7 @@
 // A thin SocketCAN raw socket (Linux): bound by interface name, ID filters, an error-frame filter,
 // nanosecond receive timestamps, SO_RXQ_OVFL drop counting, non-blocking I/O for one epoll loop.
 //
-// Interface events (kernel net/can/raw.c raw_notify; research/ecosystem.md §1.6):
+// Interface events (Linux net/can/raw.c, raw_notify()):
 //  - interface down (NETDEV_DOWN): one recv fails with ENETDOWN, the socket stays bound and receives
 //    again after "ip link set up". We report kDown and keep the socket.
 //  - interface removed (NETDEV_UNREGISTER): ENODEV, the socket is unbound. We report kGone and close it;

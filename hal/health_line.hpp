@@ -1,6 +1,6 @@
 // The health output line: one digital output that says "healthy" only while the daemon runs and says so.
 //
-// Fail-safe wiring (research/ecosystem.md §3.2): "healthy" is the DRIVEN state (line active); an external
+// Fail-safe wiring: "healthy" is the DRIVEN state (line active); an external
 // pull resistor holds the line at "unhealthy" when the daemon is dead (line released) . A stuck daemon is
 // covered two ways: systemd's WatchdogSec kills it (the line is released), and in `toggle` mode the line
 // is a heartbeat, toggled on every health tick while healthy and held inactive otherwise, for an external

@@ -21,7 +21,9 @@ differences on the three accel ones by least squares (no intercept), applied to 
 import gzip, math, os, sys
 from array import array
 
-DATA = os.path.join(os.environ.get("DRIFTWATCH_DATA", "/work/shared/data"), "imudata-adis16405")
+# DRIFTWATCH_DATA, default ../shared/data next to the source tree (as CMakeLists.txt).
+_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DATA = os.path.join(os.environ.get("DRIFTWATCH_DATA", os.path.join(_ROOT, "..", "shared", "data")), "imudata-adis16405")
 W = 10000
 
 

@@ -1,12 +1,16 @@
 #!/bin/sh
-# Reproduces docs/results/ (issue 6): driftlab explain on the ADIS16405 recordings, every file and gyro axis.
-#   scripts/reproduce-results.sh            (data from $DRIFTWATCH_DATA, default /work/shared/data)
+# Reproduces docs/results/: driftlab explain on the ADIS16405 recordings, every file and gyro axis.
+#   scripts/reproduce-results.sh            (data from $DRIFTWATCH_DATA, default ../shared/data next to the
+#                                            source tree, as CMakeLists.txt; a relative path is taken from it)
 # Builds driftlab in ${BUILD_DIR:-build-results}, then writes docs/results/imu{1,2,3}_{x,y,z}/ (README.md,
 # PNG plots, result.json) and docs/results/summary.md. The three files run in parallel (one thread each);
 # about 2-3 CPU minutes per axis. IMUS="1" limits the files, RUNS=N sets the Monte Carlo runs (default 50).
 set -eu
 root=$(cd "$(dirname "$0")/.." && pwd)
-data=${DRIFTWATCH_DATA:-/work/shared/data}/imudata-adis16405
+# Run from the source tree so that the default data path, and with it the input names the reports print,
+# stay relative (../shared/data/...), not a machine path.
+cd "$root"
+data=${DRIFTWATCH_DATA:-../shared/data}/imudata-adis16405
 build=${BUILD_DIR:-$root/build-results}
 out=$root/docs/results
 runs=${RUNS:-50}

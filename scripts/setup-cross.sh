@@ -5,7 +5,7 @@
 # scripts/debian-packages.txt. What is left is the target side of the libraries the Linux daemon links:
 # Debian multiarch (arm64 and armhf) puts libgpiod's headers, .so and .pc files under
 # /usr/lib/<triplet>/, where Debian's cross g++ (sysroot /) finds them and qemu-user (-L /usr/<triplet>,
-# falling back to /) loads them. See docs/toolchains.md and ../shared/research/ecosystem.md §6.
+# falling back to /) loads them. See docs/toolchains.md.
 #
 # DRIFTWATCH_CROSS_SKIP=1 skips this step (host-only machines).
 set -euo pipefail

@@ -3,7 +3,7 @@
 # Builds the fixed-point core only (configure with -DDRIFTWATCH_BARE_METAL=ON: core/ folders with a
 # HOSTED_ONLY file are left out) and the example image in firmware/baremetal. Usage: cmake --preset cortex-m4.
 #
-# Notes (../shared/research/ecosystem.md §6.2):
+# Notes (docs/toolchains.md):
 #  - No startup code or linker script exists at compiler-check time: try_compile builds static libraries.
 #  - -fno-exceptions -fno-rtti -fno-threadsafe-statics: no unwinder, no typeinfo, no __cxa_guard_*.
 #  - nano.specs selects libc_nano/libstdc++_nano from thumb/v7e-m+fp/hard; nosys.specs supplies stub

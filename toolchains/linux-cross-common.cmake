@@ -1,7 +1,7 @@
 # Shared part of the Debian cross toolchain files (aarch64-linux-gnu.cmake, arm-linux-gnueabihf.cmake).
 # The including file sets _dw_triplet (GNU triplet), _dw_cpu (CMAKE_SYSTEM_PROCESSOR) and _dw_qemu.
 #
-# Conventions (see docs/toolchains.md and ../shared/research/ecosystem.md §6.1):
+# Conventions (see docs/toolchains.md):
 #  - Debian's cross g++ has sysroot "/": it reads /usr/<triplet>/include, then /usr/include (so Eigen, Catch2,
 #    CLI11 and nlohmann-json headers just work), and links from /usr/<triplet>/lib and /usr/lib/<triplet>
 #    (Debian multiarch: libgpiod-dev:arm64/armhf, installed by scripts/setup-cross.sh). CMAKE_SYSROOT stays unset.

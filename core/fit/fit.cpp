@@ -351,7 +351,7 @@ double estimate_covariance(const model::Params& p, const model::SfPoint& a, cons
       s1 += cw;
     }
   }
-  // Deterministic increment means mu = (N-1)! a_N tau^N (Eq. 8, PAPER-NOTES 1 and 7): D_hat = mean (mu + e)^2
+  // Deterministic increment means mu = (N-1)! a_N tau^N (Eq. 8, docs/paper.md note 1 and 7): D_hat = mean (mu + e)^2
   // adds 4 mu_a mu_b Cov(mean e_a, mean e_b).
   auto mean_increment = [&](const model::SfPoint& q) {
     double mu = 0.0;
@@ -912,7 +912,7 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
       theta(static_cast<Eigen::Index>(j)) = std::log(amplitude_start(w, p0, w.slot[j].c, w.slot[j].k));
     }
   }
-  // The bias from the mean first increments (PAPER-NOTES item 7): mean d^1 = a1 tau + (noise mean), signed,
+  // The bias from the mean first increments (docs/paper.md note 7): mean d^1 = a1 tau + (noise mean), signed,
   // and not traded off against the random part of D^1 as a1^2 tau^2 would be. Held fixed in the D fit.
   for (std::size_t j = 0; j < kMaxFitParams; ++j) w.fixed[j] = false;
   double a1_mean = 0.0;

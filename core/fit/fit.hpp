@@ -2,10 +2,10 @@
 //
 // Model: D^N(tau; theta) = sum over the chosen components of component_sf() (model/structure_function.hpp),
 // each parameter fitted as theta = ln |p| (amplitudes and rates are positive; a1..a4 enter D^N squared, so
-// the fit gives |a_k|: its sign lives in the mean increment, PAPER-NOTES item 7).
+// the fit gives |a_k|: its sign lives in the mean increment, docs/paper.md note 7).
 //
 // Bias from the means: when the bias is fitted and order-1 points carry their mean increment (has_mean), a1 is
-// the average of mean / tau over them (signed; PAPER-NOTES item 7: the mean first increment is a1 tau plus
+// the average of mean / tau over them (signed; docs/paper.md note 7: the mean first increment is a1 tau plus
 // the noise's mean increment), held fixed in the D fit, with stderr = sd(mean increment) / tau under the
 // fitted model. Without means, |a1| comes from a1^2 tau^2 in D^1, where it trades off against the random part.
 //

@@ -1,6 +1,6 @@
 // The polynomial drift terms (a1..a4, Eq. 1) from the MEAN N-th increments, the random part from the
 // centred second moments: the split the estimator's sums make possible (sf::Readout::mean = sum d^N / count,
-// PAPER-NOTES item 7; Eq. 8: the deterministic term is the squared mean, Eq. 9: a degree-(k-1) rate term
+// docs/paper.md note 7; Eq. 8: the deterministic term is the squared mean, Eq. 9: a degree-(k-1) rate term
 // reaches the orders N <= k only).
 //
 // Why. D^N_hat = mean (mu + e)^2 mixes the deterministic increment mu with the noise e. Fitting a2..a4 as
@@ -13,7 +13,7 @@
 //         X_Nk = (1/k) sum_{q=0..k-N} C(k, q) tau^(k-q) delta(k-q, N) <t^q>,
 //         delta(p, N) = sum_l (-1)^(N-l) C(N, l) l^p  (= N! S(p, N), Stirling numbers of the second kind),
 //     <t^q> the mean of t_j^q over the point's increments t_j = j d tau0, j = 0..count-1 (closed power sums).
-//     X_NN = (N-1)! tau^N, the Eq. 8 deterministic term (PAPER-NOTES item 1), does not depend on t; the
+//     X_NN = (N-1)! tau^N, the Eq. 8 deterministic term (docs/paper.md note 1), does not depend on t; the
 //     others (N < k) do, through the record's time origin: a_k for k < (the highest fitted index) are the
 //     coefficients about t = 0 at the first angle point x_0.
 //   * a = (X^T V^-1 X)^-1 X^T V^-1 mean (generalised least squares), Cov(a) = (X^T V^-1 X)^-1, V the exact

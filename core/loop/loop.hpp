@@ -9,7 +9,7 @@
 // step (bias_step) has the bias's final value. The theorem needs the remaining poles in the open left half
 // plane (kUnstable otherwise). Sinusoid: zero mean, its output power goes to sigma_YR.
 //
-// Random drift (Eq. 21, with 1/(2 pi), PAPER-NOTES item 4): S_Y = S_psi |H(j omega)|^2 with the angle PSD
+// Random drift (Eq. 21, with 1/(2 pi), docs/paper.md note 4): S_Y = S_psi |H(j omega)|^2 with the angle PSD
 // S_psi = S_rate / omega^2 (rate_psd.hpp, two-sided), sigma_YR^2 = integral S_Y d omega / (2 pi), evaluated
 // numerically on a logarithmic grid (omega from 1e-14 to 1e14 rad/s, 10 panels per e-fold, 8-point Gauss-
 // Legendre). It is reported "unbounded" when a component's spectrum is not integrable through H: near 0,

@@ -2,8 +2,8 @@
 // simulator, the daemon's reference model and every report (config keys, JSON keys, CLI names).
 //
 // Paper: Eq. 1 (polynomial rate a1 + a2 t + a3 t^2 + a4 t^3), Eq. 12 (white rate, psi_1), Eq. 13 (the
-// exponentially correlated ANGLE psi_2; PAPER-NOTES item 3), the extensions of Eq. 15.
-// PSD convention: two-sided, in angular frequency omega, as Eqs. 7-8 (PAPER-NOTES item 4).
+// exponentially correlated ANGLE psi_2; docs/paper.md note 3), the extensions of Eq. 15.
+// PSD convention: two-sided, in angular frequency omega, as Eqs. 7-8 (docs/paper.md note 4).
 #pragma once
 
 #include <cstddef>

@@ -5,7 +5,7 @@
 //
 // Input: for each order N = 1..max_order and each of `windows` consecutive windows of equal length, one
 // estimate at the same tau (D^N, or better the mean N-th increment, which carries the deterministic term
-// alone, PAPER-NOTES item 7) and its variance. values[(N-1) * windows + w], same layout for variances.
+// alone, docs/paper.md note 7) and its variance. values[(N-1) * windows + w], same layout for variances.
 // Test per order: chi^2 = sum_w (v_w - mean)^2 / var_w against the chi^2(windows - 1) quantile at
 // `false_alarm` (Wilson-Hilferty approximation, good to ~1 % of the quantile for dof >= 2).
 #pragma once

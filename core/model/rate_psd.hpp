@@ -1,6 +1,6 @@
 // Power spectral density of the drift RATE of every model component.
 //
-// Convention (named, PAPER-NOTES item 4, STYLE.md point 2): TWO-SIDED, as a function of angular frequency
+// Convention (named, docs/paper.md note 4, STYLE.md point 2): TWO-SIDED, as a function of angular frequency
 // omega (rad/s), normalised so that power = integral over -inf..inf of S(omega) d omega / (2 pi). With this
 // measure S(omega) has the same value as the two-sided per-hertz PSD at f = omega / (2 pi); unit
 // (rad/s)^2 / Hz. The one-sided per-hertz PSD of NIST SP 1065 is 2 S. The angle PSD of Eq. 11 is

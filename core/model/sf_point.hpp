@@ -17,7 +17,7 @@ struct SfPoint {
   std::uint64_t count = 0;        // increments averaged (sf::Readout::count)
   std::uint32_t decimation = 1;   // increment stride in samples (sf::RawEstimate::decimation)
   double mean = 0.0;              // mean N-th increment, rad (sf::Readout::mean), when has_mean
-  bool has_mean = false;          // the fit then estimates the bias a1 from the order-1 means (PAPER-NOTES 7)
+  bool has_mean = false;          // the fit then estimates the bias a1 from the order-1 means (docs/paper.md note 7)
 };
 
 }  // namespace driftwatch::model

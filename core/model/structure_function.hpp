@@ -7,12 +7,12 @@
 //    every component except white_angle, which is defined per sample (D^N = C(2N, N) q^2 for every m >= 1).
 //  - Every stationary-increment component is evaluated from its (generalised) variogram
 //    G(tau) = D^1(tau) by the Eq. 6 identity in its variogram form
-//        D^N(tau) = - sum_{d=1..N} r_d G(d tau),   r_d = (-1)^d C(2N, N - d)           (Eq. 6, PAPER-NOTES 5)
+//        D^N(tau) = - sum_{d=1..N} r_d G(d tau),   r_d = (-1)^d C(2N, N - d)           (Eq. 6, docs/paper.md note 5)
 //    which for rrw and bias_instability holds with the generalised variogram (defined up to a polynomial of
 //    degree < 2N in tau, which the sum annihilates for N >= 2); or by the direct closed form where it is
 //    simpler and better conditioned:
-//      white_angle   C(2N, N) q^2                                          (PAPER-NOTES closed forms)
-//      arw           C(2N-2, N-1) N^2 tau                                  (Eq. 12, 14; PAPER-NOTES)
+//      white_angle   C(2N, N) q^2                                          (docs/paper.md closed forms)
+//      arw           C(2N-2, N-1) N^2 tau                                  (Eq. 12, 14; docs/paper.md)
 //      gm_angle      G = 2 sigma^2 (1 - exp(-alpha tau))                   (Eq. 13, 14)
 //      gm_rate       G = 2 sigma^2 / beta^2 (beta tau - 1 + exp(-beta tau))
 //      rrw           G = -K^2 |tau|^3 / 6             -> D^N = K^2 tau^3 / 6 sum r_d d^3        (N >= 2)
@@ -23,7 +23,7 @@
 //      bias a1       N = 1: a1^2 tau^2; N >= 2: 0
 //      ramp a2       N = 2: a2^2 tau^4; N >= 3: 0; N = 1 time-dependent        (Eq. 8 deterministic term,
 //      poly a3, a4   N = 3: 4 a3^2 tau^6 (a4 = 0); N = 4: 36 a4^2 tau^8          ((N-1)!)^2 a_N^2 tau^(2N),
-//                                                                                PAPER-NOTES item 1; Eq. 9)
+//                                                                                docs/paper.md note 1; Eq. 9)
 //  - A component whose D^N at this order is not a function of tau alone (time-dependent polynomial terms of
 //    higher degree, Eq. 16-17; the divergent D^1 of flicker rate and rate random walk; a bias step) gives
 //    kNotStationary instead of a number.
@@ -68,10 +68,10 @@ SfValue component_sf(Component c, const double* p, unsigned order, double tau_s)
 // D^N(tau) of a model: the sum over its present components (Eq. 15). The first non-ok status wins.
 SfValue model_sf(const Params& params, unsigned order, double tau_s);
 
-// Eq. 8's deterministic term with the PAPER-NOTES item 1 correction: ((N-1)!)^2 a_N^2 tau^(2N).
+// Eq. 8's deterministic term with the docs/paper.md note 1 correction: ((N-1)!)^2 a_N^2 tau^(2N).
 double deterministic_sf(unsigned order, double a_n, double tau_s);
 
-// Eq. 6 as printed (with PAPER-NOTES item 5): D^N(tau) = sum_{k=-(N-1)..N-1} (-1)^k C(2(N-1), N-1+k) R(|k| tau),
+// Eq. 6 as printed (with docs/paper.md note 5): D^N(tau) = sum_{k=-(N-1)..N-1} (-1)^k C(2(N-1), N-1+k) R(|k| tau),
 // from the first-increment autocorrelation r[k] = R_dPhi(k tau), k = 0..N-1.
 double sf_from_increment_autocorrelation(unsigned order, const double* r);
 

@@ -12,7 +12,7 @@
 // geometric sub-panels. Relative accuracy ~1e-6 for smooth power-law and Lorentzian PSDs (tests pin it
 // against every closed form); cost ~ 16 (panels + 60) + 320 PSD evaluations.
 //
-// Eq. 8 with the deterministic term corrected by ((N-1)!)^2 (PAPER-NOTES item 1): model_sf_eq8().
+// Eq. 8 with the deterministic term corrected by ((N-1)!)^2 (docs/paper.md note 1): model_sf_eq8().
 #pragma once
 
 #include "model/components.hpp"

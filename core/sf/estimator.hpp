@@ -1,12 +1,12 @@
 // Streaming structure-function estimator: running estimates of D^N(tau) for N = 1..max_order and
 // tau = m * tau0 on a configured ladder, from integer gyro samples, in exact integer arithmetic.
 //
-// Paper (Choi 1989; see ../shared/PAPER-NOTES.md):
+// Paper (Choi 1989; see docs/paper.md):
 //   Eq. 3   first increment        dPhi(t, tau) = Phi(t + tau) - Phi(t)
 //   Eq. 4   N-th increment         d^N Phi(t, tau) = sum_{j=0..N} (-1)^(N-j) C(N, j) Phi(t + j tau)
 //   Eq. 5   structure function     D^N(tau) = E{ [d^N Phi(t, tau)]^2 }
 //   Eq. 10  D^1 = mean square drift angle (MSDA); Eq. 16: D^2 measured from Phi(t+2tau), Phi(t+tau), Phi(t).
-// For every (N, m) the estimator keeps count, sum of d^N and sum of (d^N)^2 (PAPER-NOTES item 7: the mean of
+// For every (N, m) the estimator keeps count, sum of d^N and sum of (d^N)^2 (docs/paper.md note 7: the mean of
 // the increments is the deterministic drift term of Eq. 8; the sum of squares mixes it with the random part).
 //
 // Input (one estimator per axis): integer samples at a fixed period tau0.

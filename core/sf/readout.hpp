@@ -1,7 +1,7 @@
 // Physical readout of a structure-function estimate (double precision; not on the per-sample path).
 //
 //   sf   = D^N(tau)  = sum (d^N)^2 / count * angle_lsb^2          Eq. 5 (raw second moment, no mean removed)
-//   mean = E[d^N]    = sum d^N / count * angle_lsb                 deterministic term of Eq. 8 (PAPER-NOTES 7)
+//   mean = E[d^N]    = sum d^N / count * angle_lsb                 deterministic term of Eq. 8 (docs/paper.md note 7)
 //   var  = sf - mean^2                                              the random part alone
 //   dev  = sqrt(D^1)                                  for N = 1 (TIE rms)
 //        = sqrt(D^N / (C(2N-2, N-1) tau^2))           for N >= 2 (N = 2: overlapping Allan deviation,
@@ -37,7 +37,7 @@ struct Readout {
   double dev = 0.0;    // angle_unit (N = 1) or angle_unit / s (N >= 2)
 };
 
-// C(2N-2, N-1): 1, 2, 6, 20 for N = 1..4 (the white-rate factor of D^N; PAPER-NOTES closed forms).
+// C(2N-2, N-1): 1, 2, 6, 20 for N = 1..4 (the white-rate factor of D^N; docs/paper.md closed forms).
 constexpr double dev_divisor(unsigned order) {
   double c = 1.0;
   const unsigned n = 2U * order - 2U;

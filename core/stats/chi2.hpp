@@ -42,7 +42,7 @@ double chi2_quantile(double p, double dof);
 // the exact value to ~4 digits; here: the exact quantile) and, for dof > 100, by A&S 26.4.17 with the
 // normal quantile of A&S 26.2.22 — whose coefficient a1 = 0.27061 appears in Stable32 as 0.27601
 // (A. Wallin, "Fun with chi-squared", 2020; reproduced here: with 0.27601 the Stable32 files in
-// ../shared/data are matched to the printed digits, with 0.27061 they are not; see docs/stats.md).
+// $DRIFTWATCH_DATA are matched to the printed digits, with 0.27061 they are not; see docs/stats.md).
 double chi2_quantile_stable32(double p, double dof);
 
 }  // namespace driftwatch::stats

@@ -1,7 +1,7 @@
 // Power-law noise types, named by the exponent alpha of the RATE power spectral density S_rate(f) ∝ f^alpha.
 //
 // The drift rate Omega (rad/s) plays the role of the oscillator's fractional frequency y and the drift
-// angle Phi (rad) the role of its phase x (PAPER-NOTES "Notation"), so alpha is exactly the alpha of the
+// angle Phi (rad) the role of its phase x (docs/paper.md "Notation"), so alpha is exactly the alpha of the
 // frequency-stability literature (NIST SP 1065, Riley 2008, §4.3 and Table 2; IEEE Std 1139): the angle
 // PSD is S_angle(f) = S_rate(f) / (2 pi f)^2 ∝ f^(alpha - 2).
 //
@@ -13,7 +13,7 @@
 //   -2     random-walk FM                  rate random walk: "rrw" (K, rad/s^1.5)
 //   -3, -4 flicker-walk / random-run FM    (only reachable by D^3, D^4; no model component)
 //
-// Structure-function slopes (PAPER-NOTES closed forms; Eq. 7-9): D^N(tau) ∝ tau^(1 - alpha) for
+// Structure-function slopes (docs/paper.md closed forms; Eq. 7-9): D^N(tau) ∝ tau^(1 - alpha) for
 // 1 - 2N < alpha <= 0 (white rate: slope 1, bias instability: 2, rate random walk: 3); D^N is flat for
 // white angle (C(2N, N) q^2) and grows like ln(tau) for flicker angle. D^N exists as a stationary
 // quantity only for alpha > 1 - 2N (the condition alpha + 2N > 1 of Greenhall & Riley 2003).
@@ -23,7 +23,7 @@
 //    tau << 1/alpha_c (the angle random-walks), +2 for tau >> 1/alpha_c (D^1 saturates at 2 sigma^2).
 //  - "gm_rate" (Gauss-Markov bias, correlation time 1/beta): alpha = -2 for tau << 1/beta, 0 for tau >> 1/beta.
 //  - "bias", "ramp", "poly": deterministic; a polynomial rate term of degree k-1 adds tau^(2k) to D^N for
-//    N <= k and nothing for N > k (Eq. 8 with the correction of PAPER-NOTES item 1). A slope near 2N means
+//    N <= k and nothing for N > k (Eq. 8 with the correction of docs/paper.md note 1). A slope near 2N means
 //    D^N is dominated by drift, not noise; no alpha describes it (see noise_id.hpp).
 //  - "sinusoid": no power law (D^N oscillates in tau).
 #pragma once

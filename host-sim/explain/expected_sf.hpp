@@ -10,7 +10,7 @@
 //    the breakpoints at - j tau (exact: the integrand is a polynomial of degree <= 2 on each piece). For
 //    N = 1 the bias enters as tau^2 a1^2 and g only through its variance over t (the cross term belongs to
 //    the record mean, which a1 absorbs): D^1_det = tau^2 a1^2 + Var_t(d^1 g). So "bias a1" is the record's
-//    mean drift rate, sign-free. With a ramp alone, D^2 = a2^2 tau^4, D^3 = 0 (Eq. 9, PAPER-NOTES item 1).
+//    mean drift rate, sign-free. With a ramp alone, D^2 = a2^2 tau^4, D^3 = 0 (Eq. 9, docs/paper.md note 1).
 //  - rrw at N = 1 (divergent D^1, Omega(0) = 0 as driftsim generates it): the record average of
 //    E[(d^1)^2] = K^2 (t tau^2 + tau^3 / 3), i.e. K^2 (tau^2 L / 2 + tau^3 / 3).
 //  - bias_instability at N = 1: the flicker variogram with the record's own low cut-off omega_l = 2 pi / T

@@ -20,7 +20,7 @@
 //  6. Gain: two-fold hold-out (fit one half, predict the other's D^2 and D^3; metric: geometric mean over
 //     the two folds of the mean over points of
 //     [(ln D - ln E - b) / sd]^2, sd and b of the half from the full record's band scaled by sqrt(2) and 2;
-//     D^1 is left out because it carries the record's turn-on bias, PAPER-NOTES item 7, which no model
+//     D^1 is left out because it carries the record's turn-on bias, docs/paper.md note 7, which no model
 //     predicts from another record),
 //     AIC/BIC deltas on the full record, and the loop view (loop_view.hpp, i.e. core/loop).
 // Errors (too short, constant data, no valid samples): std::runtime_error with one clear message; no causes.

@@ -1,5 +1,5 @@
 // The control-loop view of a drift model (paper §III), on one documented example loop. The prediction is
-// core/loop's (loop::loop_effect: Eq. 20 final value, Eq. 21 with 1/(2 pi), PAPER-NOTES item 4); this file
+// core/loop's (loop::loop_effect: Eq. 20 final value, Eq. 21 with 1/(2 pi), docs/paper.md note 4); this file
 // only fixes the loop and measures the record's own error through it.
 //
 // Example loop: an attitude estimate that integrates the gyro and is corrected by an absolute reference

@@ -12,7 +12,7 @@
 //   bias a1, ramp a2, poly a3 a4      Eq. 1 polynomial rate, exact interval averages (t from the sample index)
 //   white_angle q                     angle w_k iid N(0, q^2); D^N = C(2N, N) q^2
 //   arw N                             white rate, two-sided PSD N^2: y_k = N / sqrt(tau0) * g_k (Eq. 12)
-//   gm_angle sigma alpha              stationary OU ANGLE (Eq. 13, PAPER-NOTES item 3): exact AR(1) of the angle
+//   gm_angle sigma alpha              stationary OU ANGLE (Eq. 13, docs/paper.md note 3): exact AR(1) of the angle
 //   gm_rate sigma beta                stationary OU RATE: exact joint (rate, interval integral) update
 //   bias_instability B                flicker rate, two-sided S(f) = B^2 / (2 pi f): a sum of OU rates, one per
 //                                     `flicker_poles_per_decade`-th of a decade between flicker_low_hz and

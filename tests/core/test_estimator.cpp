@@ -419,7 +419,7 @@ TEST_CASE("readout: D^N, mean and dev from the sums (white-rate closed form as a
   REQUIRE(driftwatch::sf::dev_divisor(3) == 6.0);
   REQUIRE(driftwatch::sf::dev_divisor(4) == 20.0);
 
-  // White rate with unit variance per sample: D^N(m) = C(2N-2, N-1) m (PAPER-NOTES closed form, tau0 = 1).
+  // White rate with unit variance per sample: D^N(m) = C(2N-2, N-1) m (docs/paper.md closed form, tau0 = 1).
   Harness w;
   REQUIRE(w.init(c, {1, 4, 32}) == ConfigStatus::kOk);
   std::mt19937_64 rng(61);

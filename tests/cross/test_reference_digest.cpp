@@ -15,7 +15,7 @@
 // Floating-point fields that depend on libm's long double (the LSB as a double, the offset, rms) are not
 // hashed: long double is 80-bit on x86-64, 128-bit on aarch64 and 64-bit on armhf.
 //
-// The digests were computed on x86-64 (Debian 12, g++ 12.2, Release) from ../shared/data; each case skips
+// The digests were computed on x86-64 (Debian 12, g++ 12.2, Release) from $DRIFTWATCH_DATA; each case skips
 // with a warning when its data file is absent. Regenerate only when the defined results change on purpose
 // (copy the "computed" values of the failing CHECKs into kReferenceDigests and say why in the commit).
 #include <catch2/catch.hpp>

@@ -80,7 +80,7 @@ TEST_CASE("fit recovers exact mixtures: the paper model and the IEEE 952 set") {
   check_recovers(ieee, s, 3, 1e-4);
 }
 
-TEST_CASE("with mean increments the bias is signed and comes from the means (PAPER-NOTES item 7)") {
+TEST_CASE("with mean increments the bias is signed and comes from the means (docs/paper.md note 7)") {
   model::Params truth;
   truth.set(Component::kBias, -2e-6);
   truth.set(Component::kArw, 1e-4);

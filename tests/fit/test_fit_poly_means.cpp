@@ -126,7 +126,7 @@ TEST_CASE("poly means: the design X_Nk equals the averaged N-th increments of t^
       }
     }
   }
-  // X_NN is the corrected Eq. 8 deterministic increment (N-1)! tau^N (PAPER-NOTES item 1), whatever the count.
+  // X_NN is the corrected Eq. 8 deterministic increment (N-1)! tau^N (docs/paper.md note 1), whatever the count.
   CHECK(fit::mean_increment_design(3, 10, 0.1, 5, 1, 3) == Approx(2.0 * 1.0).epsilon(1e-12));
   CHECK(fit::mean_increment_design(4, 10, 0.1, 999, 1, 4) == Approx(6.0 * 1.0).epsilon(1e-12));
 }

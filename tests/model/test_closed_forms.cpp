@@ -31,7 +31,7 @@ double sf(Component c, double p0, double p1, unsigned n, double tau) {
 }
 }  // namespace
 
-TEST_CASE("difference coefficients and their autocorrelation (Eq. 4, PAPER-NOTES item 5)") {
+TEST_CASE("difference coefficients and their autocorrelation (Eq. 4, docs/paper.md note 5)") {
   for (unsigned n = 1; n <= 4; ++n) {
     double c[5];
     difference_coefficients(n, c);
@@ -76,7 +76,7 @@ TEST_CASE("white rate: D^N = C(2N-2, N-1) N^2 tau, the variance of a filtered ra
       CHECK(sf(Component::kArw, arw, 0, n, m * tau0) == Approx(arw * arw * tau0 * s).epsilon(1e-12));
     }
   }
-  // Allan variance D^2 / (2 tau^2) = N^2 / tau (PAPER-NOTES closed forms).
+  // Allan variance D^2 / (2 tau^2) = N^2 / tau (docs/paper.md closed forms).
   CHECK(sf(Component::kArw, arw, 0, 2, 7.0) / (2.0 * 49.0) == Approx(arw * arw / 7.0));
 }
 
@@ -111,7 +111,7 @@ TEST_CASE("Eq. 6: D^N from the first-increment autocorrelation of an exponential
   CHECK(sf_from_increment_autocorrelation(3, r_white) == Approx(6.0 * 5.0));
 }
 
-TEST_CASE("Eq. 8 deterministic term needs ((N-1)!)^2 (PAPER-NOTES item 1); Eq. 9: it vanishes for M > N") {
+TEST_CASE("Eq. 8 deterministic term needs ((N-1)!)^2 (docs/paper.md note 1); Eq. 9: it vanishes for M > N") {
   // Phi(t) = a_N t^N / N (Eq. 2). The N-th increment, computed directly, at several t.
   for (unsigned n = 1; n <= 4; ++n) {
     const double a = 0.7;

@@ -1,5 +1,5 @@
 # Published reference results (Stable32, NIST SP 1065 / NBS14, the avar peer curve), through the library
-# API and through the driftlab binary. Data-dependent cases skip with a warning when ../shared/data is absent.
+# API and through the driftlab binary. Data-dependent cases skip with a warning when DRIFTWATCH_DATA is absent.
 find_package(nlohmann_json 3 REQUIRED)
 driftwatch_add_test(test_reference_stable32 SOURCES test_stable32.cpp LIBS driftwatch_io LABELS reference)
 driftwatch_add_test(test_reference_adis_av SOURCES test_adis_av.cpp LIBS driftwatch_io LABELS reference)

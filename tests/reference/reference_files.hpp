@@ -1,4 +1,4 @@
-// Readers for the published result files in ../shared/data (test side only): Stable32 deviation tables
+// Readers for the published result files in $DRIFTWATCH_DATA (test side only): Stable32 deviation tables
 // ("AF Tau # Alpha MinSigma Sigma MaxSigma"), TIE rms tables ("AF Tau # TIErms"), the NBS14 value list,
 // and the tolerance "agrees to the printed digits" (half a unit of the last printed digit).
 #pragma once

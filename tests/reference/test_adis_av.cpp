@@ -1,4 +1,4 @@
-// The peer Allan-variance curve of adis16405_imu1 (SMAC-Group `avar`, ../shared/data/avar-reference-av):
+// The peer Allan-variance curve of adis16405_imu1 (SMAC-Group `avar`, $DRIFTWATCH_DATA/avar-reference-av):
 // rate samples in deg/s at 100 Hz, all three gyro channels, m = 2 .. 2^18.
 // avar's "mo" estimator sums the T - 2m + 1 overlapping terms but the last and divides by 2 (T - 2m + 1)
 // (PROVENANCE.md). Our D^2 keeps every term; removing the last increment (computed independently here from

@@ -1,6 +1,6 @@
 // Test harness for the synthesis tests: the production estimator (core/sf) run on generated rates, and
-// the model D^N(tau) written out independently from closed forms (PAPER-NOTES "Closed forms", Eq. 6 in its
-// variogram form, and the derivations in docs/driftsim.md). Nothing here calls the generators' internals.
+// the model D^N(tau) written out independently from closed forms (docs/paper.md "Closed forms that follow",
+// Eq. 6 in its variogram form, and the derivations in docs/driftsim.md). Nothing here calls the generators' internals.
 #pragma once
 
 #include <cmath>

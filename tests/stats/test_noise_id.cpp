@@ -18,7 +18,7 @@ using namespace driftwatch::stats;
 namespace {
 
 // D^N(m) up to a constant, per noise type, from closed forms:
-//  white angle  D^N = C(2N, N) q^2                                         (PAPER-NOTES closed forms)
+//  white angle  D^N = C(2N, N) q^2                                         (docs/paper.md closed forms)
 //  flicker angle D^2 ∝ 1.038 + 3 ln(2 pi f_h tau), f_h = 1/(2 tau0)       (NIST SP 1065 Table 3, AVAR of
 //               flicker PM; used for every order: the ln-slope is what matters)
 //  white rate   D^N ∝ tau; flicker rate D^N ∝ tau^2; rate random walk D^N ∝ tau^3

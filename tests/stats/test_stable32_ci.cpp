@@ -1,4 +1,4 @@
-// Confidence intervals against Stable32's printed OADEV / OHDEV results (../shared/data, Stable32 1.53/1.60,
+// Confidence intervals against Stable32's printed OADEV / OHDEV results ($DRIFTWATCH_DATA, Stable32 1.53/1.60,
 // "Confidence Factor = 0.683", columns AF Tau # Alpha MinSigma Sigma MaxSigma; see
 // allantools-phasedat/PROVENANCE.md). With THEIR alpha, m and Sigma and our EDF and chi-square code:
 //
