@@ -11,8 +11,8 @@
 // required there: >= 95 % correct per component kind (over 2 magnitudes x seeds), controls <= 5 % false.
 // The threshold was chosen after looking at the detection table of the default seeds (offset 0). It is
 // validated on seeds never used to choose it: DRIFTWATCH_EXPLAIN_SEED_OFFSET=N adds N to every case and
-// control seed (docs/explain.md, "Validation history": offsets 1000000 and 3000000 were used to find and
-// fix misses; the final validation is N = 5000000). DRIFTWATCH_EXPLAIN_VERBOSE=1 prints every case's notes.
+// control seed (docs/validation.md: offsets 1000000 and 3000000 are the development seeds the decision
+// rules were tuned on; the validation seeds are N = 5000000). DRIFTWATCH_EXPLAIN_VERBOSE=1 prints every case's notes.
 #include <catch2/catch.hpp>
 
 #include <cmath>
