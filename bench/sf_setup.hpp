@@ -1,4 +1,4 @@
-// The two benchmark configurations of issue 2: bounded (N = 1..4, octave to 2^24, P = 16) and full
+// The two benchmark configurations (docs/benchmarks.md): bounded (N = 1..4, octave to 2^24, P = 16) and full
 // overlap (N = 1..4, octave to m = 4096), one axis of rate counts.
 #pragma once
 #include <cstdint>

@@ -369,8 +369,8 @@ void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t n
     note(line);
   }
   // The newest sample so far: the stream's, or (resumed from a state file, no frame yet) the state's last one,
-  // so that the first frame after a resume is judged like any other (a forged first frame used to be taken
-  // at once, its distance from the state counted as a gap of up to kMaxGapPush samples).
+  // so that the first frame after a resume is judged like any other (taken at once, a forged first frame
+  // would count its distance from the state as a gap of up to kMaxGapPush samples).
   const bool resumed = !a.sequence.started() && a.next_index > 0;
   if (a.sequence.started() || resumed) {
     const std::uint32_t d = ahead24(s.sequence, newest_sequence(a));

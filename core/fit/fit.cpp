@@ -1025,7 +1025,7 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
       store_jacobian(w, theta);
       model::Params pm;
       fill_params(w, theta, pm);
-      // With a1 taken from the means, D_hat^1 - a1_hat^2 tau^2 no longer carries the cross term 2 a1 tau e_bar.
+      // With a1 taken from the means, D_hat^1 - a1_hat^2 tau^2 does not carry the cross term 2 a1 tau e_bar.
       if (a1_points > 0U) pm.present[static_cast<std::size_t>(Component::kBias)] = false;
       const bool has_deterministic = pm.has(Component::kBias) || pm.has(Component::kRamp) || pm.has(Component::kPoly);
       // A sinusoid correlates every pair of taus (its phase term and its cross term with the noise at its

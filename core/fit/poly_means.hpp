@@ -7,7 +7,7 @@
 // magnitudes from D^N (fit.hpp's default) weights those points by the noise type's EDF, which says nothing
 // about how precisely a deterministic term is measured: on a ramp in white rate noise the fitted |a2| was
 // biased by +0.7 standard errors (2-stderr coverage 0.85) and a4 by +5 % (coverage 0.20), with a3 never
-// identifiable next to a4 (tests/fit/test_fit_recovery.cpp, before this path). Here:
+// identifiable next to a4 (tests/fit/test_fit_recovery.cpp, run on the magnitude path). Here:
 //   * the means are linear in the coefficients: mean_j d^N Phi_poly(t_j) = sum_k a_k X_Nk with
 //     Phi_poly(t) = sum_k a_k t^k / k (the rate a1 + a2 t + a3 t^2 + a4 t^3, Eq. 1) and
 //         X_Nk = (1/k) sum_{q=0..k-N} C(k, q) tau^(k-q) delta(k-q, N) <t^q>,

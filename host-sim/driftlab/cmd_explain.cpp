@@ -1,5 +1,5 @@
 // driftlab explain: what the drift model gets wrong on a measured record, its cause, the extended model and
-// the gain (issue 6). The pipeline: explain/explain.hpp; output: explain/report.hpp; docs/explain.md.
+// the gain. The pipeline: explain/explain.hpp; output: explain/report.hpp; docs/explain.md.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>

@@ -1,4 +1,4 @@
-# driftlab explain (issue 6): fit, Monte Carlo band, misfit, cause, extension, gain. Host only.
+# driftlab explain: fit, Monte Carlo band, misfit, cause, extension, gain. Host only.
 find_package(Threads REQUIRED)
 add_library(driftwatch_explain STATIC record_sf.cpp expected_sf.cpp sf_fit.cpp band.cpp loop_view.cpp periodogram.cpp window_means.cpp explain.cpp report.cpp)
 target_include_directories(driftwatch_explain PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -1,5 +1,5 @@
 // driftlab explain: given a measured record, show what the drift model gets wrong, name the cause, extend the
-// model and measure the gain (issue 6). Pipeline (docs/explain.md has the reasoning and the calibration):
+// model and measure the gain. Pipeline (docs/explain.md has the reasoning, docs/validation.md the calibration):
 //  1. D^N(tau), N = 1..3, of the record (record_sf.hpp, the core estimator).
 //  2. Fit the baseline (default: the paper's model, Eq. 14: bias + arw + gm_angle; sf_fit.hpp, i.e. core/fit), Monte Carlo band
 //     of the fitted model (band.hpp), refit with the band's sd and bias as weights.

@@ -1,6 +1,6 @@
-// Output of explain: the JSON of issue 6 and a Markdown report with gnuplot PNG plots.
+// Output of explain: the JSON (docs/explain.md, "Output") and a Markdown report with gnuplot PNG plots.
 //
-// JSON (top-level keys exactly as issue 6; parameters SI, named as in model/components.hpp, units listed):
+// JSON (top-level keys exactly these five; parameters SI, named as in model/components.hpp, units listed):
 //   {"baseline":{"components":[..],"params":{comp:{param:value}},"stderr":{..},"units":{..},"chi2_dof":x,
 //                "record":{..}},
 //    "misfit":[{"order":N,"tau_s":[lo,hi],"direction":"above|below","factor":f,"points":k,"max_abs_z":z}],

@@ -1,4 +1,4 @@
-// The hidden-effect suite of issue 6: records from the paper's model plus one hidden component (chosen by
+// The hidden-effect suite (docs/validation.md): records from the paper's model plus one hidden component (chosen by
 // seed, effect size from barely visible to dominant); explain runs blind and must name the component,
 // estimate its parameters within the tolerances below and report a positive gain; control records with no
 // hidden effect must report no cause. Prints the detection table (docs/explain.md) to stdout.

@@ -117,7 +117,7 @@ TEST_CASE("bad input gets a clear message and no cause", "[explain]") {
   }
 }
 
-TEST_CASE("the JSON has the shape of issue 6", "[explain]") {
+TEST_CASE("the JSON has the documented shape: exactly five top-level keys", "[explain]") {
   const test::HiddenCase hc = test::make_case(Component::kSinusoid, 30.0, 11);
   explain::ExplainInput in;
   in.counts = test::make_record(hc);

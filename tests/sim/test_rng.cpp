@@ -112,7 +112,7 @@ TEST_CASE("Normal: the first 100000 deviates of seed 1 are pinned bit for bit", 
   // Golden hash: FNV-1a 64 of the IEEE-754 bits (little-endian) of the first 100000 deviates of Normal(1),
   // computed once on x86-64 (GCC 12, -ffp-contract=off) when the generator was written. Any change of the
   // PRNG, its seeding, the polar method, det::log or the compiler's floating-point contraction breaks it;
-  // the same value is expected on aarch64 (issue 4: byte-identical output across machines).
+  // the same value is expected on aarch64 (byte-identical output across machines).
   Normal g(1);
   Fnv f;
   for (int i = 0; i < 100000; ++i) f.f64(g.next());

@@ -1,5 +1,5 @@
 // The structure functions of generated data match the model's D^N(tau), component by component and in
-// mixtures (issue 4, "Done when"). Orders 1-3, octave tau = 1..1024 tau0, the production estimator
+// mixtures. Orders 1-3, octave tau = 1..1024 tau0, the production estimator
 // (core/sf, full overlap).
 //
 // Random components: R independent records (seeds kSeed0 + r) per case. Two checks per (tau, N):

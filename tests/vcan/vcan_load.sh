@@ -5,7 +5,7 @@ source "$(dirname "$0")/common.sh"
 write_config "$WORK/dw.ini" 3
 start_daemon "$WORK/dw.ini" "$WORK/daemon.log"
 start_listener "$WORK/health.txt"
-# An independent receiver too: can-utils' candump logs every frame on the bus (issue 4: candump receives the
+# An independent receiver too: can-utils' candump logs every frame on the bus (candump must receive the
 # feed in full).
 candump -L -r 33554432 vcan0 > "$WORK/candump.log" 2>/dev/null &
 CANDUMP_PID=$!
