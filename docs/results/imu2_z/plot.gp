@@ -1,7 +1,7 @@
 set terminal pngcairo size 900,800 font 'sans,10'
 set datafile commentschars '#'
 set output 'sf_order1.png'
-set multiplot layout 2,1 title '/work/shared/data/imudata-adis16405/adis16405_imu2.csv.gz gyro_z_dps - D^1(tau)' noenhanced
+set multiplot layout 2,1 title '../shared/data/imudata-adis16405/adis16405_imu2.csv.gz gyro_z_dps - D^1(tau)' noenhanced
 set logscale xy
 set format y '10^{%L}'
 set format x '10^{%L}'
@@ -24,7 +24,7 @@ set key off
 plot 'sf_order1.dat' u 1:($6/$5):($7/$5) w filledcurves lc rgb '#c8d8f0', 'sf_order1.dat' u 1:($8/$5) w l lw 2 dt 2 lc rgb '#c03020', 'sf_order1.dat' u 1:($2/$5):($3/$5):($4/$5) w yerrorbars pt 7 ps 0.6 lc rgb 'black', 1 w l lc rgb '#2050a0'
 unset multiplot
 set output 'sf_order2.png'
-set multiplot layout 2,1 title '/work/shared/data/imudata-adis16405/adis16405_imu2.csv.gz gyro_z_dps - D^2(tau)' noenhanced
+set multiplot layout 2,1 title '../shared/data/imudata-adis16405/adis16405_imu2.csv.gz gyro_z_dps - D^2(tau)' noenhanced
 set logscale xy
 set format y '10^{%L}'
 set format x '10^{%L}'
@@ -47,7 +47,7 @@ set key off
 plot 'sf_order2.dat' u 1:($6/$5):($7/$5) w filledcurves lc rgb '#c8d8f0', 'sf_order2.dat' u 1:($8/$5) w l lw 2 dt 2 lc rgb '#c03020', 'sf_order2.dat' u 1:($2/$5):($3/$5):($4/$5) w yerrorbars pt 7 ps 0.6 lc rgb 'black', 1 w l lc rgb '#2050a0'
 unset multiplot
 set output 'sf_order3.png'
-set multiplot layout 2,1 title '/work/shared/data/imudata-adis16405/adis16405_imu2.csv.gz gyro_z_dps - D^3(tau)' noenhanced
+set multiplot layout 2,1 title '../shared/data/imudata-adis16405/adis16405_imu2.csv.gz gyro_z_dps - D^3(tau)' noenhanced
 set logscale xy
 set format y '10^{%L}'
 set format x '10^{%L}'
