@@ -1,9 +1,7 @@
 # Host tools: driftsim (synthesis, CAN feeder) and driftlab (offline analysis). Libraries first.
 # Every library subfolder with a CMakeLists.txt (io, modelio, sim, explain, ...); tools are below.
 foreach(d io modelio sim feed explain)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${d}/CMakeLists.txt)
-    add_subdirectory(${d})
-  endif()
+  add_subdirectory(${d})
 endforeach()
 
 # driftlab: one file per subcommand (cmd_*.cpp), registered through driftlab/command.hpp.
@@ -17,11 +15,8 @@ add_executable(driftsim driftsim/main.cpp ${_driftsim_cmds})
 target_compile_options(driftsim PRIVATE ${DRIFTWATCH_WARNINGS})
 target_include_directories(driftsim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
-# Link whatever libraries of ours exist (each area adds its own target).
 foreach(lib driftwatch_sf driftwatch_stats driftwatch_model driftwatch_io driftwatch_sim driftwatch_modelio driftwatch_feed driftwatch_protocol driftwatch_fit driftwatch_psd driftwatch_loop
             driftwatch_hal_can driftwatch_explain)
-  if(TARGET ${lib})
-    target_link_libraries(driftlab PRIVATE ${lib})
-    target_link_libraries(driftsim PRIVATE ${lib})
-  endif()
+  target_link_libraries(driftlab PRIVATE ${lib})
+  target_link_libraries(driftsim PRIVATE ${lib})
 endforeach()

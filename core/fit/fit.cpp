@@ -6,15 +6,11 @@
 
 #include "fit/nnls.hpp"
 #include "fit/poly_means.hpp"
-#include "fit/simple_edf.hpp"
 #include "fit/sinusoid_share.hpp"
 #include "fit/special.hpp"
 #include "model/rate_psd.hpp"
 #include "model/structure_function.hpp"
-
-#if defined(DRIFTWATCH_FIT_HAVE_STATS_EDF)
 #include "stats/edf.hpp"
-#endif
 
 namespace driftwatch::fit {
 
@@ -67,11 +63,7 @@ double point_edf(const model::SfPoint& p, double slope) {
     if (alpha > 0) alpha = 0;
     if (alpha < -6) alpha = -6;
   }
-#if defined(DRIFTWATCH_FIT_HAVE_STATS_EDF)
   return stats::edf_sf(alpha, p.order, p.m, p.count, p.decimation);
-#else
-  return simple_edf(alpha, p.order, p.m, p.count, p.decimation);
-#endif
 }
 
 namespace {

@@ -21,7 +21,7 @@
 // The fit works on r_i = ln D_hat_i - [ln D_i(theta) + b(nu_i)] with b(nu) = psi(nu/2) - ln(nu/2) (the mean
 // of ln chi2_nu / nu: no downward bias at small EDF) and weight 1 / psi'(nu/2) (its variance ~ 2 / nu).
 // nu_i comes from the point: its `edf` if > 0; else 2 sf^2 / sf_var if sf_var > 0; else from (m, count,
-// decimation) by stats::edf_sf (Greenhall & Riley 2003; simple_edf.hpp when core/stats is not built) with
+// decimation) by stats::edf_sf (Greenhall & Riley 2003) with
 // the noise type alpha = 1 - (local log-slope of the current model's D^N), re-evaluated every iteration.
 // A point where a chosen component has no stationary D^N (min_order(), e.g. bias_instability at N = 1) is
 // left out and counted in points_skipped.

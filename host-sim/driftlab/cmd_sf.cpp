@@ -164,9 +164,8 @@ int run(int argc, char** argv) {
     std::printf("# driftlab sf %s column '%s': kind %s, tau0_s %.17g, samples %zu, unit %s, lsb %.15g %s\n",
                 rec.source.c_str(), col.name.c_str(), o.rate_kind ? "rate" : "angle", o.tau0_s, rec.rows,
                 u.input.c_str(), col.quant.lsb, u.input.c_str());
-    std::printf("# sf in %s^2, mean in %s, dev in %s (N=1) or %s (N>=2); ci_low/ci_high of sf at confidence %.4f%s\n",
-                u.angle.c_str(), u.angle.c_str(), u.angle.c_str(), u.dev_rate.c_str(), io::sf_confidence(),
-                io::sf_stats_available() ? "" : " (statistics not built: edf/ci empty)");
+    std::printf("# sf in %s^2, mean in %s, dev in %s (N=1) or %s (N>=2); ci_low/ci_high of sf at confidence %.4f\n",
+                u.angle.c_str(), u.angle.c_str(), u.angle.c_str(), u.dev_rate.c_str(), io::sf_confidence());
     std::printf("order,m,tau_s,count,skipped,sf,mean,dev,edf,ci_low,ci_high,alpha,quant_rel_bound,overflowed\n");
     auto opt = [](bool ok, double v) {
       char b[40] = "";
@@ -214,12 +213,10 @@ int run(int argc, char** argv) {
                   {"dev_order1", u.angle}, {"dev_order2plus", u.dev_rate}, {"tau_s", "s"}};
     j["overlap"] = o.overlap_p == 0U ? nlohmann::ordered_json("full") : nlohmann::ordered_json(o.overlap_p);
     j["confidence"] = io::sf_confidence();
-    j["edf_method"] = io::sf_stats_available()
-                          ? "Greenhall & Riley 2003 EDF for the noise alpha identified from the slope of D^N between "
-                            "neighbouring taus (core/stats); ci_low/ci_high bound sf, dev_low/dev_high bound dev "
-                            "(chi-square, NIST SP 1065 Eq. 45)"
-                          : "not available (core/stats not built): edf and ci are null";
-    if (io::sf_stats_available()) j["edf_model"] = opts.stable32_edf ? "stable32" : "point-sampled";
+    j["edf_method"] = "Greenhall & Riley 2003 EDF for the noise alpha identified from the slope of D^N between "
+                      "neighbouring taus (core/stats); ci_low/ci_high bound sf, dev_low/dev_high bound dev "
+                      "(chi-square, NIST SP 1065 Eq. 45)";
+    j["edf_model"] = opts.stable32_edf ? "stable32" : "point-sampled";
     if (o.rate_kind) j["rate_bias_counts"] = res.rate_bias_counts;  // removed before the core, restored in D^1
     j["state_bytes"] = plan.state_bytes;
     j["counters"] = {{"samples", res.counters.samples}, {"points", res.counters.points},

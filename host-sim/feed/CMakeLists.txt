@@ -1,12 +1,5 @@
 # Host-side sensor frame sequencing with seeded fault injection, and the candump log format.
-set(_feed_sources feeder.cpp fault_spec.cpp candump.cpp)
-foreach(_s ${_feed_sources})
-  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_s})
-    message(STATUS "driftwatch_feed: ${_s} not written yet, library skipped")
-    return()
-  endif()
-endforeach()
-add_library(driftwatch_feed STATIC ${_feed_sources})
+add_library(driftwatch_feed STATIC feeder.cpp fault_spec.cpp candump.cpp)
 target_include_directories(driftwatch_feed PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(driftwatch_feed PUBLIC driftwatch_protocol)
 target_compile_options(driftwatch_feed PRIVATE ${DRIFTWATCH_WARNINGS})

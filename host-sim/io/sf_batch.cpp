@@ -10,12 +10,10 @@
 #include "io/input_error.hpp"
 #include "sf/tau_ladder.hpp"
 
-#if defined(DRIFTWATCH_IO_WITH_STATS)
 #include "stats/edf.hpp"
 #include "stats/interval.hpp"
 #include "stats/noise_alpha.hpp"
 #include "stats/noise_id.hpp"
-#endif
 
 namespace driftwatch::io {
 
@@ -75,7 +73,6 @@ bool restore_bias(sf::RawEstimate& raw, std::int64_t bias) {
 
 // EDF and intervals for every estimate of one order, in ascending m (noise id needs the neighbours).
 void add_statistics(std::vector<SfEstimate>& all, unsigned order, bool stable32_edf) {
-#if defined(DRIFTWATCH_IO_WITH_STATS)
   std::vector<SfEstimate*> row;
   for (SfEstimate& e : all) {
     if (e.readout.order == order) row.push_back(&e);
@@ -106,11 +103,6 @@ void add_statistics(std::vector<SfEstimate>& all, unsigned order, bool stable32_
     e.dev_low = cd.low;
     e.dev_high = cd.high;
   }
-#else
-  (void)all;
-  (void)order;
-  (void)stable32_edf;
-#endif
 }
 
 }  // namespace
@@ -145,13 +137,6 @@ std::int64_t rate_bias_counts(const std::vector<std::int64_t>& counts, const std
   return bias;
 }
 
-bool sf_stats_available() {
-#if defined(DRIFTWATCH_IO_WITH_STATS)
-  return true;
-#else
-  return false;
-#endif
-}
 
 double sf_confidence() { return 0.68268949213708589717; }
 

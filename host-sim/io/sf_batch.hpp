@@ -83,8 +83,6 @@ struct SfEstimate {
   double dev_high = 0.0;
 };
 
-// True when this build has core/stats (EDF, intervals, noise identification).
-bool sf_stats_available();
 // Confidence of ci_low/ci_high: one sigma, erf(1/sqrt 2) = 0.6827 (Stable32's "Confidence Factor 0.683").
 double sf_confidence();
 

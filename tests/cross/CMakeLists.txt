@@ -13,6 +13,4 @@ catch_discover_tests(test_cross_golden_portable TEST_PREFIX "portable128: "
 
 # The same identity on the reference records, through the host reader and driver (host-sim/io): counts,
 # exact sums and readouts against digests computed on x86-64 (test_reference_digest.cpp).
-if(TARGET driftwatch_io)
-  driftwatch_add_test(test_cross_reference SOURCES test_reference_digest.cpp LIBS driftwatch_io LABELS reference)
-endif()
+driftwatch_add_test(test_cross_reference SOURCES test_reference_digest.cpp LIBS driftwatch_io LABELS reference)

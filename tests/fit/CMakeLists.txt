@@ -5,20 +5,12 @@ driftwatch_add_test(fit_tests SOURCES test_fit_exact.cpp test_fit_errors.cpp tes
 # inside Eigen in the fit aborts the test.
 driftwatch_add_test(fit_nomalloc_tests SOURCES test_fit_nomalloc.cpp ${PROJECT_SOURCE_DIR}/core/fit/fit.cpp
                     ${PROJECT_SOURCE_DIR}/core/fit/poly_means.cpp
-                    ${PROJECT_SOURCE_DIR}/core/fit/special.cpp ${PROJECT_SOURCE_DIR}/core/fit/simple_edf.cpp
-                    LIBS driftwatch_model Eigen3::Eigen)
+                    ${PROJECT_SOURCE_DIR}/core/fit/special.cpp
+                    LIBS driftwatch_model driftwatch_stats Eigen3::Eigen)
 target_compile_definitions(fit_nomalloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # Eigen checks "malloc allowed" with eigen_assert, which NDEBUG (Release) compiles out: without -UNDEBUG the
 # test could not fail in the default configuration.
 target_compile_options(fit_nomalloc_tests PRIVATE -UNDEBUG)
-if(TARGET driftwatch_stats)
-  target_link_libraries(fit_nomalloc_tests PRIVATE driftwatch_stats)
-  target_compile_definitions(fit_nomalloc_tests PRIVATE DRIFTWATCH_FIT_HAVE_STATS_EDF=1)
-endif()
-if(TARGET driftwatch_sim)
-  driftwatch_add_test(fit_recovery_tests SOURCES test_fit_recovery.cpp LIBS driftwatch_fit driftwatch_sf driftwatch_sim)
-endif()
-if(TARGET driftwatch_sim AND TARGET driftwatch_modelio AND TARGET driftlab)
-  driftwatch_add_test(fit_cli_tests SOURCES test_fit_cli.cpp LIBS driftwatch_modelio driftwatch_sim)
-  add_dependencies(fit_cli_tests driftlab)
-endif()
+driftwatch_add_test(fit_recovery_tests SOURCES test_fit_recovery.cpp LIBS driftwatch_fit driftwatch_sf driftwatch_sim)
+driftwatch_add_test(fit_cli_tests SOURCES test_fit_cli.cpp LIBS driftwatch_modelio driftwatch_sim)
+add_dependencies(fit_cli_tests driftlab)

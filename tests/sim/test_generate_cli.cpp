@@ -244,7 +244,6 @@ TEST_CASE("generate: a fit --json shaped model (params with value) reads like th
   CHECK(a.out == b.out);
 }
 
-#if defined(DRIFTLAB_EXE)
 TEST_CASE("generate: driftlab sf reads the CSV as it is, exactly", "[sim][cli]") {
   // 3 axes, a temperature column, LSB 1e-7: driftlab sf on column rate_y must see the library's counts
   // exactly, so its D^2 at m = 1 equals sum (c_{k+1} - c_k)^2 / count * (lsb tau0)^2 from the counts.
@@ -287,4 +286,3 @@ TEST_CASE("generate: driftlab sf reads the CSV as it is, exactly", "[sim][cli]")
   CAPTURE(sf, expect);
   CHECK(sf == Approx(expect).epsilon(1e-12));
 }
-#endif

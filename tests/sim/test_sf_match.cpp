@@ -28,14 +28,10 @@
 #include "sf_harness.hpp"
 #include "sim/synth.hpp"
 
-#if defined(DRIFTWATCH_TEST_HAVE_MODEL)
 #include "model/structure_function.hpp"
-#endif
-#if defined(DRIFTWATCH_TEST_HAVE_STATS)
 #include "stats/chi2.hpp"
 #include "stats/edf.hpp"
 #include "stats/interval.hpp"
-#endif
 
 namespace {
 
@@ -65,11 +61,7 @@ struct Mc {
 
 // Chi-square quantile: core/stats when it is built (exact), else Wilson-Hilferty (sf_harness.hpp).
 double chi2_q(double p, double nu) {
-#if defined(DRIFTWATCH_TEST_HAVE_STATS)
   return driftwatch::stats::chi2_quantile(p, nu);
-#else
-  return t::chi2_quantile(nu, p < 0.5 ? -1.959964 : 1.959964);  // only the 95% bounds are used without stats
-#endif
 }
 
 Mc monte_carlo(const Params& p, const SynthOptions& opt, int reps) {
@@ -138,7 +130,6 @@ constexpr int kNoAlpha = 99;
 // 0.95) with the GR03 EDF of the component's power law, contains the model in >= 90% of the (tau, N,
 // record) points where that EDF is defined (alpha + 2N > 1; D^1 of flicker and rrw has none).
 void check_stats_coverage(const char* name, const Mc& mc, const Expected& expected, int alpha) {
-#if defined(DRIFTWATCH_TEST_HAVE_STATS)
   namespace st = driftwatch::stats;
   int in = 0;
   int total = 0;
@@ -158,9 +149,6 @@ void check_stats_coverage(const char* name, const Mc& mc, const Expected& expect
   INFO(name << ": core/stats interval coverage " << in << "/" << total);
   REQUIRE(total > 0);
   CHECK(static_cast<double>(in) >= 0.90 * static_cast<double>(total));
-#else
-  (void)name, (void)mc, (void)expected, (void)alpha;
-#endif
 }
 
 void check_random_case(const char* name, const Params& p, const Expected& expected, const SynthOptions& opt = {},
@@ -172,13 +160,11 @@ void check_random_case(const char* name, const Params& p, const Expected& expect
   int disagree = 0;
   const Expected model_values = [&](unsigned n, std::uint32_t m) {
     const double mine = expected(n, m);
-#if defined(DRIFTWATCH_TEST_HAVE_MODEL)
     const driftwatch::model::SfValue v = driftwatch::model::model_sf(p, n, tau_of(m));
     if (v.ok()) {
       if (!(std::fabs(v.value - mine) <= 1e-9 * std::fabs(mine))) ++disagree;
       return v.value;
     }
-#endif
     return mine;
   };
   if (alpha != kNoAlpha) check_stats_coverage(name, mc, model_values, alpha);
@@ -421,7 +407,6 @@ TEST_CASE("decimation without low-pass is an exact boxcar: the output still carr
   CHECK(static_cast<double>(c.mean_in) >= 0.90 * static_cast<double>(c.mean_total));
 }
 
-#if defined(DRIFTWATCH_TEST_HAVE_MODEL)
 TEST_CASE("the test's closed forms agree with core/model's component_sf", "[sim][sf][model]") {
   namespace m = driftwatch::model;
   struct Row {
@@ -456,7 +441,6 @@ TEST_CASE("the test's closed forms agree with core/model's component_sf", "[sim]
     }
   }
 }
-#endif
 
 TEST_CASE("the checks have power: a model 5% off fails the bias check", "[sim][sf]") {
   // The same Monte Carlo as the arw case against 1.05 x the model: the single-record check may still pass

@@ -27,9 +27,7 @@
 #include <string>
 #include <vector>
 
-#ifdef DRIFTWATCH_STATS_HAVE_ZLIB
 #include <zlib.h>
-#endif
 
 #include "stats/chi2.hpp"
 #include "stats/edf.hpp"
@@ -83,16 +81,12 @@ std::vector<double> read_column(const std::string& path) {
   std::vector<double> v;
   std::string text;
   if (path.size() > 3 && path.compare(path.size() - 3, 3, ".gz") == 0) {
-#ifdef DRIFTWATCH_STATS_HAVE_ZLIB
     gzFile f = gzopen(path.c_str(), "rb");
     if (f == nullptr) return v;
     char buf[65536];
     int got = 0;
     while ((got = gzread(f, buf, sizeof buf)) > 0) text.append(buf, static_cast<std::size_t>(got));
     gzclose(f);
-#else
-    return v;
-#endif
   } else {
     std::ifstream in(path);
     std::stringstream ss;
