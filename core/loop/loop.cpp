@@ -5,6 +5,7 @@
 #include "model/rate_psd.hpp"
 #include "model/structure_function.hpp"
 #include "psd/quadrature.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::loop {
 
@@ -184,7 +185,6 @@ RandomError random_error_variance(const TransferFunction& h, const model::Params
   const int z = static_cast<int>(zeros_at_origin(h)) - static_cast<int>(poles_at_origin(h));
   const int rel = static_cast<int>(h.den_degree) - static_cast<int>(h.num_degree);
   const psd::GaussRule g = psd::gauss_legendre(8);
-  constexpr double kPi = 3.14159265358979323846;
   const double ln_lo = std::log(1e-14);
   const double ln_hi = std::log(1e14);
   for (std::size_t i = 0; i < model::kComponentCount; ++i) {

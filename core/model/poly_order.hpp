@@ -7,7 +7,7 @@
 // estimate at the same tau (D^N, or better the mean N-th increment, which carries the deterministic term
 // alone, docs/paper.md note 7) and its variance. values[(N-1) * windows + w], same layout for variances.
 // Test per order: chi^2 = sum_w (v_w - mean)^2 / var_w against the chi^2(windows - 1) quantile at
-// `false_alarm` (Wilson-Hilferty approximation, good to ~1 % of the quantile for dof >= 2).
+// `false_alarm` (stats::chi2_quantile).
 #pragma once
 
 #include <cstddef>
@@ -26,7 +26,7 @@ struct PolyOrderResult {
 PolyOrderResult identify_poly_order(const double* values, const double* variances, std::size_t windows,
                                     unsigned max_order, double false_alarm = 1e-3);
 
-// Upper quantile of chi^2 with k degrees of freedom: P(X > q) = p (Wilson-Hilferty).
+// Upper quantile of chi^2 with k degrees of freedom: P(X > q) = p (core/stats/chi2.hpp).
 double chi2_upper_quantile(double k, double p);
 
 }  // namespace driftwatch::model

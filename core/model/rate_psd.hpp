@@ -20,6 +20,7 @@
 #include <cmath>
 
 #include "model/components.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::model {
 
@@ -33,7 +34,6 @@ constexpr bool has_rate_line(Component c) { return c == Component::kSinusoid || 
 // Two-sided rate PSD at omega (rad/s), (rad/s)^2/Hz; 0 for components without a continuous PSD.
 // tau0_s is used by white_angle only (its band edge and per-sample normalisation).
 inline double rate_psd(Component c, const double* p, double omega_rad_s, double tau0_s) {
-  constexpr double kPi = 3.14159265358979323846;
   const double w = std::fabs(omega_rad_s);
   const double w2 = w * w;
   switch (c) {
@@ -85,7 +85,6 @@ struct RateLine {
 };
 
 inline RateLine rate_line(Component c, const double* p) {
-  constexpr double kPi = 3.14159265358979323846;
   if (c == Component::kSinusoid) return {2.0 * kPi * p[1], 0.5 * p[0] * p[0]};
   if (c == Component::kBias) return {0.0, p[0] * p[0]};
   return {};

@@ -3,11 +3,11 @@
 #include <cmath>
 
 #include "model/binomial.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::model {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 bool finite(double v) { return std::isfinite(v); }
 

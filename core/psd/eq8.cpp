@@ -6,10 +6,10 @@
 #include "model/binomial.hpp"
 #include "model/structure_function.hpp"
 #include "psd/quadrature.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::psd {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 double pow_int(double x, unsigned k) {
   double r = 1.0;

@@ -2,6 +2,8 @@
 // the Legendre recurrence, to ~1e-15). Header-only, no heap.
 #pragma once
 
+#include "math_constants.hpp"
+
 #include <cmath>
 #include <cstddef>
 
@@ -16,7 +18,6 @@ struct GaussRule {
 };
 
 inline GaussRule gauss_legendre(std::size_t n) {
-  constexpr double kPi = 3.14159265358979323846;
   GaussRule g;
   if (n < 2U || n > kMaxGaussNodes) return g;  // n >= 2
   g.n = n;

@@ -1,4 +1,5 @@
 #include "stats/chi2.hpp"
+#include "math_constants.hpp"
 
 #include <cmath>
 #include <limits>
@@ -12,7 +13,6 @@ constexpr int kMaxTerms = 200000;  // enough for a <= 1e5 (about 10 sqrt(a) term
 constexpr double kCornishFisherDof = 1e5;
 constexpr double kTiny = 1e-300;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kStirlingFrom = 20.0;
 
 // Stirling remainder lnGamma(a) - [(a - 1/2) ln a - a + ln(2 pi)/2] (A&S 6.1.41), truncation < 2e-15

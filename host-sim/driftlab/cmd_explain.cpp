@@ -17,11 +17,11 @@
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/recording.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::host {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 const char* const kUsage =
     "usage: driftlab explain INPUT [--column NAME|INDEX] (--rate HZ | --tau0 S) [--unit U]\n"

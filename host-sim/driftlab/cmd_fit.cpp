@@ -19,11 +19,11 @@
 #include "model/components.hpp"
 #include "model/poly_order.hpp"
 #include "modelio/model_file.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::host {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = 180.0 / kPi;
 
 const char* const kUsage =

@@ -18,23 +18,11 @@
 #include "io/input_options.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
+#include "stats/noise_alpha.hpp"
 
 
 namespace driftwatch::host {
 namespace {
-
-const char* noise_name(int alpha) {
-  switch (alpha) {
-    case 2: return "white angle";
-    case 1: return "flicker angle";
-    case 0: return "white rate";
-    case -1: return "flicker rate";
-    case -2: return "rate random walk";
-    case -3: return "flicker walk rate";
-    case -4: return "random run rate";
-    default: return "unknown";
-  }
-}
 
 const char* const kUsage =
     "usage: driftlab sf INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) [--unit U]\n"
@@ -243,7 +231,7 @@ int run(int argc, char** argv) {
       x["dev_high"] = number_or_null(e.dev_high, st);
       if (st) {
         x["alpha"] = e.alpha_known ? nlohmann::ordered_json(e.alpha) : nlohmann::ordered_json(nullptr);
-        x["noise"] = e.alpha_known ? noise_name(e.alpha) : "unknown";
+        x["noise"] = e.alpha_known ? stats::noise_name(e.alpha) : "unknown";
         if (e.edf_fallback) x["edf_fallback"] = true;
       }
       x["skipped"] = r.skipped;

@@ -5,11 +5,11 @@
 #include <vector>
 
 #include "model/structure_function.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::explain {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEulerGamma = 0.57721566490153286061;
 
 using model::Component;

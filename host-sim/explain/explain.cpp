@@ -10,12 +10,12 @@
 #include "explain/expected_sf.hpp"
 #include "explain/periodogram.hpp"
 #include "explain/window_means.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::explain {
 namespace {
 
 using model::Component;
-constexpr double kPi = 3.14159265358979323846;
 // A periodogram peak this many times its local background is a line, not noise: the largest of ~10^5
 // exponential bins is about 12 times their mean, so noise alone does not reach it.
 constexpr double kMinPeakToBackground = 50.0;

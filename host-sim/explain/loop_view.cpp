@@ -1,10 +1,10 @@
 #include "explain/loop_view.hpp"
+#include "math_constants.hpp"
 
 #include <cmath>
 
 namespace driftwatch::explain {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 }  // namespace
 
 loop::TransferFunction example_loop(const LoopSpec& spec) {

@@ -1,6 +1,7 @@
 #include "explain/periodogram.hpp"
 
 #include "explain/golden_section.hpp"
+#include "math_constants.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +11,6 @@
 namespace driftwatch::explain {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // In-place iterative radix-2 FFT (size a power of two), forward sign.
 void fft(std::vector<std::complex<double>>& a) {

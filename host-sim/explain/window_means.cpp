@@ -1,6 +1,7 @@
 #include "explain/window_means.hpp"
 
 #include "explain/golden_section.hpp"
+#include "math_constants.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +10,6 @@
 namespace driftwatch::explain {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // Maximum over ln amplitude of lnl(amplitude): grid at 0.25 decades over [lo, hi] decades of `ref`, then
 // golden-section around the best grid point.

@@ -5,12 +5,12 @@
 #include <string>
 
 #include "protocol/ari.hpp"
+#include "math_constants.hpp"
 
 namespace driftwatch::feed {
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::uint64_t splitmix64(std::uint64_t& x) {
   std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);

@@ -9,9 +9,11 @@
 // is compiled with -ffp-contract=off whoever includes this header.
 #pragma once
 
+#include "math_constants.hpp"
+
 namespace driftwatch::sim::det {
 
-inline constexpr double kPi = 3.14159265358979323846264338327950288;
+using ::driftwatch::kPi;
 // ln 2 split so that k * kLn2Hi is exact for |k| < 2^11 (fdlibm's constants).
 inline constexpr double kLn2Hi = 6.93147180369123816490e-01;
 inline constexpr double kLn2Lo = 1.90821492927058770002e-10;

@@ -153,8 +153,9 @@ inline sf::Config make_config(const Scenario& s, std::uint32_t* m_out) {
   return c;
 }
 
-inline void add_estimate(Fnv1a64& d, const sf::RawEstimate& e) {
-  d.add(e.order);
+// The one field order of an estimate in every digest (this scenario's and test_reference_digest.cpp's):
+// everything but the order, which the reference digest leaves out (its loop fixes it).
+inline void add_estimate_fields(Fnv1a64& d, const sf::RawEstimate& e) {
   d.add(e.m);
   d.add(e.decimation);
   d.add(e.count);
@@ -164,6 +165,11 @@ inline void add_estimate(Fnv1a64& d, const sf::RawEstimate& e) {
   d.add(static_cast<std::uint64_t>(e.sum.hi));
   d.add(e.sumsq.lo);
   d.add(e.sumsq.hi);
+}
+
+inline void add_estimate(Fnv1a64& d, const sf::RawEstimate& e) {
+  d.add(e.order);
+  add_estimate_fields(d, e);
 }
 
 // Digest of everything an estimator reports: every cumulative and live estimate, then the counters.

@@ -113,16 +113,7 @@ std::uint64_t digest_of(const std::string& path, const Record& r, std::uint64_t&
   for (std::size_t i = 0; i < c.counts.size(); ++i) est.push(c.counts[i] - bias, c.status[i]);
   for (std::size_t level = 0; level < est.level_count(); ++level) {
     for (unsigned order = 1; order <= kOrder; ++order) {
-      const sf::RawEstimate e = est.cumulative(level, order);
-      h.add(e.m);
-      h.add(e.decimation);
-      h.add(e.count);
-      h.add(e.skipped);
-      h.add(e.overflowed ? 1U : 0U);
-      h.add(e.sum.lo);
-      h.add(static_cast<std::uint64_t>(e.sum.hi));
-      h.add(e.sumsq.lo);
-      h.add(e.sumsq.hi);
+      golden::add_estimate_fields(h, est.cumulative(level, order));
     }
   }
 

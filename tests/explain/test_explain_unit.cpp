@@ -17,6 +17,7 @@
 #include "hidden_effect.hpp"
 #include "io/recording.hpp"
 #include "test_data.hpp"
+#include "math_constants.hpp"
 
 using namespace driftwatch;
 using model::Component;
@@ -178,7 +179,7 @@ TEST_CASE("explain's fit through core/fit recovers a model from its exact finite
 // a2 / wn^2 (Eq. 20), and arw adds N^2 / (4 zeta wn) (Eq. 21: int N^2 / w^2 |H|^2 dw / 2 pi, closed form).
 TEST_CASE("the loop view predicts Eq. 20 and Eq. 21 for the example loop", "[explain]") {
   const explain::LoopSpec spec;
-  const double wn = 2.0 * 3.14159265358979323846 * spec.natural_hz;
+  const double wn = 2.0 * driftwatch::kPi * spec.natural_hz;
   model::Params p;
   p.set(Component::kRamp, 1e-6);
   p.set(Component::kArw, 1e-3);
@@ -201,7 +202,7 @@ TEST_CASE("explain's baseline fit on ADIS16405 imu3 z reaches the best gm_angle,
   const io::Column& col = rec.columns.at(0);
   std::vector<std::int64_t> counts(col.counts.size());
   for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = col.counts[k] / 5;  // 0.05 deg/s on the 0.01 grid
-  const double lsb = col.quant.lsb * 5.0 * 3.14159265358979323846 / 180.0;
+  const double lsb = col.quant.lsb * 5.0 * driftwatch::kPi / 180.0;
   const explain::RecordSf meas = explain::record_sf(counts, col.status, lsb, 0.01);
   explain::FitData d;
   d.points = &meas.points;
@@ -247,7 +248,7 @@ namespace {
 // A standard normal deviate from the suite's uniform stream (Box-Muller), for records made in these tests.
 double box_muller(std::uint64_t& s) {
   const double u1 = std::max(test::uniform01(s), 1e-300), u2 = test::uniform01(s);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.14159265358979323846 * u2);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * driftwatch::kPi * u2);
 }
 }  // namespace
 
@@ -268,14 +269,14 @@ TEST_CASE("the periodogram peak finds a sinusoid's f within its Cramer-Rao stder
     double walk = 0.0;
     for (std::size_t i = 0; i < n; ++i) {
       walk += 0.01 * gauss();
-      x[i] = a * std::sin(2.0 * 3.14159265358979323846 * f * static_cast<double>(i) * tau0 + phi) + sigma * gauss() + walk;
+      x[i] = a * std::sin(2.0 * driftwatch::kPi * f * static_cast<double>(i) * tau0 + phi) + sigma * gauss() + walk;
     }
     const explain::SpectralPeak pk = explain::spectral_peak(x, tau0, f / 3.0, f * 3.0);
     REQUIRE(pk.found);
     CAPTURE(t, f, pk.f_hz, pk.f_stderr_hz, pk.amplitude, pk.peak_to_background);
     // Independent value: the Cramer-Rao bound with the generating sigma and A (Kay 1993, Eq. 3.41).
     const double crlb = std::sqrt(24.0 * sigma * sigma / (a * a * std::pow(static_cast<double>(n), 3))) /
-                        (2.0 * 3.14159265358979323846 * tau0);
+                        (2.0 * driftwatch::kPi * tau0);
     CHECK(pk.f_stderr_hz == Approx(crlb).epsilon(0.4));  // the background median of ~180 bins: ~6 % sd
     sum_ratio += pk.f_stderr_hz / crlb;
     CHECK(pk.amplitude == Approx(a).epsilon(0.2));
@@ -361,7 +362,7 @@ TEST_CASE("window-mean likelihoods tell a Gauss-Markov rate, a random walk and a
     q += (mu[i] - m) * (mu[i] - m) / var[i];
     ld += std::log(var[i]);
   }
-  const double expect = -0.5 * q - 0.5 * ld - 1.5 * std::log(2.0 * 3.14159265358979323846);
+  const double expect = -0.5 * q - 0.5 * ld - 1.5 * std::log(2.0 * driftwatch::kPi);
   CHECK(explain::profiled_lnl(mu, cov) == Approx(expect).epsilon(1e-12));
   cov[0] = -1.0;  // not positive definite
   CHECK(explain::profiled_lnl(mu, cov) == -HUGE_VAL);

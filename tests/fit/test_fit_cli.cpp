@@ -13,6 +13,7 @@
 #include "modelio/model_file.hpp"
 #include "sim/synth.hpp"
 #include "tool_command.hpp"
+#include "math_constants.hpp"
 
 using namespace driftwatch;
 using model::Component;
@@ -52,7 +53,7 @@ TEST_CASE("driftlab fit --json is a model file; driftlab loop reads it") {
     f << "rate_deg_s\n";
     char b[40];
     for (double r : rates) {
-      std::snprintf(b, sizeof b, "%.9e\n", r * 180.0 / 3.14159265358979323846);
+      std::snprintf(b, sizeof b, "%.9e\n", r * 180.0 / driftwatch::kPi);
       f << b;
     }
   }

@@ -14,13 +14,14 @@
 #include "fit/poly_means.hpp"
 #include "model/binomial.hpp"
 #include "model/structure_function.hpp"
+#include "math_constants.hpp"
 
 using namespace driftwatch;
 using model::Component;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using driftwatch::kPi;
 
 long double difference_coefficient(unsigned n, unsigned l) {
   return (((n - l) % 2U) == 0U ? 1.0L : -1.0L) * static_cast<long double>(model::binomial(static_cast<int>(n), static_cast<int>(l)));

@@ -7,11 +7,12 @@
 #include "model/components.hpp"
 #include "model/rate_psd.hpp"
 #include "model/structure_function.hpp"
+#include "math_constants.hpp"
 
 using namespace driftwatch::model;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using driftwatch::kPi;
 
 // N-th difference coefficients (Eq. 4): c_j = (-1)^(N-j) C(N, j), computed by repeated differencing.
 void difference_coefficients(unsigned n, double* c) {

@@ -7,12 +7,13 @@
 #include "model/rate_psd.hpp"
 #include "model/structure_function.hpp"
 #include "psd/eq8.hpp"
+#include "math_constants.hpp"
 
 using namespace driftwatch;
 using model::Component;
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using driftwatch::kPi;
 
 struct Ctx {
   Component c;

@@ -52,7 +52,8 @@ TEST_CASE("poly order: bad input is flagged") {
   CHECK_FALSE(identify_poly_order(v, s, 1, 1).valid);
 }
 
-TEST_CASE("chi2 quantile (Wilson-Hilferty) against tabulated values") {
-  CHECK(chi2_upper_quantile(5, 0.05) == Approx(11.070).epsilon(5e-3));
-  CHECK(chi2_upper_quantile(10, 0.001) == Approx(29.588).epsilon(1e-2));  // WH: ~1 % in the far tail
+TEST_CASE("chi2 upper quantile against tabulated values") {
+  // NIST/SEMATECH e-Handbook, Table 1.3.6.7.4 (upper critical values of chi-square).
+  CHECK(chi2_upper_quantile(5, 0.05) == Approx(11.0705).epsilon(2e-5));
+  CHECK(chi2_upper_quantile(10, 0.001) == Approx(29.5883).epsilon(2e-5));
 }

@@ -12,6 +12,7 @@
 #include "stats/noise_alpha.hpp"
 #include "stats/noise_id.hpp"
 #include "test_data.hpp"
+#include "math_constants.hpp"
 
 using namespace driftwatch::stats;
 
@@ -25,7 +26,7 @@ namespace {
 double synthetic_sf(int alpha, double m) {
   switch (alpha) {
     case 2: return 6.0;
-    case 1: return 1.038 + 3.0 * std::log(3.14159265358979323846 * m);
+    case 1: return 1.038 + 3.0 * std::log(driftwatch::kPi * m);
     default: return std::pow(m, 1.0 - alpha);
   }
 }
