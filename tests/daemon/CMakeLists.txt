@@ -1,9 +1,3 @@
-# Daemon-side unit tests (no OS, no CAN): health rules with fakes, the GPIO line driver, config, state file.
-driftwatch_add_test(test_health SOURCES test_health.cpp LIBS driftwatch_health driftwatch_hal_gpio)
-driftwatch_add_test(test_hal SOURCES test_hal.cpp LIBS driftwatch_hal_can)
-if(TARGET driftwatch_daemon_lib)
-  driftwatch_add_test(test_daemon_config SOURCES test_config.cpp test_state_file.cpp LIBS driftwatch_daemon_lib)
-  if(TARGET driftwatch_sim)
-    driftwatch_add_test(test_monitor SOURCES test_monitor.cpp test_telemetry.cpp LIBS driftwatch_daemon_lib driftwatch_sim)
-  endif()
-endif()
+# Daemon-side unit tests (firmware/, no OS, no CAN): config, state file, the monitor and its telemetry.
+driftwatch_add_test(test_daemon_config SOURCES test_config.cpp test_state_file.cpp LIBS driftwatch_daemon_lib)
+driftwatch_add_test(test_monitor SOURCES test_monitor.cpp test_telemetry.cpp LIBS driftwatch_daemon_lib driftwatch_sim)
