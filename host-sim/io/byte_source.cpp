@@ -12,7 +12,7 @@
 namespace driftwatch::io {
 
 namespace {
-constexpr std::size_t kChunk = 1U << 18;
+constexpr std::size_t kChunk = ByteSource::kChunkBytes;
 
 std::string gz_message(gzFile f, const std::string& name) {
   int code = 0;
@@ -23,7 +23,8 @@ std::string gz_message(gzFile f, const std::string& name) {
 }
 }  // namespace
 
-ByteSource::ByteSource(const std::string& path) : name_(path == "-" ? "<stdin>" : path) {
+ByteSource::ByteSource(const std::string& path, std::size_t max_line_bytes)
+    : name_(path == "-" ? "<stdin>" : path), max_line_(max_line_bytes) {
   gzFile f = nullptr;
   errno = 0;
   if (path == "-") {
@@ -46,6 +47,7 @@ ByteSource::~ByteSource() {
 void ByteSource::fill() {
   if (eof_) return;
   buf_.erase(0, pos_);
+  scan_ -= pos_;
   pos_ = 0;
   const std::size_t old = buf_.size();
   buf_.resize(old + kChunk);
@@ -62,20 +64,32 @@ void ByteSource::fill() {
 
 bool ByteSource::next_line(std::string& line) {
   for (;;) {
-    const std::size_t nl = buf_.find('\n', pos_);
+    const std::size_t nl = buf_.find('\n', scan_);
+    const std::size_t stop = nl == std::string::npos ? buf_.size() : nl;
+    scanned_ += stop - scan_ + (nl == std::string::npos ? 0U : 1U);
+    scan_ = stop;
+    if (stop - pos_ > max_line_) {
+      throw InputError(name_ + ":" + std::to_string(line_no_ + 1U) + ": line longer than " + std::to_string(max_line_) +
+                       " bytes (not a text recording? binary counts need --binary i32le)");
+    }
     if (nl != std::string::npos) {
       line.assign(buf_, pos_, nl - pos_);
       pos_ = nl + 1U;
+      scan_ = pos_;
+      unterminated_ = false;
       break;
     }
     if (eof_) {
       if (pos_ >= buf_.size()) return false;
       line.assign(buf_, pos_, std::string::npos);
       pos_ = buf_.size();
+      scan_ = pos_;
+      unterminated_ = true;
       break;
     }
     fill();
   }
+  ++line_no_;
   if (!line.empty() && line.back() == '\r') line.pop_back();
   return true;
 }
@@ -92,6 +106,7 @@ std::size_t ByteSource::read(void* out, std::size_t bytes) {
     const std::size_t take = std::min(bytes - done, buf_.size() - pos_);
     std::memcpy(dst + done, buf_.data() + pos_, take);
     pos_ += take;
+    scan_ = std::max(scan_, pos_);
     done += take;
   }
   return done;

@@ -78,7 +78,7 @@ std::string join_names(const std::vector<std::string>& names) {
   std::string r;
   for (std::size_t i = 0; i < names.size(); ++i) {
     if (i > 0U) r += ", ";
-    r += "'" + names[i] + "'";
+    r += "'" + printable(names[i]) + "'";
     if (i >= 11U && names.size() > 13U) {
       r += ", ... (" + std::to_string(names.size()) + " in all)";
       break;
@@ -150,42 +150,154 @@ Int128 rounded_mean(Int128 total, std::size_t n) {
   return with_sign(q, wide::is_negative(total));
 }
 
-struct ParsedColumn {
+// The values of one column as they are read, held compactly: exact int64 multiples of 10^exp10, the finest
+// decimal place seen so far (the stored values are rescaled by 10^k when a finer one arrives: at most 18
+// times, since a non-zero value grows tenfold each time), 8 bytes per sample. Only when a value does not fit
+// that way (more than 18 digits between the largest value's leading digit and the finest place) is the
+// column kept as Decimal values, 16 bytes per sample. Missing samples are 0 here and kMissing in the status.
+class ParsedColumn {
+ public:
   std::size_t field = 0;
-  std::vector<Decimal> values;  // exponent kMissingExp marks a missing sample
+
+  void push(const Decimal& d) {
+    ++valid_;
+    if (d.rounded) ++long_values_;
+    if (d.mantissa != 0) {
+      e_min_ = std::min(e_min_, static_cast<int>(d.exponent));
+      top_ = std::max(top_, digit_count(d.mantissa) + d.exponent);
+      const long double v = static_cast<long double>(d.mantissa) * std::pow(10.0L, static_cast<long double>(d.exponent));
+      sumsq_ += v * v;
+    }
+    if (!decimal_mode_) {
+      std::int64_t v = 0;
+      if (d.mantissa == 0 || fit_scaled(d, v)) {
+        scaled_.push_back(v);
+        return;
+      }
+      to_decimal_mode();
+    }
+    values_.push_back(d);
+  }
+  void push_missing() {
+    if (decimal_mode_) {
+      values_.push_back(Decimal{});
+    } else {
+      scaled_.push_back(0);
+    }
+  }
+  std::size_t size() const { return decimal_mode_ ? values_.size() : scaled_.size(); }
+  // Sample i as an exact decimal (any mantissa below 2^63; the value is exact).
+  Decimal at(std::size_t i) const {
+    if (decimal_mode_) return values_[i];
+    Decimal d;
+    d.mantissa = scaled_[i];
+    d.exponent = d.mantissa == 0 ? 0 : exp10_;
+    return d;
+  }
+  bool decimal_mode() const { return decimal_mode_; }
+  // The int64 storage, to be reused for the counts (scaled mode only).
+  std::vector<std::int64_t>& scaled() { return scaled_; }
+  int scaled_exp10() const { return exp10_; }
+
+  std::size_t valid() const { return valid_; }
+  std::uint64_t long_values() const { return long_values_; }
+  int e_min() const { return e_min_; }
+  int top() const { return top_; }  // std::numeric_limits<int>::min() when every value is zero or missing
+  long double sumsq() const { return sumsq_; }
+
+ private:
+  // d as a multiple of 10^exp10_, refining exp10_ (and rescaling what is stored) when d is finer. False when
+  // that does not fit int64.
+  bool fit_scaled(const Decimal& d, std::int64_t& out) {
+    constexpr std::uint64_t kMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+    if (!have_exp_) {
+      exp10_ = d.exponent;
+      have_exp_ = true;
+    }
+    if (d.exponent < exp10_) {
+      const int k = exp10_ - d.exponent;
+      if (max_abs_ != 0U) {
+        if (k > 18) return false;
+        const std::uint64_t f = pow10_u64(k);
+        if (max_abs_ > kMax / f) return false;
+        for (std::int64_t& v : scaled_) v *= static_cast<std::int64_t>(f);
+        max_abs_ *= f;
+      }
+      exp10_ = d.exponent;
+    }
+    const int up = d.exponent - exp10_;
+    std::uint64_t mag = wide::magnitude(d.mantissa);
+    if (up > 18) return false;
+    const std::uint64_t f = pow10_u64(up);
+    if (mag > kMax / f) return false;
+    mag *= f;
+    max_abs_ = std::max(max_abs_, mag);
+    out = d.mantissa < 0 ? -static_cast<std::int64_t>(mag) : static_cast<std::int64_t>(mag);
+    return true;
+  }
+  void to_decimal_mode() {
+    values_.reserve(scaled_.size() + 1U);
+    for (std::size_t i = 0; i < scaled_.size(); ++i) {
+      Decimal d;
+      if (scaled_[i] != 0) {
+        // Strip the rescaling zeros: the original mantissa had none, so this is the value as parsed.
+        std::int64_t m = scaled_[i];
+        int e = exp10_;
+        while (m % 10 == 0) {
+          m /= 10;
+          ++e;
+        }
+        d.mantissa = m;
+        d.exponent = e;
+      }
+      values_.push_back(d);
+    }
+    std::vector<std::int64_t>().swap(scaled_);
+    decimal_mode_ = true;
+  }
+  static std::uint64_t pow10_u64(int k) {
+    std::uint64_t p = 1;
+    for (int i = 0; i < k; ++i) p *= 10U;
+    return p;
+  }
+
+  std::vector<std::int64_t> scaled_;
+  std::vector<Decimal> values_;
+  std::uint64_t max_abs_ = 0;
+  int exp10_ = 0;
+  bool have_exp_ = false;
+  bool decimal_mode_ = false;
+  std::size_t valid_ = 0;
+  std::uint64_t long_values_ = 0;
+  int e_min_ = std::numeric_limits<int>::max();
+  int top_ = std::numeric_limits<int>::min();
+  long double sumsq_ = 0.0L;
 };
 
 // The LSB rule of recording.hpp: finest exact LSB, coarsened by powers of ten only for headroom.
 // Returns false when no decimal LSB gives representable counts (values beyond the range of double).
-bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
-  const std::size_t n = in.values.size();
-  int e_min = std::numeric_limits<int>::max();
-  int top = std::numeric_limits<int>::min();
-  long double sumsq = 0.0L;
-  std::size_t valid = 0;
+// `out.status` is filled already. The counts are computed three times from the held values (headroom,
+// running sum, result) rather than kept as 128-bit intermediates: 8 bytes per sample, not 24.
+bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
+  const std::size_t n = in.size();
   Quantisation& q = out.quant;
-  for (const Decimal& d : in.values) {
-    if (d.exponent == kMissingExp) continue;
-    ++valid;
-    if (d.rounded) ++q.long_values;
-    if (d.mantissa == 0) continue;
-    e_min = std::min(e_min, static_cast<int>(d.exponent));
-    top = std::max(top, digit_count(d.mantissa) + d.exponent);
-    const long double v = static_cast<long double>(d.mantissa) * std::pow(10.0L, static_cast<long double>(d.exponent));
-    sumsq += v * v;
-  }
-  out.counts.assign(n, 0);
-  out.status.assign(n, sf::SampleStatus::kValid);
+  const std::size_t valid = in.valid();
+  q.long_values = in.long_values();
   out.missing = n - valid;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (in.values[i].exponent == kMissingExp) out.status[i] = sf::SampleStatus::kMissing;
-  }
-  q.rms = valid > 0U ? static_cast<double>(std::sqrt(sumsq / static_cast<long double>(valid))) : 0.0;
+  q.rms = valid > 0U ? static_cast<double>(std::sqrt(in.sumsq() / static_cast<long double>(valid))) : 0.0;
+  const int top = in.top();
+  const int e_min = in.e_min();
+  auto is_valid = [&](std::size_t i) { return out.status[i] == sf::SampleStatus::kValid; };
   if (top == std::numeric_limits<int>::min()) {  // all zero (or all missing)
     q.lsb_exp10 = 0;
     q.finest_exp10 = 0;
     q.lsb = 1.0;
     q.exact = q.long_values == 0U;
+    if (in.decimal_mode()) {
+      out.counts.assign(n, 0);
+    } else {
+      out.counts = std::move(in.scaled());  // all zero
+    }
     return true;
   }
   q.finest_exp10 = e_min;
@@ -196,11 +308,11 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
   const long double growth = std::ldexp(1.0L, static_cast<int>(std::min(opt.max_order, 60U)));
   const long double limit =
       std::min(std::ldexp(1.0L, 62), std::ldexp(1.0L, 63) / std::sqrt(static_cast<long double>(std::max<std::uint64_t>(points, 1U))));
-  std::vector<Int128> c(n, Int128{});
   Int128 offset{};
   bool fits = false;
+  bool exact = true;
   for (int attempt = 0; attempt < 64 && !fits; ++attempt) {
-    bool exact = true;
+    exact = true;
     Int128 lo{};
     Int128 hi{};
     bool first = true;
@@ -208,13 +320,12 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
     long double bound = 0.0L;
     long double largest = 0.0L;  // max |count|: the counts themselves must fit int64 with headroom
     for (std::size_t i = 0; i < n; ++i) {
-      const Decimal& d = in.values[i];
-      if (d.exponent == kMissingExp) continue;
-      c[i] = to_counts(d, lsb_exp, exact);
-      largest = std::max(largest, abs_ld(c[i]));
-      if (opt.integrate) total = plus(total, c[i]);  // (only used there; angles may sum past 2^127)
-      if (first || compare(c[i], lo) < 0) lo = c[i];
-      if (first || compare(c[i], hi) > 0) hi = c[i];
+      if (!is_valid(i)) continue;
+      const Int128 c = to_counts(in.at(i), lsb_exp, exact);
+      largest = std::max(largest, abs_ld(c));
+      if (opt.integrate) total = plus(total, c);  // (only used there; angles may sum past 2^127)
+      if (first || compare(c, lo) < 0) lo = c;
+      if (first || compare(c, hi) > 0) hi = c;
       first = false;
     }
     if (opt.integrate) {
@@ -223,9 +334,10 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
       // D^1 there): the headroom is that of the de-biased running sum.
       const Int128 bias = rounded_mean(total, valid);
       Int128 run{};
+      bool unused = true;
       for (std::size_t i = 0; i < n; ++i) {
-        if (in.values[i].exponent == kMissingExp) continue;
-        run = plus(run, minus(c[i], bias));
+        if (!is_valid(i)) continue;
+        run = plus(run, minus(to_counts(in.at(i), lsb_exp, unused), bias));
         bound = std::max(bound, abs_ld(run));
       }
       bound = std::max(bound, 2.0L * largest);
@@ -237,20 +349,38 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
     }
     const long double need = std::max(growth * bound, largest);
     if (need <= limit) {
-      q.exact = exact && q.long_values == 0U;
       fits = true;
       break;
     }
     const long double ratio = need / limit;
     lsb_exp += std::max(1, static_cast<int>(std::ceil(std::log10(ratio))));
   }
+  q.exact = exact && q.long_values == 0U;
   q.lsb_exp10 = lsb_exp;
   q.coarsened = lsb_exp > e_min;
   q.lsb = static_cast<double>(std::pow(10.0L, static_cast<long double>(lsb_exp)));
   if (!fits || !std::isfinite(q.lsb) || !(q.lsb > 0.0)) return false;
+  // The counts overwrite the held int64 values in place (element i is read before it is written).
+  if (in.decimal_mode()) {
+    out.counts.assign(n, 0);
+  } else {
+    out.counts = std::move(in.scaled());
+  }
   for (std::size_t i = 0; i < n; ++i) {
     // |c - offset| <= 2^62 here (the fit test above): the low word is the value.
-    if (out.status[i] == sf::SampleStatus::kValid) out.counts[i] = static_cast<std::int64_t>(minus(c[i], offset).lo);
+    if (!is_valid(i)) {
+      out.counts[i] = 0;
+      continue;
+    }
+    Decimal d;
+    if (in.decimal_mode()) {
+      d = in.at(i);
+    } else {
+      d.mantissa = out.counts[i];
+      d.exponent = d.mantissa == 0 ? 0 : in.scaled_exp10();
+    }
+    bool unused = true;
+    out.counts[i] = static_cast<std::int64_t>(minus(to_counts(d, lsb_exp, unused), offset).lo);
   }
   out.offset = static_cast<double>(wide::to_long_double(offset) * std::pow(10.0L, static_cast<long double>(lsb_exp)));
   q.error_bound = q.exact ? 0.0 : 0.5 * q.lsb;
@@ -258,8 +388,11 @@ bool quantise(const ParsedColumn& in, const TextOptions& opt, Column& out) {
   return true;
 }
 
-[[noreturn]] void fail_at(const std::string& src, std::size_t line, std::size_t col, const std::string& what) {
-  throw InputError(src + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + what);
+// `cut`: the line is the input's last and has no newline, so it may be a row cut short (a full disk).
+const char* cut_note(bool cut) { return cut ? " (the last line has no newline: the file may be cut short)" : ""; }
+
+[[noreturn]] void fail_at(const std::string& src, std::size_t line, std::size_t col, bool cut, const std::string& what) {
+  throw InputError(src + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + what + cut_note(cut));
 }
 
 }  // namespace
@@ -292,6 +425,12 @@ Recording read_text(const std::string& path, const TextOptions& opt) {
     }
     for (const std::string& sel : opt.columns) {
       auto it = std::find(rec.header.begin(), rec.header.end(), sel);
+      const auto again = it == rec.header.end() ? it : std::find(it + 1, rec.header.end(), sel);
+      if (again != rec.header.end()) {
+        throw InputError(rec.source + ":" + std::to_string(header_line) + ": column name '" + printable(sel) +
+                         "' appears more than once in the header (columns " + std::to_string(it - rec.header.begin()) +
+                         " and " + std::to_string(again - rec.header.begin()) + "); select by 0-based index");
+      }
       if (it != rec.header.end()) {
         want.push_back(static_cast<std::size_t>(it - rec.header.begin()));
         continue;
@@ -307,10 +446,10 @@ Recording read_text(const std::string& path, const TextOptions& opt) {
         continue;
       }
       if (rec.header.empty()) {
-        throw InputError(rec.source + ": unknown column '" + sel + "': the file has no header row; select by 0-based index 0.." +
+        throw InputError(rec.source + ": unknown column '" + printable(sel) + "': the file has no header row; select by 0-based index 0.." +
                          std::to_string(fields - 1U));
       }
-      throw InputError(rec.source + ":" + std::to_string(header_line) + ": unknown column '" + sel +
+      throw InputError(rec.source + ":" + std::to_string(header_line) + ": unknown column '" + printable(sel) +
                        "'; the header names " + join_names(rec.header));
     }
     for (std::size_t w : want) {
@@ -355,10 +494,16 @@ Recording read_text(const std::string& path, const TextOptions& opt) {
     } else {
       split(v, comma, cells);
     }
+    const bool cut = in.last_line_unterminated();
     if (cells.size() != rec.field_count) {
       throw InputError(rec.source + ":" + std::to_string(line_no) + ": ragged row: " + std::to_string(cells.size()) +
                        " field" + (cells.size() == 1U ? "" : "s") + ", expected " + std::to_string(rec.field_count) +
-                       (comma ? " (comma-separated)" : " (whitespace-separated)"));
+                       (comma ? " (comma-separated)" : " (whitespace-separated)") + cut_note(cut));
+    }
+    if (cut) {
+      rec.warnings.push_back(rec.source + ":" + std::to_string(line_no) +
+                             ": the last line has no newline; it was read as a complete row (if the file was cut "
+                             "short, its last value may have lost digits)");
     }
     for (std::size_t k = 0; k < cols.size(); ++k) {
       const Cell& cell = cells[cols[k].field];
@@ -367,18 +512,24 @@ Recording read_text(const std::string& path, const TextOptions& opt) {
         case DecimalStatus::kOk: break;
         case DecimalStatus::kEmpty: d.exponent = kMissingExp; break;
         case DecimalStatus::kNotANumber:
-          fail_at(rec.source, line_no, cell.column,
-                  "NaN in column '" + rec.columns[k].name + "' (an empty cell marks a missing sample; NaN is not accepted)");
+          fail_at(rec.source, line_no, cell.column, cut,
+                  "NaN in column '" + printable(rec.columns[k].name) + "' (an empty cell marks a missing sample; NaN is not accepted)");
         case DecimalStatus::kInfinite:
-          fail_at(rec.source, line_no, cell.column, "infinite value '" + std::string(cell.text) + "' in column '" +
-                                                        rec.columns[k].name + "'");
+          fail_at(rec.source, line_no, cell.column, cut, "infinite value '" + printable(cell.text) + "' in column '" +
+                                                        printable(rec.columns[k].name) + "'");
         case DecimalStatus::kOutOfRange:
-          fail_at(rec.source, line_no, cell.column, "exponent out of range in '" + std::string(cell.text) + "'");
+          fail_at(rec.source, line_no, cell.column, cut, "exponent out of range in '" + printable(cell.text) + "'");
         case DecimalStatus::kInvalid:
-          fail_at(rec.source, line_no, cell.column, "non-numeric value '" + std::string(cell.text) + "' in column '" +
-                                                        rec.columns[k].name + "'");
+          fail_at(rec.source, line_no, cell.column, cut, "non-numeric value '" + printable(cell.text) + "' in column '" +
+                                                        printable(rec.columns[k].name) + "'");
       }
-      cols[k].values.push_back(d);
+      if (d.exponent == kMissingExp) {
+        cols[k].push_missing();
+        rec.columns[k].status.push_back(sf::SampleStatus::kMissing);
+      } else {
+        cols[k].push(d);
+        rec.columns[k].status.push_back(sf::SampleStatus::kValid);
+      }
     }
     ++rec.rows;
   }
@@ -386,14 +537,38 @@ Recording read_text(const std::string& path, const TextOptions& opt) {
   if (rec.rows == 0U) throw InputError(rec.source + ": no data rows after the header (line " + std::to_string(header_line) + ")");
   for (std::size_t k = 0; k < cols.size(); ++k) {
     if (!quantise(cols[k], opt, rec.columns[k])) {
-      throw InputError(rec.source + ": column '" + rec.columns[k].name +
+      throw InputError(rec.source + ": column '" + printable(rec.columns[k].name) +
                        "': values outside the range of double precision; no decimal LSB represents them");
     }
     if (rec.columns[k].missing == rec.rows) {
-      throw InputError(rec.source + ": column '" + rec.columns[k].name + "' has no values (every cell is empty)");
+      throw InputError(rec.source + ": column '" + printable(rec.columns[k].name) + "' has no values (every cell is empty)");
     }
   }
   return rec;
+}
+
+bool noise_free(const Column& col, bool rate_kind) {
+  const std::size_t n = col.counts.size();
+  auto ok = [&](std::size_t i) { return col.status[i] == sf::SampleStatus::kValid; };
+  bool have = false;
+  std::int64_t first = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!ok(i)) continue;
+    if (rate_kind) {
+      if (!have) first = col.counts[i];
+      if (col.counts[i] != first) return false;
+      have = true;
+    } else if (i >= 2U && ok(i - 1U) && ok(i - 2U)) {
+      // (c_i - c_{i-1}) - (c_{i-1} - c_{i-2}) in 128 bits: counts span up to 2^63.
+      wide::I128 d2 = wide::from_int64(col.counts[i]);
+      (void)wide::checked_sub(d2, wide::from_int64(col.counts[i - 1U]));
+      (void)wide::checked_sub(d2, wide::from_int64(col.counts[i - 1U]));
+      (void)wide::checked_add(d2, wide::from_int64(col.counts[i - 2U]));
+      if (compare(d2, Int128{}) != 0) return false;
+      have = true;
+    }
+  }
+  return have;
 }
 
 Recording read_binary_i32le(const std::string& path, double lsb) {

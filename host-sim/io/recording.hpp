@@ -76,7 +76,16 @@ struct Recording {
   std::vector<std::string> header;   // column names; empty when the file has no header row
   std::size_t field_count = 0;       // cells per row
   std::vector<Column> columns;       // in the order requested
+  // Notes the tools print on stderr (the input is read, but something may be wrong): the last data row
+  // without a newline. A row cut short that does not parse or has too few cells is an error instead.
+  std::vector<std::string> warnings;
 };
+
+// True when the column has no noise at all: every valid rate count equal (rate input), or every valid angle
+// count on one straight line (angle input: the second differences of consecutive valid samples are zero).
+// Every increment of order >= 2 is then exactly zero and the order-1 increments have zero variance: there
+// is no noise to fit (a stuck sensor, a noise-free simulation). Exact, on the integer counts.
+bool noise_free(const Column& col, bool rate_kind);
 
 // Throws InputError with "what and where" for every problem listed above.
 Recording read_text(const std::string& path, const TextOptions& options);

@@ -1,7 +1,9 @@
 // The recording reader: exact decimal parsing, the LSB rule (finest exact decimal LSB, coarsened only for
 // int64 headroom, with the reported error bound), header/column selection, missing cells, .gz input.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -11,6 +13,7 @@
 #include <unistd.h>
 #include <zlib.h>
 
+#include "io/byte_source.hpp"
 #include "io/decimal.hpp"
 #include "io/input_error.hpp"
 #include "io/recording.hpp"
@@ -450,4 +453,115 @@ TEST_CASE("rate de-biasing is invisible: readouts equal a direct core run bit fo
     CHECK(ro.mean == x.readout.mean);
     CHECK(ro.dev == x.readout.dev);
   }
+}
+
+namespace {
+std::string gzip_file(const std::string& content) {
+  const std::string p = temp_file("", ".gz");
+  gzFile f = gzopen(p.c_str(), "wb1");
+  REQUIRE(f != nullptr);
+  for (std::size_t done = 0; done < content.size();) {
+    const unsigned n = static_cast<unsigned>(std::min<std::size_t>(content.size() - done, 1U << 20U));
+    REQUIRE(gzwrite(f, content.data() + done, n) == static_cast<int>(n));
+    done += n;
+  }
+  gzclose(f);
+  return p;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const driftwatch::io::InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST_CASE("a line longer than the cap is an error naming FILE:LINE, read no further than the cap", "[io][limits]") {
+  const std::string p = temp_file("1\n" + std::string(5000, '7') + "\n2\n");
+  driftwatch::io::ByteSource in(p, 1000);
+  std::string line;
+  REQUIRE(in.next_line(line));
+  CHECK(line == "1");
+  const std::string msg = error_of([&] { in.next_line(line); });
+  CHECK(msg == p + ":2: line longer than 1000 bytes (not a text recording? binary counts need --binary i32le)");
+  // The whole reader, default cap: 3 MB of NUL bytes (a decompression bomb in small) without a line end.
+  const std::string gz = gzip_file(std::string(3U << 20U, '\0'));
+  driftwatch::io::TextOptions t;
+  const std::string msg2 = error_of([&] { (void)driftwatch::io::read_text(gz, t); });
+  CHECK(msg2.find(gz + ":1: line longer than 1048576 bytes") == 0U);
+  std::remove(p.c_str());
+  std::remove(gz.c_str());
+}
+
+TEST_CASE("every byte is searched for a line end once, however long the line", "[io][limits]") {
+  // A 900 kB line spans four refills of the 256 kB chunk: rescanning from the line start after each refill
+  // would search ~2.5 times its bytes.
+  const std::string content = "5\n" + std::string(900000, ' ') + "6\n7\n";
+  const std::string p = temp_file(content);
+  driftwatch::io::ByteSource in(p);
+  std::string line;
+  std::size_t lines = 0;
+  while (in.next_line(line)) ++lines;
+  CHECK(lines == 3U);
+  CHECK(in.scanned_bytes() == content.size());
+  CHECK_FALSE(in.last_line_unterminated());
+  std::remove(p.c_str());
+}
+
+TEST_CASE("a last line without a newline is flagged; cut so that it does not parse, it is an error", "[io][limits]") {
+  driftwatch::io::TextOptions t;
+  const std::string ok = temp_file("1\n2\n3.25");
+  const auto rec = driftwatch::io::read_text(ok, t);
+  CHECK(rec.rows == 3U);
+  REQUIRE(rec.warnings.size() == 1U);
+  CHECK(rec.warnings[0].find(ok + ":3: the last line has no newline") == 0U);
+  const std::string bad = temp_file("1\n2\n3.2e");
+  CHECK(error_of([&] { (void)driftwatch::io::read_text(bad, t); }).find(":3:1: non-numeric value '3.2e' in column 'column 0' (the last line has no newline") !=
+        std::string::npos);
+  const std::string full = temp_file("1\n2\n3.25\n");
+  CHECK(driftwatch::io::read_text(full, t).warnings.empty());
+  std::remove(ok.c_str());
+  std::remove(bad.c_str());
+  std::remove(full.c_str());
+}
+
+TEST_CASE("compact storage: a column that outgrows int64 at its finest digit keeps every value exact", "[io][lsb]") {
+  // 9e17, 1 and 0.1 fit int64 at the 0.1 place (9e18); 0.01 does not (9e19): the held values switch to
+  // exact decimals mid-column. The counts must then represent every value as well as when the fine
+  // value comes first (reversed order), and each value within the reported error bound.
+  const std::vector<std::string> values{"900000000000000000", "1", "0.1", "0.01", "-3.5", "42"};
+  std::string fwd;
+  std::string rev;
+  for (const std::string& v : values) fwd += v + "\n";
+  for (auto it = values.rbegin(); it != values.rend(); ++it) rev += *it + "\n";
+  driftwatch::io::TextOptions t;
+  t.integrate = false;
+  const std::string pf = temp_file(fwd);
+  const std::string pr = temp_file(rev);
+  const auto a = driftwatch::io::read_text(pf, t);
+  const auto b = driftwatch::io::read_text(pr, t);
+  const auto& ca = a.columns[0];
+  const auto& cb = b.columns[0];
+  REQUIRE(ca.counts.size() == values.size());
+  CHECK(ca.quant.finest_exp10 == -2);
+  CHECK(ca.quant.lsb_exp10 == cb.quant.lsb_exp10);
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    CHECK(ca.counts[i] == cb.counts[values.size() - 1U - i]);
+    const long double want = std::strtold(values[i].c_str(), nullptr);
+    // value() adds the mid-range offset (~4.5e17) in double: its rounding (~64) is part of the tolerance.
+    CHECK(std::fabs(static_cast<long double>(ca.value(i)) - want) <= ca.quant.error_bound + 1e-15L * 9e17L);
+  }
+  // Held as int64 at the finest place throughout (9e13 at 0.01 is 9e15 counts): exact, LSB 0.01, counts
+  // 9e15, 1, -50 minus the mid-range offset -50 + (9e15 + 50) / 2 = 4499999999999975.
+  const std::string pe = temp_file("90000000000000\n0.01\n-0.5\n");
+  const auto e = driftwatch::io::read_text(pe, t);
+  CHECK(e.columns[0].quant.exact);
+  CHECK(e.columns[0].quant.lsb_exp10 == -2);
+  CHECK(e.columns[0].counts == std::vector<std::int64_t>{4500000000000025, -4499999999999974, -4500000000000025});
+  std::remove(pf.c_str());
+  std::remove(pr.c_str());
+  std::remove(pe.c_str());
 }
