@@ -16,6 +16,7 @@
 #include "explain/report.hpp"
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
+#include "io/output_file.hpp"
 #include "io/recording.hpp"
 
 namespace driftwatch::host {
@@ -166,6 +167,7 @@ int run(int argc, char** argv) {
                 explain::component_list(r.extended.fit.components).c_str(), r.extended.chi2_dof, r.gain.holdout_baseline,
                 r.gain.holdout_extended, r.gain.aic_delta);
   }
+  io::finish_stdout();
   return 0;
 }
 

@@ -14,6 +14,7 @@
 #include "fit/fit.hpp"
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
+#include "io/output_file.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
 #include "model/components.hpp"
@@ -175,6 +176,12 @@ int run(int argc, char** argv) {
   const unsigned max_order = o.orders.back();
   const io::Recording rec = io::read_input(o, max_order);
   const io::Column& col = rec.columns.front();
+  if (io::noise_free(col, o.rate_kind)) {
+    // Zero-variance increments: any fitted noise amplitude would be made up from the fit's floor.
+    throw io::InputError(rec.source + ": no noise: " +
+                         (o.rate_kind ? std::string("every sample is the same rate") : std::string("the angle is a straight line")) +
+                         " (the increments have zero variance); there is no noise component to fit");
+  }
   const io::SfRequest req = io::sf_request(o, col);
   const io::SfResult res = io::run_sf(col.counts, col.status, req);
 
@@ -283,6 +290,7 @@ int run(int argc, char** argv) {
                   poly["tau_s"].get<double>(), poly["meaning"].get<std::string>().c_str());
     }
   }
+  io::finish_stdout();
   if (st != fit::FitStatus::kOk) {
     std::fprintf(stderr, "driftlab fit: warning: %s — the values above are flagged, not a converged fit\n", fit::to_string(st));
     return 4;

@@ -1,6 +1,7 @@
 // driftlab loop: the effect of a drift model on a control loop (paper §III): the steady-state mean error
 // m_YD by the final value theorem (Eq. 18-20), the random error sigma_YR by Eq. 21 (with 1/(2 pi)) and
 // sigma_Y = sqrt(sigma_YR^2 + m_YD^2), for H(s) from the drift angle to the loop output (core/loop).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -11,6 +12,8 @@
 
 #include "command.hpp"
 #include "loop/loop.hpp"
+#include "io/input_error.hpp"
+#include "io/output_file.hpp"
 #include "modelio/model_file.hpp"
 
 namespace driftwatch::host {
@@ -36,7 +39,7 @@ std::vector<double> coefficients(const std::string& opt, const std::string& s) {
     char* end = nullptr;
     const double v = std::strtod(cur.c_str(), &end);
     if (end != cur.c_str() + cur.size() || !std::isfinite(v)) {
-      throw UsageError(opt + ": '" + cur + "' is not a finite number");
+      throw UsageError(opt + ": '" + driftwatch::io::printable(cur) + "' is not a finite number");
     }
     out.push_back(v);
     cur.clear();
@@ -60,6 +63,7 @@ int run(int argc, char** argv) {
   std::string den_s;
   double tau0_s = 0.0;
   bool json = false;
+  std::vector<std::string> seen;  // one value per option
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--help" || a == "-h") throw UsageError("");
@@ -69,6 +73,8 @@ int run(int argc, char** argv) {
     }
     if (a == "--model" || a == "--num" || a == "--den" || a == "--tau0") {
       if (i + 1 >= argc) throw UsageError(a + " needs a value");
+      if (std::find(seen.begin(), seen.end(), a) != seen.end()) throw UsageError(driftwatch::io::printable(a) + " given more than once");
+      seen.push_back(a);
       const std::string v = argv[++i];
       if (a == "--model") model_path = v;
       if (a == "--num") num_s = v;
@@ -77,12 +83,12 @@ int run(int argc, char** argv) {
         char* end = nullptr;
         tau0_s = std::strtod(v.c_str(), &end);
         if (end != v.c_str() + v.size() || !(tau0_s > 0.0) || !std::isfinite(tau0_s)) {
-          throw UsageError("--tau0 expects a positive number of seconds, got '" + v + "'");
+          throw UsageError("--tau0 expects a positive number of seconds, got '" + driftwatch::io::printable(v) + "'");
         }
       }
       continue;
     }
-    throw UsageError("unknown argument '" + a + "'");
+    throw UsageError("unknown argument '" + driftwatch::io::printable(a) + "'");
   }
   if (model_path.empty()) throw UsageError("missing --model FILE");
   if (num_s.empty() || den_s.empty()) throw UsageError("missing --num or --den");
@@ -104,6 +110,15 @@ int run(int argc, char** argv) {
   }
   const bool mean_ok = e.mean.status == loop::LoopStatus::kOk;
   const bool rand_ok = e.random.status == loop::LoopStatus::kOk;
+  // A finite model can still overflow double in Eq. 20-21 (N = 1e308 squared): an error, never "inf" with
+  // status ok.
+  const bool finite = (!mean_ok || std::isfinite(e.m_yd_rad)) && (!rand_ok || std::isfinite(e.sigma_yr_rad)) &&
+                      (!(mean_ok && rand_ok) || std::isfinite(e.sigma_y_rad));
+  if (!finite) {
+    throw std::runtime_error(model_path + ": the loop error is not a finite number in double precision (m_YD " +
+                             std::to_string(e.m_yd_rad) + ", sigma_YR " + std::to_string(e.sigma_yr_rad) +
+                             " rad): the model's parameters are out of range");
+  }
   const std::string culprit = e.random.culprit == model::Component::kCount ? "" : model::info(e.random.culprit).name;
   if (json) {
     nlohmann::ordered_json j;
@@ -133,6 +148,7 @@ int run(int argc, char** argv) {
       std::printf("  sigma_Y  unbounded\n");
     }
   }
+  driftwatch::io::finish_stdout();
   return 0;
 }
 

@@ -16,6 +16,7 @@
 #include "command.hpp"
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
+#include "io/output_file.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
 
@@ -109,15 +110,24 @@ Options parse(int argc, char** argv) {
     if (a == "--timing") {
       o.timing = true;
     } else if (a == "--format") {
-      if (v != "json" && v != "csv") throw UsageError("--format expects json or csv, got '" + v + "'");
+      if (v != "json" && v != "csv") throw UsageError("--format expects json or csv, got '" + io::printable(v) + "'");
       o.csv = v == "csv";
     } else if (a == "--edf") {
-      if (v != "point-sampled" && v != "stable32") throw UsageError("--edf expects point-sampled or stable32, got '" + v + "'");
+      if (v != "point-sampled" && v != "stable32") throw UsageError("--edf expects point-sampled or stable32, got '" + io::printable(v) + "'");
       o.stable32_edf = v == "stable32";
     }
   });
   if (!o.in.unit.empty()) o.unit = o.in.unit;
   return o;
+}
+
+// An estimate whose value does not fit double precision, though its integer sums are exact: a cell of
+// 1e300, --lsb 1e300 or --rate 1e-300 make lsb^2 * sumsq or tau^2 overflow (inf, NaN) or underflow (dev 0
+// for sf > 0). Printed as null, flagged `beyond_double`, exit 3 like an integer overflow.
+bool beyond_double(const sf::Readout& r) {
+  if (!r.valid) return false;
+  const bool finite = std::isfinite(r.sf) && std::isfinite(r.mean) && std::isfinite(r.var) && std::isfinite(r.dev);
+  return !finite || (r.sf > 0.0 && !(r.dev > 0.0)) || !(r.sf >= 0.0);
 }
 
 nlohmann::ordered_json number_or_null(double v, bool ok) {
@@ -133,6 +143,7 @@ int run(int argc, char** argv) {
   const Clock::time_point t_start = Clock::now();
   const io::Recording rec = io::read_input(o, max_order);
   const io::Column& col = rec.columns.front();
+  for (const std::string& w : rec.warnings) std::fprintf(stderr, "driftlab sf: warning: %s\n", w.c_str());
 
   io::SfRequest req = io::sf_request(o, col);
   req.stable32_edf = opts.stable32_edf;
@@ -157,8 +168,12 @@ int run(int argc, char** argv) {
   const std::string dev1_unit = u.angle;
   auto dev_unit = [&](unsigned n) { return n == 1U ? dev1_unit : u.dev_rate; };
 
-  bool any_overflow = false;
-  for (const io::SfEstimate& e : res.estimates) any_overflow = any_overflow || e.readout.overflowed;
+  std::size_t overflows = 0;
+  std::size_t beyond_count = 0;
+  for (const io::SfEstimate& e : res.estimates) {
+    if (e.readout.overflowed) ++overflows;
+    if (beyond_double(e.readout)) ++beyond_count;
+  }
 
   if (opts.csv) {
     std::printf("# driftlab sf %s column '%s': kind %s, tau0_s %.17g, samples %zu, unit %s, lsb %.15g %s\n",
@@ -175,7 +190,7 @@ int run(int argc, char** argv) {
     };
     for (const io::SfEstimate& e : res.estimates) {
       const sf::Readout& r = e.readout;
-      if (r.valid) {
+      if (r.valid && !beyond_double(r)) {
         std::printf("%u,%u,%.17g,%llu,%llu,%.17g,%.17g,%.17g,%s,%s,%s,%s,%.3g,0\n", r.order, r.m, r.tau_s,
                     static_cast<unsigned long long>(r.count), static_cast<unsigned long long>(r.skipped), r.sf, r.mean,
                     r.dev, opt(e.have_stats, e.edf).c_str(), opt(e.have_stats, e.ci_low).c_str(),
@@ -183,7 +198,7 @@ int run(int argc, char** argv) {
                     e.have_stats && e.alpha_known ? std::to_string(e.alpha).c_str() : "", e.quant_rel_bound);
       } else {
         std::printf("%u,%u,%.17g,%llu,%llu,,,,,,,,,%d\n", r.order, r.m, r.tau_s, static_cast<unsigned long long>(r.count),
-                    static_cast<unsigned long long>(r.skipped), r.overflowed ? 1 : 0);
+                    static_cast<unsigned long long>(r.skipped), r.overflowed || beyond_double(r) ? 1 : 0);
       }
     }
   } else {
@@ -227,7 +242,9 @@ int run(int argc, char** argv) {
                      {"input_overflows", res.counters.input_overflows}};
     nlohmann::ordered_json list = nlohmann::ordered_json::array();
     for (const io::SfEstimate& e : res.estimates) {
-      const sf::Readout& r = e.readout;
+      sf::Readout r = e.readout;
+      const bool beyond = beyond_double(r);
+      if (beyond) r.valid = false;  // every value null
       nlohmann::ordered_json x;
       x["order"] = r.order;
       x["m"] = r.m;
@@ -251,17 +268,26 @@ int run(int argc, char** argv) {
       }
       x["skipped"] = r.skipped;
       if (e.decimation != 1U) x["decimation"] = e.decimation;
-      x["overflowed"] = r.overflowed;
+      x["overflowed"] = r.overflowed || beyond;
+      if (beyond) x["beyond_double"] = true;
       x["quant_rel_bound"] = number_or_null(e.quant_rel_bound, r.valid);
       list.push_back(std::move(x));
     }
     j["estimates"] = std::move(list);
     std::printf("%s\n", j.dump(1).c_str());
   }
-  if (any_overflow) {
-    std::fprintf(stderr, "driftlab sf: warning: some estimates overflowed the integer accumulators; they are null\n");
-    return 3;
+  io::finish_stdout();
+  if (overflows > 0U) {
+    std::fprintf(stderr, "driftlab sf: warning: %zu estimate%s overflowed the integer accumulators; they are null\n",
+                 overflows, overflows == 1U ? "" : "s");
   }
+  if (beyond_count > 0U) {
+    std::fprintf(stderr,
+                 "driftlab sf: warning: %zu estimate%s beyond double precision (lsb %.3g, tau0 %.3g s: the values, "
+                 "--lsb or the sample period are out of range); they are null\n",
+                 beyond_count, beyond_count == 1U ? " is" : "s are", col.quant.lsb, o.tau0_s);
+  }
+  if (overflows > 0U || beyond_count > 0U) return 3;
   return 0;
 }
 

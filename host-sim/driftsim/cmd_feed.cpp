@@ -26,6 +26,7 @@
 #include "feed/fault_spec.hpp"
 #include "feed/feeder.hpp"
 #include "frame_sender.hpp"
+#include "io/output_file.hpp"
 #include "modelio/model_file.hpp"
 #include "sim/synth.hpp"
 
@@ -249,12 +250,12 @@ int feed_main(int argc, char** argv) {
         if (source_at(static_cast<double>(ev.sample_index) / rate_hz) == k) log.push_back(ev);
 
     if (!fault_log.empty()) {
-      std::ofstream lf(fault_log);
-      if (!lf) throw std::runtime_error("--fault-log " + fault_log + ": cannot write");
+      std::ostringstream lf;
       lf << "# kind sample_index axis count\n";
       for (const feed::FaultEvent& ev : log)
         lf << feed::to_string(ev.kind) << ' ' << ev.sample_index << ' ' << (ev.axis == feed::kAllAxes ? -1 : static_cast<int>(ev.axis)) << ' '
            << ev.count << '\n';
+      io::write_file(fault_log, lf.str());  // complete or not at all; a failed write is an error
     }
     if (outage_frames > 0) std::fprintf(stderr, "driftsim feed: %llu send(s) waited while %s was down or gone\n", static_cast<unsigned long long>(outage_frames), iface.c_str());
     if (!quiet)

@@ -16,6 +16,8 @@
 #include "command.hpp"
 #include "feed/candump.hpp"
 #include "feed/feeder.hpp"
+#include "io/input_error.hpp"
+#include "io/output_file.hpp"
 #include "model/components.hpp"
 #include "modelio/model_file.hpp"
 #include "protocol/native.hpp"
@@ -38,12 +40,29 @@ class InputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The longest record generate writes: 10^10 samples (116 days at 1 kHz; ~170 GB of CSV), above what the lab
+// tools can hold (io/recording.hpp: 9 bytes per sample), so a larger count is a mistake, not a record.
+constexpr std::uint64_t kMaxSamples = 10'000'000'000ULL;
+constexpr double kMaxParamMagnitude = 1e100;
+
+// Every sample must be a finite rate: a model whose parameters overflow double at this rate (N = 1e308)
+// is an error, never an "inf" in the output.
+void check_finite(const std::vector<sim::Sample>& s, std::uint64_t k, const std::string& model_path) {
+  for (const sim::Sample& x : s) {
+    if (!std::isfinite(x.rate_rad_s) || !std::isfinite(x.temperature_c)) {
+      throw InputError(model_path + ": sample " + std::to_string(k) +
+                       " is not a finite number: the model's parameters overflow double precision at this rate");
+    }
+  }
+}
+
 const char kUsage[] =
     "usage: driftsim generate --model MODEL.json --rate HZ (--duration S | --samples N) [options]\n"
     "  --model FILE|-     model, SI units: {\"arw\":{\"N\":1e-4}, \"rrw\":{\"K\":2e-7}, ...} or the output of\n"
     "                     `driftlab fit --json` (its \"params\", each parameter a number or {\"value\": x})\n"
     "  --rate HZ          output sample rate\n"
     "  --duration S       record length in seconds (rounded to whole samples), or --samples N\n"
+    "                     (at most 1e10 samples)\n"
     "  --seed K           unsigned 64-bit seed (default 1); same seed, same bytes\n"
     "  --axes N           1..3 independent axes with the same model (default 1)\n"
     "  --lsb VALUE        quantise the rate to VALUE rad/s per count (required for i32le; candump default 1e-6)\n"
@@ -133,7 +152,7 @@ double parse_double(const std::string& opt, const std::string& s) {
   double v = 0.0;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v))
-    throw UsageError(opt + " expects a finite number, got '" + s + "'");
+    throw UsageError(opt + " expects a finite number, got '" + driftwatch::io::printable(s) + "'");
   return v;
 }
 
@@ -141,7 +160,7 @@ std::uint64_t parse_u64(const std::string& opt, const std::string& s) {
   std::uint64_t v = 0;
   const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size() || s.empty())
-    throw UsageError(opt + " expects an unsigned integer, got '" + s + "'");
+    throw UsageError(opt + " expects an unsigned integer, got '" + driftwatch::io::printable(s) + "'");
   return v;
 }
 
@@ -157,6 +176,18 @@ Params load_model(const std::string& path, std::string& summary) {
     }
   }
   if (summary.empty()) throw InputError(path + ": the model has no components");
+  // Up front: a parameter this large (SI units) overflows double in the synthesis (variances are squares
+  // of amplitudes times rates); no gyro is within orders of magnitude of it.
+  for (const ComponentInfo& ci : model::kComponents) {
+    if (!mf.params.has(ci.id)) continue;
+    for (std::size_t k = 0; k < ci.param_count; ++k) {
+      const double v = mf.params.get(ci.id, k);
+      if (!(std::fabs(v) <= kMaxParamMagnitude)) {
+        throw InputError(path + ": " + ci.name + "." + ci.params[k].name + " = " + fmt_double(v) +
+                         " is out of range (|value| <= " + fmt_double(kMaxParamMagnitude) + " " + ci.params[k].unit + ")");
+      }
+    }
+  }
   return mf.params;
 }
 
@@ -170,7 +201,7 @@ sim::Temperature parse_temperature(const std::string& spec) {
     const std::size_t comma = std::min(spec.find(',', pos), spec.size());
     const std::string item = spec.substr(pos, comma - pos);
     const std::size_t eq = item.find('=');
-    if (eq == std::string::npos) throw UsageError("--temperature: item '" + item + "' is not KEY=VALUE");
+    if (eq == std::string::npos) throw UsageError("--temperature: item '" + driftwatch::io::printable(item) + "' is not KEY=VALUE");
     const std::string key = item.substr(0, eq);
     const double v = parse_double("--temperature " + key, item.substr(eq + 1));
     if (key == "coeff") {
@@ -189,7 +220,7 @@ sim::Temperature parse_temperature(const std::string& spec) {
     } else if (key == "ref") {
       t.reference_c = v;
     } else {
-      throw UsageError("--temperature: unknown key '" + key + "' (coeff, ambient, start, tau, swing, period, ref)");
+      throw UsageError("--temperature: unknown key '" + driftwatch::io::printable(key) + "' (coeff, ambient, start, tau, swing, period, ref)");
     }
     pos = comma + 1;
   }
@@ -217,6 +248,7 @@ struct Options {
 
 Options parse_args(int argc, char** argv) {
   Options o;
+  std::vector<std::string> seen;  // one value per option
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     if (a == "--help" || a == "-h") throw UsageError("");
@@ -226,10 +258,12 @@ Options parse_args(int argc, char** argv) {
       value = a.substr(eq + 1);
       a.resize(eq);
     } else {
-      if (a.rfind("--", 0) != 0) throw UsageError("unexpected argument '" + a + "'");
+      if (a.rfind("--", 0) != 0) throw UsageError("unexpected argument '" + driftwatch::io::printable(a) + "'");
       if (i + 1 >= argc) throw UsageError(a + " expects a value");
       value = argv[++i];
     }
+    if (std::find(seen.begin(), seen.end(), a) != seen.end()) throw UsageError(driftwatch::io::printable(a) + " given more than once");
+    seen.push_back(a);
     if (a == "--model") {
       o.model_path = value;
     } else if (a == "--rate") {
@@ -242,7 +276,8 @@ Options parse_args(int argc, char** argv) {
       o.have_duration = true;
     } else if (a == "--samples") {
       o.samples = parse_u64(a, value);
-      if (o.samples == 0U) throw UsageError("--samples must be >= 1");
+      if (o.samples == 0U || o.samples > kMaxSamples)
+        throw UsageError("--samples must be 1.." + std::to_string(kMaxSamples) + " (the documented cap), got " + value);
       o.have_samples = true;
     } else if (a == "--seed") {
       o.seed = parse_u64(a, value);
@@ -277,13 +312,13 @@ Options parse_args(int argc, char** argv) {
       o.out = value;
     } else if (a == "--format") {
       if (value != "csv" && value != "i32le" && value != "candump")
-        throw UsageError("--format expects csv, i32le or candump, got '" + value + "'");
+        throw UsageError("--format expects csv, i32le or candump, got '" + driftwatch::io::printable(value) + "'");
       o.format = value;
     } else if (a == "--iface") {
       if (value.empty()) throw UsageError("--iface expects a name");
       o.iface = value;
     } else {
-      throw UsageError("unknown option '" + a + "'");
+      throw UsageError("unknown option '" + driftwatch::io::printable(a) + "'");
     }
   }
   if (o.model_path.empty()) throw UsageError("missing --model MODEL.json");
@@ -291,7 +326,9 @@ Options parse_args(int argc, char** argv) {
   if (o.have_duration == o.have_samples) throw UsageError("give exactly one of --duration S and --samples N");
   if (o.have_duration) {
     const double n = std::round(o.duration_s * o.rate_hz);
-    if (!(n >= 1.0) || n > 1e15) throw UsageError("--duration " + fmt_double(o.duration_s) + " s at " + fmt_double(o.rate_hz) + " Hz is not 1..1e15 samples");
+    if (!(n >= 1.0) || n > static_cast<double>(kMaxSamples))
+      throw UsageError("--duration " + fmt_double(o.duration_s) + " s at " + fmt_double(o.rate_hz) + " Hz is not 1.." +
+                       std::to_string(kMaxSamples) + " samples (the documented cap)");
     o.samples = static_cast<std::uint64_t>(n);
   }
   if (o.format == "i32le" && !o.have_lsb) throw UsageError("--format i32le needs --lsb VALUE (rad/s per count)");
@@ -308,52 +345,6 @@ Options parse_args(int argc, char** argv) {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
-class Output {
- public:
-  explicit Output(const std::string& path) : path_(path) {
-    if (path == "-") {
-      f_ = stdout;
-    } else {
-      f_ = std::fopen(path.c_str(), "wb");
-      if (f_ == nullptr) throw InputError(path + ": cannot open for writing: " + std::strerror(errno));
-      owned_ = true;
-    }
-    buf_.reserve(1U << 16);
-  }
-  ~Output() {
-    if (owned_ && f_ != nullptr) std::fclose(f_);
-  }
-  Output(const Output&) = delete;
-  Output& operator=(const Output&) = delete;
-  void put(const char* p, std::size_t n) {
-    buf_.append(p, n);
-    if (buf_.size() >= (1U << 16)) flush();
-  }
-  void put(const std::string& s) { put(s.data(), s.size()); }
-  void flush() {
-    if (!buf_.empty() && std::fwrite(buf_.data(), 1, buf_.size(), f_) != buf_.size())
-      throw InputError(name() + ": write failed: " + std::strerror(errno));
-    buf_.clear();
-  }
-  void close() {
-    flush();
-    if (std::fflush(f_) != 0) throw InputError(name() + ": write failed: " + std::strerror(errno));
-    if (owned_) {
-      const int rc = std::fclose(f_);
-      f_ = nullptr;
-      owned_ = false;
-      if (rc != 0) throw InputError(name() + ": close failed: " + std::strerror(errno));
-    }
-  }
-  std::string name() const { return path_ == "-" ? "<stdout>" : path_; }
-
- private:
-  std::string path_;
-  std::FILE* f_ = nullptr;
-  bool owned_ = false;
-  std::string buf_;
-};
-
 int run(int argc, char** argv) {
   const Options o = parse_args(argc, argv);
   std::string summary;
@@ -361,7 +352,7 @@ int run(int argc, char** argv) {
   const std::string err = sim::validate(params, o.rate_hz, o.fx, o.so);
   if (!err.empty()) throw InputError(o.model_path + ": " + err);
   sim::MultiSynth synth(params, o.axes, o.rate_hz, o.seed, o.fx, o.so);
-  Output out(o.out);
+  driftwatch::io::OutputFile out(o.out);
   std::vector<sim::Sample> s(o.axes);
   const bool temp = o.fx.temperature.enabled;
 
@@ -382,11 +373,12 @@ int run(int argc, char** argv) {
       for (unsigned a = 0; a < o.axes; ++a) head += std::string(a ? "," : "") + kAxis[a];
     }
     head += temp ? ",temperature_c\n" : "\n";
-    out.put(head);
+    out.write(head);
     char line[256];
     const DecimalLsb dl = o.fx.lsb_rad_s > 0.0 ? decimal_lsb(o.fx.lsb_rad_s) : DecimalLsb{};
     for (std::uint64_t k = 0; k < o.samples; ++k) {
       synth.next(s.data());
+      check_finite(s, k, o.model_path);
       char* p = line;
       char* const end = line + sizeof line;
       for (unsigned a = 0; a < o.axes; ++a) {
@@ -404,17 +396,18 @@ int run(int argc, char** argv) {
         p = std::to_chars(p, end, s[0].temperature_c).ptr;
       }
       *p++ = '\n';
-      out.put(line, static_cast<std::size_t>(p - line));
+      out.write(line, static_cast<std::size_t>(p - line));
     }
   } else if (o.format == "i32le") {
     for (std::uint64_t k = 0; k < o.samples; ++k) {
       synth.next(s.data());
+      check_finite(s, k, o.model_path);
       unsigned char b[12];
       for (unsigned a = 0; a < o.axes; ++a) {
         const auto v = static_cast<std::uint32_t>(static_cast<std::int32_t>(s[a].counts));  // within int32: full scale
         for (unsigned i = 0; i < 4U; ++i) b[4U * a + i] = static_cast<unsigned char>(v >> (8U * i));
       }
-      out.put(reinterpret_cast<const char*>(b), 4U * o.axes);
+      out.write(reinterpret_cast<const char*>(b), 4U * o.axes);
     }
   } else {  // candump
     driftwatch::feed::FeedConfig fc;
@@ -425,11 +418,12 @@ int run(int argc, char** argv) {
     driftwatch::feed::Feeder feeder(fc);
     std::vector<driftwatch::feed::TimedFrame> frames;
     auto write_frames = [&]() {
-      for (const auto& tf : frames) out.put(driftwatch::feed::format_candump(driftwatch::feed::candump_record(tf.time_ns, o.iface, tf.frame)) + "\n");
+      for (const auto& tf : frames) out.write(driftwatch::feed::format_candump(driftwatch::feed::candump_record(tf.time_ns, o.iface, tf.frame)) + "\n");
       frames.clear();
     };
     for (std::uint64_t k = 0; k < o.samples; ++k) {
       synth.next(s.data());
+      check_finite(s, k, o.model_path);
       driftwatch::feed::Sample fs;
       fs.index = k;
       for (unsigned a = 0; a < o.axes; ++a) {
@@ -446,7 +440,7 @@ int run(int argc, char** argv) {
     feeder.finish(frames);
     write_frames();
   }
-  out.close();
+  out.commit();
   std::uint64_t clipped = 0;
   for (unsigned a = 0; a < o.axes; ++a) clipped += synth.axis(a).counters().saturated;
   if (clipped > 0U) {

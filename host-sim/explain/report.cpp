@@ -6,8 +6,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
+
+#include "io/output_file.hpp"
 
 namespace driftwatch::explain {
 namespace {
@@ -178,8 +179,7 @@ std::string write_report(const ExplainResult& r, const ExplainOptions& o, const 
   if (!mkdirs(dir)) return "cannot create report directory '" + dir + "'";
   // Data files, one per order.
   for (unsigned n = 1; n <= kOrders; ++n) {
-    std::ofstream f(dir + "/sf_order" + std::to_string(n) + ".dat");
-    if (!f) return "cannot write " + dir + "/sf_order" + std::to_string(n) + ".dat";
+    std::ostringstream f;
     f << "# tau_s D_meas ci_lo ci_hi base_center base_lo base_hi ext_center ext_lo ext_hi (rad^2)\n";
     for (std::size_t i = 0; i < r.meas.points.size(); ++i) {
       const SfPoint& p = r.meas.points[i];
@@ -191,18 +191,20 @@ std::string write_report(const ExplainResult& r, const ExplainOptions& o, const 
         << g(std::exp(bc + o.z_band * bs), 9) << ' ' << g(std::exp(ec), 9) << ' ' << g(std::exp(ec - o.z_band * es), 9) << ' '
         << g(std::exp(ec + o.z_band * es), 9) << '\n';
     }
+    io::write_file(dir + "/sf_order" + std::to_string(n) + ".dat", f.str());
   }
   const LoopView& l = r.gain.loop;
   {
-    std::ofstream f(dir + "/loop.dat");
+    std::ostringstream f;
     f << "# label rms_rad\n";
     f << "0 measured " << g(std::sqrt(l.measured_ms_rad2), 9) << '\n';
     f << "1 baseline " << g(std::sqrt(l.baseline.ms_rad2()), 9) << '\n';
     f << "2 extended " << g(std::sqrt(l.extended.ms_rad2()), 9) << '\n';
+    io::write_file(dir + "/loop.dat", f.str());
   }
   const std::string title = ctx.input + " " + ctx.column;
   {
-    std::ofstream f(dir + "/plot.gp");
+    std::ostringstream f;
     f << "set terminal pngcairo size 900,800 font 'sans,10'\nset datafile commentschars '#'\n";
     for (unsigned n = 1; n <= kOrders; ++n) {
       const std::string dat = "'sf_order" + std::to_string(n) + ".dat'";
@@ -224,13 +226,13 @@ std::string write_report(const ExplainResult& r, const ExplainOptions& o, const 
       << "set title 'loop error rms: " << h_text(l.spec) << "' noenhanced\nset style fill solid 0.6\nset boxwidth 0.6\n"
       << "set ylabel 'rms output error (rad)'\nset yrange [0:*]\nset grid y\n"
       << "plot 'loop.dat' u 1:3:xtic(2) w boxes lc rgb '#2050a0' notitle\n";
+    io::write_file(dir + "/plot.gp", f.str());
   }
   std::string plot_note;
   const std::string cmd = "cd '" + dir + "' && gnuplot plot.gp 2>/dev/null";
   if (std::system(cmd.c_str()) != 0) plot_note = "\n**gnuplot failed or is missing: the PNG plots were not made** (data and plot.gp are here).\n";
 
-  std::ofstream md(dir + "/README.md");
-  if (!md) return "cannot write " + dir + "/README.md";
+  std::ostringstream md;
   md << "# driftlab explain: " << title << "\n\n";
   md << "Command: `" << ctx.command << "`\n\n";
   md << "Record: " << r.meas.samples << " samples, tau0 = " << g(r.meas.tau0_s) << " s (T = "
@@ -270,6 +272,7 @@ std::string write_report(const ExplainResult& r, const ExplainOptions& o, const 
   md << "## Plots\n\n";
   for (unsigned n = 1; n <= kOrders; ++n) md << "![D^" << n << "](sf_order" << n << ".png)\n\n";
   md << "![loop](loop.png)\n";
+  io::write_file(dir + "/README.md", md.str());
   return "";
 }
 

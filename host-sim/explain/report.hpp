@@ -35,7 +35,8 @@ struct ReportContext {
 
 nlohmann::json to_json(const ExplainResult& r, const ExplainOptions& o, const ReportContext& ctx);
 
-// Writes the report into `dir` (created if needed). Returns "" or an error message.
+// Writes the report into `dir` (created if needed), each file complete or not at all (io/output_file.hpp).
+// Returns "" or an error message; a failed write throws io::OutputError naming the file.
 std::string write_report(const ExplainResult& r, const ExplainOptions& o, const ReportContext& ctx,
                          const std::string& dir);
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "io/input_error.hpp"
 #include "sf/estimator.hpp"
 
 namespace driftwatch::io {
@@ -14,18 +15,18 @@ double parse_positive(const std::string& opt, const std::string& text) {
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
   if (text.empty() || end == nullptr || *end != '\0' || errno == ERANGE || !std::isfinite(v) || !(v > 0.0)) {
-    throw UsageError(opt + " expects a positive finite number, got '" + text + "'");
+    throw UsageError(opt + " expects a positive finite number, got '" + printable(text) + "'");
   }
   return v;
 }
 
 std::uint64_t parse_count(const std::string& opt, const std::string& text, std::uint64_t max) {
   if (text.empty() || text.size() > 19U || text.find_first_not_of("0123456789") != std::string::npos) {
-    throw UsageError(opt + " expects a positive integer, got '" + text + "'");
+    throw UsageError(opt + " expects a positive integer, got '" + printable(text) + "'");
   }
   const std::uint64_t v = std::stoull(text);
   if (v == 0U || v > max) {
-    throw UsageError(opt + " expects an integer in 1.." + std::to_string(max) + ", got '" + text + "'");
+    throw UsageError(opt + " expects an integer in 1.." + std::to_string(max) + ", got '" + printable(text) + "'");
   }
   return v;
 }
@@ -61,7 +62,7 @@ void apply_shared(const std::string& a, const std::string& value, InputOptions& 
   if (a == "--column") {
     o.column = value;
   } else if (a == "--kind") {
-    if (value != "rate" && value != "angle") throw UsageError("--kind expects rate or angle, got '" + value + "'");
+    if (value != "rate" && value != "angle") throw UsageError("--kind expects rate or angle, got '" + printable(value) + "'");
     o.rate_kind = value == "rate";
   } else if (a == "--rate") {
     o.tau0_s = 1.0 / parse_positive(a, value);
@@ -91,7 +92,7 @@ void apply_shared(const std::string& a, const std::string& value, InputOptions& 
       o.m_list.clear();
       for (const std::string& s : split_list(value)) {
         if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos) {
-          throw UsageError("--taus expects octave, decade, all or a comma-separated list of m >= 1, got '" + value + "'");
+          throw UsageError("--taus expects octave, decade, all or a comma-separated list of m >= 1, got '" + printable(value) + "'");
         }
         o.m_list.push_back(static_cast<std::uint32_t>(parse_count("--taus", s, 0xFFFFFFFFU)));
       }
@@ -99,7 +100,7 @@ void apply_shared(const std::string& a, const std::string& value, InputOptions& 
   } else if (a == "--overlap") {
     o.overlap_p = value == "full" ? 0U : static_cast<std::uint32_t>(parse_count("--overlap", value, 0xFFFFFFFFU));
   } else if (a == "--binary") {
-    if (value != "i32le") throw UsageError("--binary supports only i32le, got '" + value + "'");
+    if (value != "i32le") throw UsageError("--binary supports only i32le, got '" + printable(value) + "'");
     o.binary = true;
   } else if (a == "--lsb") {
     o.lsb = parse_positive(a, value);
@@ -117,6 +118,7 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
   bool have_rate = false;
   bool have_period = false;
   bool have_lsb = false;
+  std::vector<std::string> seen;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     std::string value;
@@ -130,14 +132,17 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
       }
     } else if (a != "-" && !a.empty() && a[0] == '-') {
       if (a == "-h") throw UsageError("");
-      throw UsageError("unknown option '" + a + "'");
+      throw UsageError("unknown option '" + printable(a) + "'");
     } else {
-      if (have_input) throw UsageError("more than one INPUT ('" + o.input + "' and '" + a + "')");
+      if (have_input) throw UsageError("more than one INPUT ('" + printable(o.input) + "' and '" + printable(a) + "')");
       o.input = a;
       have_input = true;
       continue;
     }
     if (a == "--help") throw UsageError("");
+    // One value per option: "--rate 100 --rate 200" is a mistake, not "the last one wins".
+    if (std::find(seen.begin(), seen.end(), a) != seen.end()) throw UsageError(printable(a) + " given more than once");
+    seen.push_back(a);
     bool shared = false;
     bool not_here = false;  // a shared option this command does not take
     for (const Shared& s : kShared) {
@@ -150,7 +155,7 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
       if (a == c.name) own = &c;
     }
     if (not_here && own == nullptr) throw UsageError(a + " does not apply to this command");
-    if (!shared && own == nullptr) throw UsageError("unknown option '" + a + "'");
+    if (!shared && own == nullptr) throw UsageError("unknown option '" + printable(a) + "'");
     const bool takes_value = shared || own->takes_value;
     if (!takes_value) {
       if (inline_value) throw UsageError(a + " takes no value");

@@ -1,5 +1,6 @@
 #include "modelio/model_file.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -8,6 +9,9 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <vector>
+
+#include "io/input_error.hpp"  // io::printable (header only)
 
 namespace driftwatch::modelio {
 namespace {
@@ -49,14 +53,54 @@ double number(const json& v, const std::string& where) {
   return x;
 }
 
+// nlohmann::json keeps the last of two equal keys silently; a model file with "arw" twice is ambiguous, so
+// the parser callback refuses it, naming the key and the object that holds it.
+class DuplicateKeyCheck {
+ public:
+  explicit DuplicateKeyCheck(const std::string& source) : source_(source) {}
+  bool operator()(int /*depth*/, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+        objects_.push_back(Object{{}, objects_.empty() ? std::string("the top level") : objects_.back().last, {}});
+        break;
+      case json::parse_event_t::object_end:
+        if (!objects_.empty()) objects_.pop_back();
+        break;
+      case json::parse_event_t::key: {
+        if (objects_.empty() || !parsed.is_string()) break;
+        Object& o = objects_.back();
+        const std::string key = parsed.get<std::string>();
+        if (std::find(o.keys.begin(), o.keys.end(), key) != o.keys.end()) {
+          throw ModelError(source_ + ": key \"" + io::printable(key) + "\" appears twice in " +
+                           (o.name == "the top level" ? o.name : "\"" + io::printable(o.name) + "\""));
+        }
+        o.keys.push_back(key);
+        o.last = key;
+        break;
+      }
+      default: break;
+    }
+    return true;
+  }
+
+ private:
+  struct Object {
+    std::vector<std::string> keys;
+    std::string name;
+    std::string last;
+  };
+  std::string source_;
+  std::vector<Object> objects_;
+};
+
 }  // namespace
 
 ModelFile parse_model(const std::string& text, const std::string& source) {
   json j;
   try {
-    j = json::parse(text);
+    j = json::parse(text, DuplicateKeyCheck(source));
   } catch (const json::parse_error& e) {
-    throw ModelError(source + ": not valid JSON (byte " + std::to_string(e.byte) + "): " + e.what());
+    throw ModelError(source + ": not valid JSON (byte " + std::to_string(e.byte) + "): " + io::printable(e.what(), 200));
   }
   if (!j.is_object()) throw ModelError(source + ": a model file must be a JSON object, got " + std::string(j.type_name()));
   ModelFile m;
@@ -72,13 +116,13 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
       const json& u = j["units"];
       if (u.is_string()) {
         if (u.get<std::string>() != "SI") {
-          throw ModelError(source + ": units: '" + u.get<std::string>() + "' — model files are in SI units (\"SI\")");
+          throw ModelError(source + ": units: '" + io::printable(u.get<std::string>()) + "' — model files are in SI units (\"SI\")");
         }
       } else if (u.is_object()) {
         for (auto it = u.begin(); it != u.end(); ++it) {
           model::Component c{};
           if (!model::component_from_name(it.key().c_str(), c)) {
-            throw ModelError(source + ": units: unknown component '" + it.key() + "'");
+            throw ModelError(source + ": units: unknown component '" + io::printable(it.key()) + "'");
           }
           if (!it.value().is_object()) throw ModelError(source + ": units." + it.key() + ": expected an object");
           const model::ComponentInfo& ci = model::info(c);
@@ -88,12 +132,12 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
               if (p.key() == ci.params[k].name) {
                 ok = p.value().is_string() && p.value().get<std::string>() == ci.params[k].unit;
                 if (!ok) {
-                  throw ModelError(source + ": units." + it.key() + "." + p.key() + ": expected \"" + ci.params[k].unit +
+                  throw ModelError(source + ": units." + io::printable(it.key()) + "." + io::printable(p.key()) + ": expected \"" + ci.params[k].unit +
                                    "\" (model files are SI)");
                 }
               }
             }
-            if (!ok) throw ModelError(source + ": units." + it.key() + ": unknown parameter '" + p.key() + "'");
+            if (!ok) throw ModelError(source + ": units." + io::printable(it.key()) + ": unknown parameter '" + io::printable(p.key()) + "'");
           }
         }
       } else {
@@ -104,7 +148,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
   for (auto it = comps.begin(); it != comps.end(); ++it) {
     model::Component c{};
     if (!model::component_from_name(it.key().c_str(), c)) {
-      throw ModelError(source + ": unknown component '" + it.key() + "' (known: " + known_components() + ")");
+      throw ModelError(source + ": unknown component '" + io::printable(it.key()) + "' (known: " + known_components() + ")");
     }
     const model::ComponentInfo& ci = model::info(c);
     const auto cidx = static_cast<std::size_t>(c);
@@ -116,7 +160,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
     for (auto p = it.value().begin(); p != it.value().end(); ++p) {
       bool known = false;
       for (std::size_t k = 0; k < ci.param_count; ++k) known = known || p.key() == ci.params[k].name;
-      if (!known) throw ModelError(where + ": unknown parameter '" + p.key() + "' (expected: " + expected_params(ci) + ")");
+      if (!known) throw ModelError(where + ": unknown parameter '" + io::printable(p.key()) + "' (expected: " + expected_params(ci) + ")");
     }
     double v[model::kMaxParams] = {};
     for (std::size_t k = 0; k < ci.param_count; ++k) {
@@ -128,7 +172,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
       if (pv.is_object()) {
         for (auto f = pv.begin(); f != pv.end(); ++f) {
           if (f.key() != "value" && f.key() != "stderr" && f.key() != "unit" && f.key() != "unresolved") {
-            throw ModelError(pw + ": unknown field '" + f.key() + "' (expected value, stderr, unit, unresolved)");
+            throw ModelError(pw + ": unknown field '" + io::printable(f.key()) + "' (expected value, stderr, unit, unresolved)");
           }
         }
         if (!pv.contains("value")) throw ModelError(pw + ": missing \"value\"");
@@ -165,10 +209,10 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
       if (!n.is_string()) throw ModelError(source + ": components: expected names, got " + std::string(n.type_name()));
       model::Component c{};
       if (!model::component_from_name(n.get<std::string>().c_str(), c)) {
-        throw ModelError(source + ": components: unknown component '" + n.get<std::string>() + "' (known: " +
+        throw ModelError(source + ": components: unknown component '" + io::printable(n.get<std::string>()) + "' (known: " +
                          known_components() + ")");
       }
-      if (!m.params.has(c)) throw ModelError(source + ": components lists '" + n.get<std::string>() + "' but params has none");
+      if (!m.params.has(c)) throw ModelError(source + ": components lists '" + io::printable(n.get<std::string>()) + "' but params has none");
       listed[static_cast<std::size_t>(c)] = true;
     }
     for (std::size_t i = 0; i < model::kComponentCount; ++i) {
@@ -188,9 +232,16 @@ ModelFile read_model_file(const std::string& path) {
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ModelError(path + ": cannot open model file: " + std::strerror(errno));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_model(ss.str(), path);
+  // A model file is a few kB; a cap keeps /dev/zero or a wrong multi-GB file from filling memory.
+  constexpr std::size_t kMaxModelBytes = std::size_t{1} << 24U;
+  text.resize(kMaxModelBytes + 1U);
+  in.read(&text[0], static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxModelBytes) {
+    throw ModelError(path + ": larger than " + std::to_string(kMaxModelBytes) + " bytes: not a model file");
+  }
+  if (in.bad()) throw ModelError(path + ": cannot read model file: " + std::strerror(errno));
+  return parse_model(text, path);
 }
 
 std::string write_model(const ModelFile& m, int indent) {

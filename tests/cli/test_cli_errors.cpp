@@ -174,3 +174,62 @@ TEST_CASE("sf: bad option values", "[cli]") {
   expect_error(s.run(q + "--rate 1 --bogus 3"), {"unknown option '--bogus'"});
   expect_error(s.run(q + "--rate"), {"--rate needs a value"});
 }
+
+TEST_CASE("sf: a full standard output is an error, not exit 0", "[cli][output]") {
+  Scratch s;
+  const std::string f = s.file("good.txt", kGood);
+  const std::string err = s.dir() + "/stderr";
+  const int st = std::system((driftwatch::testing::tool_command(DRIFTLAB_EXE) + " sf '" + f + "' --rate 10 > /dev/full 2> '" + err + "'").c_str());
+  REQUIRE(WIFEXITED(st));
+  CHECK(WEXITSTATUS(st) == 1);
+  CHECK(contains(slurp(err), "driftlab sf: <stdout>: write failed: No space left on device"));
+}
+
+TEST_CASE("sf: results beyond double precision are null with a warning and exit 3", "[cli][range]") {
+  Scratch s;
+  // One 1e300 cell: the counts are exact, but sf = counts^2 * lsb^2 overflows double.
+  const Outcome big = s.run("sf '" + s.file("big.txt", "1\n2\n3\n1e300\n2\n1\n3\n2\n") + "' --rate 100");
+  INFO(big.err);
+  CHECK(big.code == 3);
+  CHECK(contains(big.err, "beyond double precision"));
+  CHECK(contains(big.out, "\"beyond_double\": true"));
+  CHECK_FALSE(contains(big.out, "inf"));
+  // --rate 1e-300: tau0 = 1e300 s, every angle increment overflows.
+  const std::string f = s.file("good.txt", kGood);
+  const Outcome slow = s.run("sf '" + f + "' --rate 1e-300");
+  CHECK(slow.code == 3);
+  CHECK(contains(slow.err, "beyond double precision"));
+  // --lsb 1e300 on binary counts; and the CSV form prints empty values, never inf.
+  const std::string b = s.file("c.bin", std::string("\x01\x00\x00\x00\x05\x00\x00\x00\x02\x00\x00\x00\x07\x00\x00\x00\x03\x00\x00\x00", 20));
+  const Outcome lsb = s.run("sf '" + b + "' --binary i32le --lsb 1e300 --rate 1 --format csv");
+  CHECK(lsb.code == 3);
+  CHECK(contains(lsb.err, "beyond double precision"));
+  CHECK_FALSE(contains(lsb.out, "inf"));
+  // In range: exit 0, no warning.
+  const Outcome ok = s.run("sf '" + f + "' --rate 100");
+  CHECK(ok.code == 0);
+  CHECK(ok.err.empty());
+}
+
+TEST_CASE("sf: repeated options, duplicate header names, escape sequences and a bomb", "[cli][input]") {
+  Scratch s;
+  const std::string f = s.file("good.txt", kGood);
+  expect_error(s.run("sf '" + f + "' --rate 10 --rate 20"), {"--rate given more than once"});
+  expect_error(s.run("sf '" + f + "' --rate 10 --format csv --format=json"), {"--format given more than once"});
+  const std::string d = s.file("dup.csv", "a,a,b\n1,2,3\n2,3,4\n3,4,5\n");
+  expect_error(s.run("sf '" + d + "' --rate 1 --column a"), {d + ":1:", "column name 'a' appears more than once", "columns 0 and 1"});
+  // A terminal escape sequence and a NUL in a cell reach the message escaped, never raw.
+  const Outcome e = s.run("sf '" + s.file("esc.txt", std::string("1\n2\n\x1b[31mred\x00x\n", 15)) + "' --rate 1");
+  expect_error(e, {":3:1: non-numeric value '\\x1b[31mred\\x00x'"});
+  CHECK(e.err.find('\x1b') == std::string::npos);
+  // 4 MB of NUL bytes without a line end: refused at the line cap, not read into memory.
+  const std::string z = s.dir() + "/zeros.gz";
+  REQUIRE(std::system(("head -c 4000000 /dev/zero | gzip -1 > '" + z + "'").c_str()) == 0);
+  expect_error(s.run("sf '" + z + "' --rate 100"), {z + ":1: line longer than 1048576 bytes"});
+  // A last line cut mid-number: an error when it no longer parses, a warning when it does.
+  expect_error(s.run("sf '" + s.file("cut.txt", "1\n2\n3\n4\n1.5e") + "' --rate 1"), {":5:1:", "may be cut short"});
+  const Outcome w = s.run("sf '" + s.file("cut2.txt", "1\n2\n3\n4\n1.5") + "' --rate 1");
+  CHECK(w.code == 0);
+  CHECK(contains(w.err, "warning: "));
+  CHECK(contains(w.err, ":5: the last line has no newline"));
+}

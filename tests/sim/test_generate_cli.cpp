@@ -288,3 +288,108 @@ TEST_CASE("generate: driftlab sf reads the CSV as it is, exactly", "[sim][cli]")
   CHECK(sf == Approx(expect).epsilon(1e-12));
 }
 #endif
+
+namespace {
+// Runs a shell command line; returns the exit status and stderr.
+Run shell(const std::string& cmd) {
+  static int n = 0;
+  const fs::path err = temp_dir() / ("sh_err" + std::to_string(n++) + ".txt");
+  const int status = std::system((cmd + " 2>'" + err.string() + "'").c_str());
+  Run r;
+  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = read_file(err);
+  return r;
+}
+
+// Files in the test directory whose name starts with `prefix` (the output and any temporary beside it).
+std::vector<std::string> files_starting(const std::string& prefix) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(temp_dir())) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(prefix, 0) == 0) out.push_back(name);
+  }
+  return out;
+}
+}  // namespace
+
+TEST_CASE("generate: a failed write leaves no file, not a CSV cut mid-number, and exits 1", "[sim][cli][output]") {
+  const std::string m = write_file("w.json", R"({"arw":{"N":1e-4}})");
+  const std::string gen = driftwatch::testing::tool_command(DRIFTSIM_EXE) + " generate --model '" + m + "' --rate 100 ";
+  // A file size limit of 8 blocks makes write() fail with EFBIG partway, as a full disk fails with ENOSPC
+  // (SIGXFSZ ignored so that the error reaches the program).
+  const std::string out = (temp_dir() / "cut.csv").string();
+  const Run big = shell("(trap '' XFSZ; ulimit -f 8; exec " + gen + "--samples 100000 --out '" + out + "')");
+  CAPTURE(big.err);
+  CHECK(big.rc == 1);
+  CHECK(big.err.find(out + ": write failed: File too large") != std::string::npos);
+  CHECK(files_starting("cut.csv").empty());  // neither the file nor its temporary
+  // Under the limit the same command writes the whole file under its name, and nothing else.
+  const Run small = shell("(trap '' XFSZ; ulimit -f 8; exec " + gen + "--samples 100 --out '" + out + "')");
+  CHECK(small.rc == 0);
+  CHECK(files_starting("cut.csv") == std::vector<std::string>{"cut.csv"});
+  CHECK(read_file(out).find("rate\n") != std::string::npos);
+  // A device that fails and a full standard output.
+  const Run dev = shell(gen + "--samples 10 --out /dev/full");
+  CHECK(dev.rc == 1);
+  CHECK(dev.err.find("/dev/full: write failed: No space left on device") != std::string::npos);
+  const Run so = shell(gen + "--samples 10 > /dev/full");
+  CHECK(so.rc == 1);
+  CHECK(so.err.find("<stdout>: write failed: No space left on device") != std::string::npos);
+}
+
+TEST_CASE("generate: the sample cap, out-of-range parameters, duplicate keys and repeated options", "[sim][cli][errors]") {
+  const std::string good = write_file("cap.json", R"({"arw":{"N":1e-4}})");
+  const Run over = run("--model '" + good + "' --rate 100 --samples 10000000001");
+  CHECK(over.rc == 2);
+  CHECK(over.err.find("--samples must be 1..10000000000") != std::string::npos);
+  const Run wrap = run("--model '" + good + "' --rate 100 --samples 18446744073709551615");
+  CHECK(wrap.rc == 2);
+  const Run dur = run("--model '" + good + "' --rate 1000 --duration 1e8");
+  CHECK(dur.rc == 2);
+  CHECK(dur.err.find("is not 1..10000000000 samples") != std::string::npos);
+  const Run at_cap = run("--model '" + good + "' --rate 100 --samples 10000000000 --out /dev/full");
+  CHECK(at_cap.rc == 1);  // accepted, then stopped by the failing device at once
+  const Run huge = run("--model '" + write_file("huge.json", R"({"arw":{"N":1e308}})") + "' --rate 100 --samples 10");
+  CHECK(huge.rc == 1);
+  CHECK(huge.err.find("arw.N = 1e+308 is out of range") != std::string::npos);
+  CHECK(huge.out.empty());
+  const Run dup = run("--model '" + write_file("dup.json", R"({"arw":{"N":1e-4},"arw":{"N":2e-4}})") + "' --rate 100 --samples 10");
+  CHECK(dup.rc == 1);
+  CHECK(dup.err.find("key \"arw\" appears twice in the top level") != std::string::npos);
+  const Run dupp = run("--model '" + write_file("dupp.json", R"({"gm_angle":{"sigma":1e-4,"alpha":1,"sigma":2e-4}})") +
+                       "' --rate 100 --samples 10");
+  CHECK(dupp.rc == 1);
+  CHECK(dupp.err.find("key \"sigma\" appears twice in \"gm_angle\"") != std::string::npos);
+  const Run rep = run("--model '" + good + "' --rate 100 --rate 200 --samples 10");
+  CHECK(rep.rc == 2);
+  CHECK(rep.err.find("--rate given more than once") != std::string::npos);
+}
+
+#if defined(DRIFTLAB_EXE)
+TEST_CASE("loop and fit: an overflowing model and a noise-free record are errors, not inf or a made-up ARW", "[sim][cli][range]") {
+  const std::string lab = driftwatch::testing::tool_command(DRIFTLAB_EXE);
+  const std::string huge = write_file("loop_huge.json", R"({"arw":{"N":1e308}})");
+  const Run inf = shell(lab + " loop --model '" + huge + "' --num '1 0' --den '1 1' --json > /dev/null");
+  CHECK(inf.rc == 1);
+  CHECK(inf.err.find("not a finite number") != std::string::npos);
+  const std::string fine = write_file("loop_ok.json", R"({"arw":{"N":1e-4}})");
+  CHECK(shell(lab + " loop --model '" + fine + "' --num '1 0' --den '1 1' --json > /dev/null").rc == 0);
+  const Run full = shell(lab + " loop --model '" + fine + "' --num '1 0' --den '1 1' > /dev/full");
+  CHECK(full.rc == 1);
+  CHECK(full.err.find("<stdout>: write failed") != std::string::npos);
+  // A constant rate (a stuck sensor): zero-variance increments, nothing to fit.
+  std::string flat;
+  for (int k = 0; k < 4000; ++k) flat += "0.25\n";
+  const std::string c = write_file("flat.csv", flat);
+  const Run nf = shell(lab + " fit '" + c + "' --rate 100 --unit rad/s > /dev/null");
+  CHECK(nf.rc == 1);
+  CHECK(nf.err.find("no noise: every sample is the same rate") != std::string::npos);
+  // The same record with noise fits (the check is not refusing everything): generate, then fit --json.
+  const std::string noisy = (temp_dir() / "noisy.csv").string();
+  REQUIRE(shell(driftwatch::testing::tool_command(DRIFTSIM_EXE) + " generate --model '" + fine +
+                "' --rate 100 --samples 4000 --out '" + noisy + "'").rc == 0);
+  const Run fj = shell(lab + " fit '" + noisy + "' --rate 100 --unit rad/s --json > /dev/full");
+  CHECK(fj.rc == 1);
+  CHECK(fj.err.find("<stdout>: write failed") != std::string::npos);
+}
+#endif
