@@ -1,5 +1,5 @@
 # libFuzzer targets (clang only, -DDRIFTWATCH_FUZZ=ON): every CAN frame decoder, the daemon's monitor, its config parser
-# (and the model JSON reader), the state-file decoder. The code under test is compiled into each target with
+# (and the model JSON reader), the state-file decoder, the host tools' recording reader (with its line cap). The code under test is compiled into each target with
 # -fsanitize=fuzzer,address,undefined. ctest label `fuzz`: each target runs for DRIFTWATCH_FUZZ_SECONDS
 # (default 20) from its seed corpus; any crash, leak or sanitizer report fails the test.
 # Added from firmware/CMakeLists.txt (the top level does not list fuzz/).
@@ -41,3 +41,8 @@ driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_f
 file(GLOB _fz_core_src ${PROJECT_SOURCE_DIR}/core/sf/*.cpp ${PROJECT_SOURCE_DIR}/core/model/*.cpp ${PROJECT_SOURCE_DIR}/core/stats/*.cpp)
 driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_fz_fw}/state_file.cpp ${_fz_protocol_src} ${_fz_core_src}
                 INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal)
+# The recording reader of driftlab/driftsim (host-sim/io): text and gzip input, the line cap.
+find_package(ZLIB REQUIRED)
+driftwatch_fuzz(fuzz_reader SOURCES fuzz_reader.cpp ${PROJECT_SOURCE_DIR}/host-sim/io/byte_source.cpp
+                ${PROJECT_SOURCE_DIR}/host-sim/io/decimal.cpp ${PROJECT_SOURCE_DIR}/host-sim/io/recording.cpp
+                INCLUDES ${PROJECT_SOURCE_DIR}/host-sim LIBS ZLIB::ZLIB)
