@@ -12,6 +12,7 @@
 // Errors: UsageError with one message naming the option and the offending text (an empty message means
 // -h / --help: print the usage). The commands turn it into "driftlab CMD: MESSAGE" on stderr and exit 2:
 //   unknown option '--bogus'           --rate needs a value          --timing takes no value
+//   --rate given more than once (every option, shared or the command's own, takes one value)
 //   --orders does not apply to this command (a shared option outside the command's InputOptionSet)
 //   more than one INPUT ('a' and 'b')  missing INPUT (a file name, or - for standard input)
 //   --rate expects a positive finite number, got 'abc'   --orders expects an integer in 1..4, got '5'
