@@ -339,12 +339,14 @@ TEST_CASE("generate: a failed write leaves no file, not a CSV cut mid-number, an
 
 TEST_CASE("generate: the sample cap, out-of-range parameters, duplicate keys and repeated options", "[sim][cli][errors]") {
   const std::string good = write_file("cap.json", R"({"arw":{"N":1e-4}})");
-  const Run over = run("--model '" + good + "' --rate 100 --samples 10000000001");
+  // --out /dev/full: were a count above the cap accepted, the run would stop at the first write (exit 1)
+  // instead of filling the disk.
+  const Run over = run("--model '" + good + "' --rate 100 --samples 10000000001 --out /dev/full");
   CHECK(over.rc == 2);
   CHECK(over.err.find("--samples must be 1..10000000000") != std::string::npos);
-  const Run wrap = run("--model '" + good + "' --rate 100 --samples 18446744073709551615");
+  const Run wrap = run("--model '" + good + "' --rate 100 --samples 18446744073709551615 --out /dev/full");
   CHECK(wrap.rc == 2);
-  const Run dur = run("--model '" + good + "' --rate 1000 --duration 1e8");
+  const Run dur = run("--model '" + good + "' --rate 1000 --duration 1e8 --out /dev/full");
   CHECK(dur.rc == 2);
   CHECK(dur.err.find("is not 1..10000000000 samples") != std::string::npos);
   const Run at_cap = run("--model '" + good + "' --rate 100 --samples 10000000000 --out /dev/full");
