@@ -1,6 +1,7 @@
 // Bad input to `driftlab sf` gets one clear message on stderr, nothing on stdout, and a non-zero exit.
 // Runs the built binary (DRIFTLAB_EXE) on small files written here.
 #include <catch2/catch.hpp>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -232,4 +233,30 @@ TEST_CASE("sf: repeated options, duplicate header names, escape sequences and a 
   CHECK(w.code == 0);
   CHECK(contains(w.err, "warning: "));
   CHECK(contains(w.err, ":5: the last line has no newline"));
+}
+
+TEST_CASE("explain: a report file that cannot be written is an error, and no partial file is left", "[cli][output]") {
+  Scratch s;
+  // 4000 rates of uniform pseudo-random noise (a fixed LCG: the test needs a record, not a particular one).
+  std::string rates = "rate\n";
+  std::uint64_t x = 12345U;
+  for (int k = 0; k < 4000; ++k) {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    rates += std::to_string(static_cast<double>(x >> 11U) / 9007199254740992.0 - 0.5) + "\n";
+  }
+  const std::string f = s.file("noise.csv", rates);
+  const std::string dir = s.dir() + "/report";
+  const std::string err = s.dir() + "/stderr";
+  const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " explain '" + f + "' --rate 100 --runs 10 --report '" + dir + "'";
+  // A file size limit of one block fails the first data file partway (SIGXFSZ ignored: write returns EFBIG).
+  const int st = std::system(("(trap '' XFSZ; ulimit -f 1; exec " + cmd + ") > /dev/null 2> '" + err + "'").c_str());
+  REQUIRE(WIFEXITED(st));
+  CHECK(WEXITSTATUS(st) == 1);
+  CHECK(contains(slurp(err), "/report/sf_order1.dat: write failed: File too large"));
+  const int left = std::system(("test -z \"$(ls -A '" + dir + "')\"").c_str());
+  CHECK(left == 0);  // neither sf_order1.dat nor its temporary
+  const int full = std::system((cmd + " > /dev/full 2> '" + err + "'").c_str());
+  CHECK(WEXITSTATUS(full) == 1);
+  CHECK(contains(slurp(err), "<stdout>: write failed"));
+  CHECK(std::system(("test -s '" + dir + "/README.md'").c_str()) == 0);  // the report itself was written
 }
