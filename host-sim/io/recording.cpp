@@ -150,6 +150,48 @@ Int128 rounded_mean(Int128 total, std::size_t n) {
   return with_sign(q, wide::is_negative(total));
 }
 
+// Appending storage without std::vector's growth copy, which briefly holds the old and the new buffer (up
+// to twice the record): chunks of 2^23 values (64 MiB, above glibc's largest dynamic mmap threshold, so a
+// freed chunk goes back to the system). take() moves the values into one exact-size vector, freeing each
+// chunk once copied: the peak stays near one copy of the record plus one chunk.
+class ChunkedI64 {
+ public:
+  static constexpr unsigned kShift = 23U;
+  static constexpr std::size_t kChunk = std::size_t{1} << kShift;
+
+  void push_back(std::int64_t v) {
+    if ((size_ & (kChunk - 1U)) == 0U) chunks_.emplace_back();
+    chunks_.back().push_back(v);
+    ++size_;
+  }
+  std::size_t size() const { return size_; }
+  std::int64_t operator[](std::size_t i) const { return chunks_[i >> kShift][i & (kChunk - 1U)]; }
+  template <typename F>
+  void for_each(F f) {
+    for (std::vector<std::int64_t>& c : chunks_) {
+      for (std::int64_t& v : c) f(v);
+    }
+  }
+  std::vector<std::int64_t> take() {
+    std::vector<std::int64_t> out;
+    out.reserve(size_);
+    for (std::vector<std::int64_t>& c : chunks_) {
+      out.insert(out.end(), c.begin(), c.end());
+      std::vector<std::int64_t>().swap(c);
+    }
+    clear();
+    return out;
+  }
+  void clear() {
+    std::vector<std::vector<std::int64_t>>().swap(chunks_);
+    size_ = 0;
+  }
+
+ private:
+  std::vector<std::vector<std::int64_t>> chunks_;
+  std::size_t size_ = 0;
+};
+
 // The values of one column as they are read, held compactly: exact int64 multiples of 10^exp10, the finest
 // decimal place seen so far (the stored values are rescaled by 10^k when a finer one arrives: at most 18
 // times, since a non-zero value grows tenfold each time), 8 bytes per sample. Only when a value does not fit
@@ -195,8 +237,8 @@ class ParsedColumn {
     return d;
   }
   bool decimal_mode() const { return decimal_mode_; }
-  // The int64 storage, to be reused for the counts (scaled mode only).
-  std::vector<std::int64_t>& scaled() { return scaled_; }
+  // The int64 values as one vector, to be turned into the counts in place (scaled mode only; empties the store).
+  std::vector<std::int64_t> take_scaled() { return scaled_.take(); }
   int scaled_exp10() const { return exp10_; }
 
   std::size_t valid() const { return valid_; }
@@ -220,7 +262,7 @@ class ParsedColumn {
         if (k > 18) return false;
         const std::uint64_t f = pow10_u64(k);
         if (max_abs_ > kMax / f) return false;
-        for (std::int64_t& v : scaled_) v *= static_cast<std::int64_t>(f);
+        scaled_.for_each([f](std::int64_t& v) { v *= static_cast<std::int64_t>(f); });
         max_abs_ *= f;
       }
       exp10_ = d.exponent;
@@ -252,7 +294,7 @@ class ParsedColumn {
       }
       values_.push_back(d);
     }
-    std::vector<std::int64_t>().swap(scaled_);
+    scaled_.clear();
     decimal_mode_ = true;
   }
   static std::uint64_t pow10_u64(int k) {
@@ -261,7 +303,7 @@ class ParsedColumn {
     return p;
   }
 
-  std::vector<std::int64_t> scaled_;
+  ChunkedI64 scaled_;
   std::vector<Decimal> values_;
   std::uint64_t max_abs_ = 0;
   int exp10_ = 0;
@@ -296,7 +338,7 @@ bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
     if (in.decimal_mode()) {
       out.counts.assign(n, 0);
     } else {
-      out.counts = std::move(in.scaled());  // all zero
+      out.counts = in.take_scaled();  // all zero
     }
     return true;
   }
@@ -364,7 +406,7 @@ bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
   if (in.decimal_mode()) {
     out.counts.assign(n, 0);
   } else {
-    out.counts = std::move(in.scaled());
+    out.counts = in.take_scaled();
   }
   for (std::size_t i = 0; i < n; ++i) {
     // |c - offset| <= 2^62 here (the fit test above): the low word is the value.

@@ -31,11 +31,12 @@
 // Limits and memory: a line longer than ByteSource::kDefaultMaxLineBytes (1 MiB) is an error naming
 // FILE:LINE (byte_source.hpp), so input without line ends (a decompression bomb) is refused after 1 MiB.
 // A selected text column is held while it is read as exact int64 multiples of its finest decimal place,
-// reused in place for the counts: 9 bytes per sample and column (8 count + 1 status; std::vector growth
-// may reserve up to twice that while reading), or 16 + 1 + 8 bytes for a column spanning more than 18
-// digits (kept as exact decimals until the LSB is known). Binary input: 9 bytes per sample. Measured,
-// 10^8 lines of "0" in a 0.87 MB gzip: `/usr/bin/time -v driftlab sf z.gz --rate 100 --overlap 16` peaks
-// at 1.12 GB (1.28 GB with full overlap, whose estimator history adds 8 (N m_max + 1) bytes).
+// assembled into the counts: 9 bytes per sample and column (8 count + 1 status; the values are appended
+// in 64 MiB chunks, so growth never copies the whole record), or 16 + 1 + 8 bytes for a column spanning
+// more than 18 digits (kept as exact decimals until the LSB is known). Binary input: 9 bytes per sample.
+// Measured, 10^8 lines of "0" in a 0.87 MB gzip: `/usr/bin/time -v driftlab sf z.gz --rate 100
+// --overlap 16` peaks at 0.95 GB (1.28 GB with full overlap, whose estimator history adds 8 (N m_max + 1)
+// bytes).
 // A last row without a newline is read, with a note in Recording::warnings; if it does not parse or has
 // too few cells, the error adds that the file may be cut short.
 #pragma once

@@ -565,3 +565,26 @@ TEST_CASE("compact storage: a column that outgrows int64 at its finest digit kee
   std::remove(pr.c_str());
   std::remove(pe.c_str());
 }
+
+TEST_CASE("a column longer than one storage chunk (2^23 values) is rescaled and assembled exactly", "[io][lsb]") {
+  // 2^23 + 5 rows of "1" and a last "0.5": the finer digit arrives when the first chunk is full, so every
+  // held value is rescaled across two chunks, then assembled into one vector. Angle input: values 1 and 0.5
+  // at LSB 0.1 are counts 10 and 5, minus the mid-range offset 5 + (10 - 5) / 2 = 7.
+  const std::size_t n = (std::size_t{1} << 23U) + 5U;
+  std::string text;
+  text.reserve(2U * n + 4U);
+  for (std::size_t i = 0; i + 1U < n; ++i) text += "1\n";
+  text += "0.5\n";
+  const std::string p = temp_file(text);
+  driftwatch::io::TextOptions t;
+  const auto rec = driftwatch::io::read_text(p, t);
+  std::remove(p.c_str());
+  const auto& c = rec.columns[0];
+  REQUIRE(c.counts.size() == n);
+  CHECK(c.quant.lsb_exp10 == -1);
+  CHECK(c.quant.exact);
+  const std::size_t threes = static_cast<std::size_t>(std::count(c.counts.begin(), c.counts.end(), std::int64_t{3}));
+  CHECK(threes == n - 1U);
+  CHECK(c.counts.back() == -2);
+  CHECK(c.offset == 0.7);
+}
