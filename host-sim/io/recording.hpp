@@ -27,6 +27,18 @@
 // samples: ~1e-11). sf_batch.hpp turns the error bound into a bound on each printed deviation.
 //
 // Binary input: raw little-endian int32 counts, one sample each, LSB given by the caller (no quantisation).
+//
+// Limits and memory: a line longer than ByteSource::kDefaultMaxLineBytes (1 MiB) is an error naming
+// FILE:LINE (byte_source.hpp), so input without line ends (a decompression bomb) is refused after 1 MiB.
+// A selected text column is held while it is read as exact int64 multiples of its finest decimal place,
+// assembled into the counts: 9 bytes per sample and column (8 count + 1 status; the values are appended
+// in 64 MiB chunks, so growth never copies the whole record), or 16 + 1 + 8 bytes for a column spanning
+// more than 18 digits (kept as exact decimals until the LSB is known). Binary input: 9 bytes per sample.
+// Measured, 10^8 lines of "0" in a 0.87 MB gzip: `/usr/bin/time -v driftlab sf z.gz --rate 100
+// --overlap 16` peaks at 0.95 GB (1.28 GB with full overlap, whose estimator history adds 8 (N m_max + 1)
+// bytes).
+// A last row without a newline is read, with a note in Recording::warnings; if it does not parse or has
+// too few cells, the error adds that the file may be cut short.
 #pragma once
 
 #include <cstddef>
@@ -76,7 +88,16 @@ struct Recording {
   std::vector<std::string> header;   // column names; empty when the file has no header row
   std::size_t field_count = 0;       // cells per row
   std::vector<Column> columns;       // in the order requested
+  // Notes the tools print on stderr (the input is read, but something may be wrong): the last data row
+  // without a newline. A row cut short that does not parse or has too few cells is an error instead.
+  std::vector<std::string> warnings;
 };
+
+// True when the column has no noise at all: every valid rate count equal (rate input), or every valid angle
+// count on one straight line (angle input: the second differences of consecutive valid samples are zero).
+// Every increment of order >= 2 is then exactly zero and the order-1 increments have zero variance: there
+// is no noise to fit (a stuck sensor, a noise-free simulation). Exact, on the integer counts.
+bool noise_free(const Column& col, bool rate_kind);
 
 // Throws InputError with "what and where" for every problem listed above.
 Recording read_text(const std::string& path, const TextOptions& options);
