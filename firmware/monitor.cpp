@@ -76,7 +76,6 @@ struct Monitor::Axis {
   health::ModelObservation last_obs;
   std::int64_t next_index = -1;
   std::uint64_t samples = 0;
-  std::int64_t last_publish_ns = 0;
   bool dirty = true;
   std::uint8_t counter = 0;
   ~Axis() { ::operator delete[](storage, std::align_val_t{sf::Estimator::kStorageAlign}); }
@@ -90,6 +89,7 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
   config_ = config;
   send_ = std::move(send);
   publish_period_ns_ = static_cast<std::int64_t>(config.publish_period_s * 1e9);
+  publish_grid_.configure(publish_period_ns_, static_cast<std::int64_t>(config.tick_period_s * 1e9));
   m_list_.clear();
   for (std::uint32_t m = 1; m <= config.max_m; m *= 2U) m_list_.push_back(m);
   const TelemetryConfig& tc = config.telemetry;
@@ -491,12 +491,12 @@ void Monitor::publish(Axis& a) {
 
 void Monitor::tick(std::int64_t now_ns) {
   const health::Level bus = bus_.verdict();
+  const bool periodic = publish_grid_.due(now_ns);
   for (auto& ap : axes_) {
     Axis& a = *ap;
     if (a.monitor.tick(now_ns, bus)) a.dirty = true;
-    if (a.dirty || now_ns - a.last_publish_ns >= publish_period_ns_) {
+    if (a.dirty || periodic) {
       publish(a);
-      a.last_publish_ns = now_ns;
       a.dirty = false;
     }
   }

@@ -25,7 +25,8 @@
 // ahead (probability 64 / 2^24 per forged frame) is still taken, and costs at most 63 missing samples.
 // Every `block_samples` samples of an axis the live estimates are compared with the reference model
 // (health::AxisMonitor::evaluate_block); every tick the wall-clock flags are updated and health frames are
-// published when the period has passed or a flag changed.
+// published on the fixed grid first tick + k * publish_period_s (PublishGrid: exactly 1 / period per axis on
+// average, whatever the tick jitter) and whenever a flag changed.
 //
 // Also published from tick(), after the health frames (docs/driftwatch.md, "Telemetry"):
 //   heartbeat (PGN 0xFF3F)  every 1 s from the first tick: uptime since the first tick, mode(), worst overall
@@ -52,6 +53,7 @@
 #include "protocol/sequence.hpp"
 #include "protocol/telemetry.hpp"
 #include "reference_model.hpp"
+#include "publish_grid.hpp"
 #include "report_pacer.hpp"
 #include "sf/estimator.hpp"
 #include "sf/readout.hpp"
@@ -179,6 +181,7 @@ class Monitor {
   MonitorCounters counters_;
   std::vector<std::uint32_t> m_list_;
   std::int64_t publish_period_ns_ = 100'000'000;
+  PublishGrid publish_grid_;  // the periodic health frames' instants (publish_grid.hpp)
   int check_alpha_[3] = {0, -1, -2};  // noise type assumed by the EDF of the arw, bias_instability, rrw checks
   // Telemetry: report_ holds one report's frames in send order (sized at init, refilled at each snapshot).
   std::vector<Pending> report_;
