@@ -74,6 +74,10 @@ struct Monitor::Axis {
   std::int64_t held_ns = 0;
   health::AxisMonitor monitor;
   health::ModelObservation last_obs;
+  // The cumulative sums at the bias_instability and rrw checks at the last evaluation (level shifts: each
+  // block's increments are the difference); none after init or a resume.
+  sf::RawEstimate shift_prev[2];
+  bool shift_prev_valid = false;
   std::int64_t next_index = -1;
   std::uint64_t samples = 0;
   bool dirty = true;
@@ -467,6 +471,29 @@ void Monitor::evaluate(Axis& a) {
       obs.bias_rad_s = health::Interval{ci.value / r.tau_s, ci.lo / r.tau_s, ci.hi / r.tau_s, ci.valid};
     }
   }
+  {
+    // Level shifts (core/health/level_shift.hpp): this block's increments at the two long-tau checks.
+    const std::uint32_t ms[2] = {config_.bias_instability_m, config_.rrw_m};
+    health::LevelShiftInput* in[2] = {&obs.bias_instability_shift, &obs.rrw_shift};
+    const double lsb2 = scale.angle_lsb * scale.angle_lsb;
+    for (std::size_t k = 0; k < 2; ++k) {
+      const sf::RawEstimate cum = a.estimator.cumulative(level_of(ms[k]), 2);
+      const sf::RawEstimate live = a.estimator.live(level_of(ms[k]), 2);
+      const sf::RawEstimate& prev = a.shift_prev[k];
+      if (a.shift_prev_valid && cum.count >= prev.count && !cum.overflowed && !live.overflowed) {
+        wide::U128 block = cum.sumsq;
+        (void)wide::sub(block, prev.sumsq);
+        in[k]->valid = true;
+        in[k]->block_sumsq = wide::to_double(block) * lsb2;
+        in[k]->block_count = cum.count - prev.count;
+        in[k]->live_sumsq = wide::to_double(live.sumsq) * lsb2;
+        in[k]->live_count = live.count;
+        in[k]->span_samples = 2U * ms[k];
+      }
+      a.shift_prev[k] = cum;
+    }
+    a.shift_prev_valid = true;
+  }
   a.last_obs = obs;
   ++counters_.evaluations;
   if (a.monitor.evaluate_block(obs)) a.dirty = true;
@@ -636,6 +663,7 @@ std::uint64_t Monitor::axis_samples(unsigned axis) const { return axes_.at(axis)
 std::int64_t Monitor::axis_next_index(unsigned axis) const { return axes_.at(axis)->next_index; }
 const health::Reference& Monitor::reference(unsigned axis) const { return axes_.at(axis)->monitor.reference(); }
 const health::ModelObservation& Monitor::last_observation(unsigned axis) const { return axes_.at(axis)->last_obs; }
+const health::AttributedReference& Monitor::attributed(unsigned axis) const { return axes_.at(axis)->monitor.attributed(); }
 
 std::vector<AxisState> Monitor::export_state() const {
   std::vector<AxisState> out;
@@ -672,6 +700,7 @@ std::string Monitor::import_state(const std::vector<AxisState>& state) {
   for (std::size_t i = 0; i < state.size(); ++i) {
     axes_[i]->next_index = state[i].next_index;
     axes_[i]->samples = state[i].samples;
+    axes_[i]->shift_prev_valid = false;  // the imported cumulative sums are no block's
   }
   return "";
 }

@@ -131,6 +131,8 @@ class Monitor {
   // The reference values and the last observation (for logs and tests).
   const health::Reference& reference(unsigned axis) const;
   const health::ModelObservation& last_observation(unsigned axis) const;
+  // The last evaluation's long-tau expectations, level shifts included (for logs and tests).
+  const health::AttributedReference& attributed(unsigned axis) const;
 
   std::vector<AxisState> export_state() const;
   // "" on success; otherwise nothing was taken and the reason is returned (wrong axis count, configuration

@@ -19,13 +19,15 @@
 //     the estimator's sliding window (the window is entirely post-fault after 2W points).
 //   silent: silent_timeout_ns + raise_after ticks (wall time).
 // Clearing after recovery takes clear_after evaluations more (plus the window refill for drift flags).
-// Cost: O(1) per sample; O(kFlagCount) per evaluation. State: sizeof(AxisMonitor) (~ 100 B).
+// Cost: O(1) per sample; per evaluation O(kFlagCount) plus the level-shift runs, O(n k) (level_shift.hpp).
+// State: sizeof(AxisMonitor), about 3.8 KB (two LevelShiftTrackers of 1 680 B and ~ 400 B of flags, config).
 #pragma once
 
 #include <cstdint>
 
 #include "health/flags.hpp"
 #include "health/hysteresis.hpp"
+#include "health/level_shift.hpp"
 #include "health/rules.hpp"
 
 namespace driftwatch::health {
@@ -71,6 +73,9 @@ struct AxisMonitorConfig {
   std::uint32_t block_samples = 1000;       // >= 1
   std::uint32_t stuck_samples = 200;        // a run of identical raw values this long is "stuck"; >= 2
   std::int64_t silent_timeout_ns = 250'000'000;
+  // Level shifts (level_shift.hpp): a run of blocks is a shift when its mean square per increment at a
+  // long-tau check exceeds this many times the rest of the live window's; > 1.
+  double level_shift_ratio = 8.0;
 };
 
 // The expectations the long-tau checks compare against, given what the shorter taus observed.
@@ -82,11 +87,16 @@ struct AxisMonitorConfig {
 //   E_r = ref_r + (rho_w,hi - 1) W_r + (rho_b,hi - 1) B_r,  rho_b,hi from hi_b and rho_w,lo
 // Upper bounds of the explaining scales make the expectation as large as the shorter taus allow, so a long-tau
 // flag needs an excess that the observed white / flicker level cannot explain at the intervals' confidence.
+// Level shifts: the concentrated part X of the live D^N at each long-tau check (level_shift.hpp) is added too,
+//   E_b += X_b, E_r += X_r,
+// so a bias step or a stuck stretch explains its own excess; an excess spread over the window does not.
 struct AttributedReference {
   double bias_instability_sf = 0.0;
   double rrw_sf = 0.0;
   double white_ratio_hi = 1.0;
   double flicker_ratio_hi = 1.0;
+  double bias_instability_shift_sf = 0.0;  // X_b, included in bias_instability_sf
+  double rrw_shift_sf = 0.0;               // X_r, included in rrw_sf
 };
 
 // The live estimates of one evaluation, as confidence intervals for the true values.
@@ -96,6 +106,9 @@ struct ModelObservation {
   Interval rrw_sf;
   Interval ramp_rad_s2;
   Interval bias_rad_s;
+  // This block's increments and the live totals at the bias_instability and rrw checks (level shifts).
+  LevelShiftInput bias_instability_shift;
+  LevelShiftInput rrw_shift;
 };
 
 inline AttributedReference attribute(const Reference& r, const ModelObservation& obs) {
@@ -137,6 +150,8 @@ class AxisMonitor {
   void configure(const AxisMonitorConfig& config, const Reference& reference) {
     config_ = config;
     reference_ = reference;
+    shift_bi_.reset();
+    shift_rrw_.reset();
   }
 
   // One decoded sample of this axis. Returns true when a block is complete (call evaluate_block()).
@@ -151,10 +166,14 @@ class AxisMonitor {
     if (run_length_ > 0 && raw_counts == last_raw_) {
       if (run_length_ < 0xFFFFFFFFU) ++run_length_;
     } else {
+      if (run_length_ >= config_.stuck_samples) block_shift_ = true;  // a stuck run ended: a level shift
       run_length_ = 1;
       last_raw_ = raw_counts;
     }
-    if (run_length_ == config_.stuck_samples) ++counters_.stuck_runs;
+    if (run_length_ == config_.stuck_samples) {
+      ++counters_.stuck_runs;
+      block_shift_ = true;  // a stuck run began (in this block or the one before): a level shift
+    }
     if (run_length_ >= config_.stuck_samples) block_stuck_ = true;
     ++block_count_;
     return block_count_ >= (config_.block_samples == 0 ? 1U : config_.block_samples);
@@ -172,6 +191,12 @@ class AxisMonitor {
     set(Flag::kArw, classify_excess(obs.arw_sf, reference_.arw_sf, config_.arw));
     // The long-tau checks against the reference corrected for the white / flicker level seen at shorter taus.
     attributed_ = attribute(reference_, obs);
+    const std::uint32_t block = config_.block_samples == 0 ? 1U : config_.block_samples;
+    attributed_.bias_instability_shift_sf = shift_bi_.update(obs.bias_instability_shift, block, config_.level_shift_ratio, block_shift_);
+    attributed_.rrw_shift_sf = shift_rrw_.update(obs.rrw_shift, block, config_.level_shift_ratio, block_shift_);
+    block_shift_ = false;
+    attributed_.bias_instability_sf += attributed_.bias_instability_shift_sf;
+    attributed_.rrw_sf += attributed_.rrw_shift_sf;
     set(Flag::kBiasInstability, classify_excess(obs.bias_instability_sf, attributed_.bias_instability_sf, config_.bias_instability));
     set(Flag::kRrw, classify_excess(obs.rrw_sf, attributed_.rrw_sf, config_.rrw));
     set(Flag::kRamp, reference_.check_ramp ? classify_offset(obs.ramp_rad_s2, reference_.ramp_rad_s2, config_.ramp_rad_s2) : Level::kNominal);
@@ -222,6 +247,8 @@ class AxisMonitor {
   AxisMonitorConfig config_{};
   Reference reference_{};
   AttributedReference attributed_{};
+  LevelShiftTracker shift_bi_{};
+  LevelShiftTracker shift_rrw_{};
   FlagState state_[kFlagCount] = {};
   AxisFlags flags_{};
   AxisMonitorCounters counters_{};
@@ -232,6 +259,7 @@ class AxisMonitor {
   std::uint64_t block_lost_ = 0;
   std::uint64_t block_saturated_ = 0;
   bool block_stuck_ = false;
+  bool block_shift_ = false;  // a stuck run began or ended in this block
   bool have_sample_ = false;
 };
 

@@ -158,7 +158,7 @@ TEST_CASE("a flag change is published at its tick, off the grid, and the grid ke
   CHECK(r.of_axis(1, 1'000'000'000, 11'000'000'000LL).size() >= 99U);
 }
 
-TEST_CASE("PublishGrid: exactly one frame per period on average; a stalled loop restarts the grid", "[monitor][publish]") {
+TEST_CASE("PublishGrid: exactly one frame per period on average, and a stalled loop restarts the grid", "[monitor][publish]") {
   firmware::PublishGrid g;
   g.configure(100, 50);
   CHECK(g.due(1000));  // the first tick anchors the grid

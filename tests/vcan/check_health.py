@@ -152,15 +152,16 @@ def faults(health, status, fault_log):
         (("silent",), last, last),
         # ARW doubled: the long-tau flags are attributed (docs/driftwatch.md), so only arw may rise.
         (("arw",), 60 * RATE, 80 * RATE + DRIFT_CLEAR + PUBLISH),
-        # A bias step inside the live window is also a large second difference at long tau.
-        (("bias_range", "bias_instability", "rrw"), 100 * RATE, 120 * RATE + DRIFT_CLEAR + PUBLISH),
+        # A bias step: its excess of D^2 at long tau is a level shift, attributed (docs/driftwatch.md), so only
+        # bias_range may rise.
+        (("bias_range",), 100 * RATE, 120 * RATE + DRIFT_CLEAR + PUBLISH),
         (("ramp", "bias_range", "rrw", "bias_instability"), 140 * RATE, 160 * RATE + DRIFT_CLEAR + PUBLISH),
         (("frames_lost",), 180 * RATE, 200 * RATE + DATA_CLEAR + PUBLISH),
         # The silence ends in a sequence gap of 10 000 samples: frames_lost follows it.
         (("silent", "frames_lost"), 220 * RATE - 2, 230 * RATE + DATA_CLEAR + PUBLISH),
         # A stuck output holds one noisy value: a rate step in and out of the window, which moves the mean
-        # (bias_range) and shows in D^2 at long tau (bias_instability, rrw) while it is in the live window.
-        (("stuck", "bias_range", "bias_instability", "rrw"), 250 * RATE, 260 * RATE + DRIFT_CLEAR + PUBLISH),
+        # (bias_range); its start and end are level shifts, attributed at long tau (no bias_instability, rrw).
+        (("stuck", "bias_range"), 250 * RATE, 260 * RATE + DRIFT_CLEAR + PUBLISH),
     ]
     ok &= check_no_false_flags(rows, allowed)
     st = read_status(status)
