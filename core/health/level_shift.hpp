@@ -13,7 +13,8 @@
 //
 // The rule. Every evaluation block of B samples contributes (sum of (d^N)^2, count) of the increments it
 // completed at the check's (N, m) (differences of the cumulative sums, so exact and cheap). Over the blocks
-// that cover the live window (newest first until their counts reach its count), a run is k = ceil(N m / B) + 1
+// that cover the live window (newest first until their counts reach its count; of the oldest, the part in the
+// window: the live totals minus the newer blocks), a run is k = ceil(N m / B) + 1
 // consecutive blocks (a single shift's increments fall in at most k). The largest run by sum is a level shift
 // when its mean square per increment exceeds `min_ratio` times that of the rest of the window. Two shifts (a
 // stuck stretch's start and end) lift each other's rest, so the largest run and the largest disjoint one are
@@ -86,19 +87,32 @@ class LevelShiftTracker {
     bool found = false;
   };
 
+  // The live window's blocks: ages [0, n); the oldest one, age n - 1, only in part when `partial` (its live
+  // increments are its newest ones: their sum and count are what the live totals leave after the others).
+  struct View {
+    std::size_t n = 0;
+    bool partial = false;
+    double partial_sumsq = 0.0;
+    double partial_count = 0.0;
+  };
+
   std::size_t at(std::size_t age) const { return (head_ + kLevelShiftBlocks - age) % kLevelShiftBlocks; }
+  double sum_of(const View& v, std::size_t age) const { return v.partial && age + 1U == v.n ? v.partial_sumsq : sumsq_[at(age)]; }
+  double count_of(const View& v, std::size_t age) const {
+    return v.partial && age + 1U == v.n ? v.partial_count : static_cast<double>(count_[at(age)]);
+  }
 
   // The run of k blocks with the largest sum among ages [0, n), not overlapping `avoid` (if found).
-  Run largest_run(std::size_t n, std::size_t k, const Run& avoid) const {
+  Run largest_run(const View& v, std::size_t k, const Run& avoid) const {
     Run best;
-    for (std::size_t first = 0; first + k <= n; ++first) {
+    for (std::size_t first = 0; first + k <= v.n; ++first) {
       if (avoid.found && first < avoid.first + k && avoid.first < first + k) continue;
       Run r;
       r.first = first;
       r.found = true;
       for (std::size_t j = first; j < first + k; ++j) {
-        r.sumsq += sumsq_[at(j)];
-        r.count += static_cast<double>(count_[at(j)]);
+        r.sumsq += sum_of(v, j);
+        r.count += count_of(v, j);
       }
       if (!best.found || r.sumsq > best.sumsq) best = r;
     }
@@ -117,11 +131,24 @@ class LevelShiftTracker {
     if (in.live_count == 0U || !(in.live_sumsq > 0.0)) return 0.0;
     const std::uint32_t b = block_samples == 0U ? 1U : block_samples;
     const std::size_t k = static_cast<std::size_t>((in.span_samples + b - 1U) / b) + 1U;
-    // The blocks inside the live window, newest first (the oldest, partly outside, is left to the rest: a run's
-    // sum must be part of the live sum).
-    std::size_t n = 0;
+    // The blocks of the live window, newest first; the oldest is usually in it only in part (the window rotates
+    // every W points, not at block ends).
+    View v;
     std::uint64_t covered = 0;
-    while (n < size_ && covered + count_[at(n)] <= in.live_count) covered += count_[at(n++)];
+    double covered_sumsq = 0.0;
+    while (v.n < size_ && covered + count_[at(v.n)] <= in.live_count) {
+      covered += count_[at(v.n)];
+      covered_sumsq += sumsq_[at(v.n)];
+      ++v.n;
+    }
+    if (v.n < size_ && covered < in.live_count) {
+      v.partial = true;
+      v.partial_count = static_cast<double>(in.live_count - covered);
+      const double left = in.live_sumsq - covered_sumsq;
+      v.partial_sumsq = left > 0.0 ? (left < sumsq_[at(v.n)] ? left : sumsq_[at(v.n)]) : 0.0;
+      ++v.n;
+    }
+    const std::size_t n = v.n;
     if (n < k + 1U) return 0.0;
     const double live_count = static_cast<double>(in.live_count);
     // Known shifts: the stretch from the oldest marked block (and the one before it: a stuck run is marked when
@@ -142,8 +169,8 @@ class LevelShiftTracker {
       double s = 0.0;
       double c = 0.0;
       for (std::size_t age = first; age <= last; ++age) {
-        s += sumsq_[at(age)];
-        c += static_cast<double>(count_[at(age)]);
+        s += sum_of(v, age);
+        c += count_of(v, age);
       }
       const double rest_count = live_count - c;
       const double rest_sumsq = in.live_sumsq - s;
@@ -152,8 +179,8 @@ class LevelShiftTracker {
       return x > 0.0 ? x / live_count : 0.0;
     }
     const Run none;
-    const Run r1 = largest_run(n, k, none);
-    const Run r2 = largest_run(n, k, r1);
+    const Run r1 = largest_run(v, k, none);
+    const Run r2 = largest_run(v, k, r1);
     // Two shifts (a stuck stretch's start and end) are judged together against the rest without both: each
     // lifts the other's rest.
     double s = r1.sumsq + r2.sumsq;

@@ -237,7 +237,7 @@ TEST_CASE("a real rate random walk increase still raises rrw: its excess is spre
           if (mon.flags(0)[health::Flag::kRrw] != health::Level::kNominal) ++raised;
         }
       }
-      // Raised in most evaluations (measured over 10 seeds: 374 of 400 with W = 32 768, 286 of 800 with W = 4 096,
+      // Raised in most evaluations (measured over 10 seeds: 400 of 400 with W = 32 768, 341 of 800 with W = 4 096,
       // against 400 and 354 without the rule: the live D^2 of a 4 s window of a walk sometimes sits in one stretch).
       CHECK(raised > 0U);
       if (window > 4096U) CHECK(raised * 10U >= evaluations * 8U);
