@@ -1,6 +1,7 @@
 // driftwatch: the drift-health daemon. Reads sensor frames from SocketCAN, keeps per-axis structure-function
 // estimates, compares them with a reference model and publishes health frames; drives the health GPIO line;
-// persists its state. Usage: driftwatch --config FILE [--check-config] [--once-status]
+// persists its state. Usage: driftwatch --config FILE [--check-config | --replay LOG]
+// (--replay: a candump -L log through the same monitor, no CAN; firmware/replay.hpp).
 #include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -17,6 +18,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <iostream>
 #include <memory>
 #include <string>
 
@@ -25,8 +27,8 @@
 #include "event_loop.hpp"
 #include "health_line.hpp"
 #include "monitor.hpp"
-#include "protocol/pgn.hpp"
 #include "reference_model.hpp"
+#include "replay.hpp"
 #include "state_file.hpp"
 
 namespace {
@@ -80,12 +82,9 @@ enum Tag : int { kTagCan = 1, kTagTimer = 2, kTagSignal = 3 };
 hal::CanSocketConfig socket_config(const firmware::DaemonConfig& c) {
   hal::CanSocketConfig sc;
   (void)hal::set_ifname(sc, c.iface.c_str());
-  // J1939 PGN filters regardless of priority and source address (ecosystem.md §1.2).
-  if (c.input == firmware::InputFormat::kNativeRate) {
-    sc.filters[0] = hal::CanFilter{protocol::kPgnNativeRate << 8, 0x03FFFC00U, true};  // 0xFF10..0xFF13
-  } else {
-    sc.filters[0] = hal::CanFilter{protocol::kPgnAri << 8, 0x03FFFF00U, true};
-  }
+  // J1939 PGN filters regardless of priority and source address; the replay applies the same one.
+  const firmware::InputFilter in = firmware::input_filter(c);
+  sc.filters[0] = hal::CanFilter{in.id, in.mask, true};
   sc.filter_count = 1;
   sc.error_mask = hal::kDefaultErrorMask;
   sc.rcvbuf_bytes = c.rcvbuf_bytes;
@@ -326,6 +325,24 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
   }
 }
 
+// The offline replay (firmware/replay.hpp): the log from a file or standard input, frames out on stdout.
+int run_replay(const firmware::DaemonConfig& config, const std::string& path) {
+  model::Params reference;
+  firmware::ReferenceQuality quality;
+  const std::string merr = firmware::load_reference_model(config.model_file, reference, &quality);
+  if (!merr.empty()) {
+    std::fprintf(stderr, "driftwatch: %s\n", merr.c_str());
+    return 1;
+  }
+  if (path == "-") return firmware::replay_candump(config, reference, &quality, std::cin, "<stdin>", std::cout, std::cerr);
+  std::ifstream log(path);
+  if (!log) {
+    std::fprintf(stderr, "driftwatch: --replay %s: cannot open: %s\n", path.c_str(), std::strerror(errno));
+    return 1;
+  }
+  return firmware::replay_candump(config, reference, &quality, log, path, std::cout, std::cerr);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -334,6 +351,10 @@ int main(int argc, char** argv) {
   bool check_only = false;
   app.add_option("--config,-c", config_path, "configuration file (INI or flat TOML)")->required();
   app.add_flag("--check-config", check_only, "validate the configuration and the model, then exit");
+  std::string replay_path;
+  app.add_option("--replay", replay_path,
+                 "replay a candump -L log (- = stdin) through the monitor without CAN: the frames it would send on "
+                 "stdout (candump -L), the final status on stderr");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -346,6 +367,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   try {
+    if (!replay_path.empty() && !check_only) return run_replay(config, replay_path);
     return run(config, check_only);
   } catch (const std::exception& e) {
     log("fatal: %s", e.what());

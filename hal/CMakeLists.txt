@@ -3,6 +3,12 @@ add_library(driftwatch_hal_can STATIC can_socket.cpp event_loop.cpp frame_sender
 target_include_directories(driftwatch_hal_can PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(driftwatch_hal_can PRIVATE ${DRIFTWATCH_WARNINGS})
 
+# The candump log format (can-utils `candump -L`): the daemon's offline replay and the host tools. No OS calls.
+add_library(driftwatch_hal_candump STATIC candump.cpp)
+target_include_directories(driftwatch_hal_candump PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(driftwatch_hal_candump PUBLIC driftwatch_protocol)
+target_compile_options(driftwatch_hal_candump PRIVATE ${DRIFTWATCH_WARNINGS})
+
 # The health output line. The gpiod backend is built only where libgpiod 1.6 (pkg-config) exists;
 # the interface and the null backend always exist, so the daemon builds and runs without it.
 add_library(driftwatch_hal_gpio STATIC health_line.cpp)

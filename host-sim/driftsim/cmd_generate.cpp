@@ -14,7 +14,7 @@
 #include <vector>
 
 #include "command.hpp"
-#include "feed/candump.hpp"
+#include "candump.hpp"
 #include "feed/feeder.hpp"
 #include "model/components.hpp"
 #include "modelio/model_file.hpp"
@@ -425,7 +425,7 @@ int run(int argc, char** argv) {
     driftwatch::feed::Feeder feeder(fc);
     std::vector<driftwatch::feed::TimedFrame> frames;
     auto write_frames = [&]() {
-      for (const auto& tf : frames) out.put(driftwatch::feed::format_candump(driftwatch::feed::candump_record(tf.time_ns, o.iface, tf.frame)) + "\n");
+      for (const auto& tf : frames) out.put(driftwatch::hal::format_candump(driftwatch::hal::candump_record(tf.time_ns, o.iface, tf.frame)) + "\n");
       frames.clear();
     };
     for (std::uint64_t k = 0; k < o.samples; ++k) {

@@ -1,5 +1,5 @@
-# Host-side sensor frame sequencing with seeded fault injection, and the candump log format.
-set(_feed_sources feeder.cpp fault_spec.cpp candump.cpp)
+# Host-side sensor frame sequencing with seeded fault injection (the candump log format is hal/candump).
+set(_feed_sources feeder.cpp fault_spec.cpp)
 foreach(_s ${_feed_sources})
   if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${_s})
     message(STATUS "driftwatch_feed: ${_s} not written yet, library skipped")
@@ -8,5 +8,5 @@ foreach(_s ${_feed_sources})
 endforeach()
 add_library(driftwatch_feed STATIC ${_feed_sources})
 target_include_directories(driftwatch_feed PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(driftwatch_feed PUBLIC driftwatch_protocol)
+target_link_libraries(driftwatch_feed PUBLIC driftwatch_protocol driftwatch_hal_candump)
 target_compile_options(driftwatch_feed PRIVATE ${DRIFTWATCH_WARNINGS})

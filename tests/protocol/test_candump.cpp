@@ -3,10 +3,10 @@
 
 #include <catch2/catch.hpp>
 
-#include "feed/candump.hpp"
+#include "candump.hpp"
 #include "reference.hpp"
 
-using namespace driftwatch::feed;
+using namespace driftwatch::hal;
 using driftwatch::protocol::CanFrame;
 
 TEST_CASE("feed.candump: writes the can-utils 2020.11 line format", "[feed][candump]") {

@@ -1,4 +1,7 @@
-// can-utils `candump -L` / `candump -l` log lines (ecosystem.md §1.8), host side:
+// can-utils `candump -L` / `candump -l` log lines: the text form of SocketCAN frames, read by the daemon's
+// offline replay (firmware/replay.hpp) and written and read by the host tools (driftsim generate). No OS calls;
+// it lives in hal/ because it is the frames-in / frames-out edge that both firmware/ and host-sim/ may use.
+//
 //   (0000001234.567890) vcan0 0CF02AE2#007D007D007D0005
 // Written in the can-utils 2020.11 subset (10-digit seconds, 6-digit microseconds, 3-digit SFF or 8-digit EFF
 // ID, data as hex). Read: also '.' separators in data, a trailing " T" / " R" (-x), the `_<len8_dlc>` suffix
@@ -12,7 +15,7 @@
 
 #include "protocol/can_frame.hpp"
 
-namespace driftwatch::feed {
+namespace driftwatch::hal {
 
 struct CandumpRecord {
   std::uint64_t sec = 0;
@@ -29,4 +32,4 @@ CandumpRecord candump_record(std::uint64_t time_ns, const std::string& iface, co
 // true and `out` set, or false and `error` saying what is wrong and at which column (1-based).
 bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& error);
 
-}  // namespace driftwatch::feed
+}  // namespace driftwatch::hal

@@ -1,9 +1,9 @@
-#include "feed/candump.hpp"
+#include "candump.hpp"
 
 #include <algorithm>
 #include <cstdio>
 
-namespace driftwatch::feed {
+namespace driftwatch::hal {
 
 namespace {
 
@@ -163,4 +163,4 @@ bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& 
   return true;
 }
 
-}  // namespace driftwatch::feed
+}  // namespace driftwatch::hal

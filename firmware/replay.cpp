@@ -1,0 +1,84 @@
+#include "replay.hpp"
+
+#include <istream>
+#include <ostream>
+
+#include "candump.hpp"
+#include "monitor.hpp"
+#include "protocol/pgn.hpp"
+
+namespace driftwatch::firmware {
+
+InputFilter input_filter(const DaemonConfig& config) {
+  // PDU2 PGNs sit in id bits 8..25 (J1939-21); priority (26..28) and source address (0..7) are free.
+  if (config.input == InputFormat::kNativeRate) return InputFilter{protocol::kPgnNativeRate << 8, 0x03FFFC00U};  // 0xFF10..0xFF13
+  return InputFilter{protocol::kPgnAri << 8, 0x03FFFF00U};
+}
+
+bool passes(const InputFilter& f, std::uint32_t id, bool extended, bool rtr) {
+  return extended && !rtr && ((id ^ f.id) & f.mask & 0x1FFFFFFFU) == 0U;
+}
+
+int replay_candump(const DaemonConfig& config, const model::Params& reference, const ReferenceQuality* quality,
+                   std::istream& log, const std::string& log_name, std::ostream& out, std::ostream& err) {
+  std::int64_t now_ns = 0;
+  Monitor monitor;
+  const std::string ierr = monitor.init(config, reference, [&](const protocol::CanFrame& f) {
+    out << hal::format_candump(hal::candump_record(static_cast<std::uint64_t>(now_ns), config.iface, f)) << '\n';
+  }, quality);
+  if (!ierr.empty()) {
+    err << "driftwatch: config: " << ierr << '\n';
+    return 1;
+  }
+  const InputFilter filter = input_filter(config);
+  const auto tick_ns = static_cast<std::int64_t>(config.tick_period_s * 1e9);
+  std::int64_t next_tick_ns = 0;
+  std::int64_t last_ns = -1;
+  auto tick = [&](std::int64_t t) {
+    now_ns = t;
+    monitor.tick(t);
+    for (const std::string& event : monitor.take_log()) err << "driftwatch: [" << t / 1'000'000 << " ms] " << event << '\n';
+  };
+  std::string line;
+  std::uint64_t line_no = 0;
+  while (std::getline(log, line)) {
+    ++line_no;
+    if (line.empty() || line == "\r") continue;
+    hal::CandumpRecord r;
+    std::string why;
+    if (!hal::parse_candump_line(line, r, why)) {
+      err << "driftwatch: " << log_name << ":" << line_no << ": " << why << '\n';
+      return 1;
+    }
+    if (r.sec > 9'000'000'000ULL) {
+      err << "driftwatch: " << log_name << ":" << line_no << ": timestamp beyond 9e9 s\n";
+      return 1;
+    }
+    const auto t = static_cast<std::int64_t>(r.sec) * 1'000'000'000 + static_cast<std::int64_t>(r.usec) * 1000;
+    if (last_ns < 0) {
+      next_tick_ns = t;  // the daemon's timer runs before the first frame arrives
+    } else if (t < last_ns) {
+      err << "driftwatch: " << log_name << ":" << line_no << ": timestamp " << r.sec << "." << r.usec
+          << " is earlier than the previous line's (the replay needs the log in time order)\n";
+      return 1;
+    }
+    last_ns = t;
+    while (next_tick_ns <= t) {
+      tick(next_tick_ns);
+      next_tick_ns += tick_ns;
+    }
+    if (!passes(filter, r.frame.id, r.frame.extended, r.rtr)) continue;
+    now_ns = t;
+    monitor.on_frame(r.frame, t);
+  }
+  if (log.bad()) {
+    err << "driftwatch: " << log_name << ": read error after line " << line_no << '\n';
+    return 1;
+  }
+  if (last_ns >= 0) tick(next_tick_ns);
+  out.flush();
+  err << monitor.status_text();
+  return out ? 0 : 1;
+}
+
+}  // namespace driftwatch::firmware
