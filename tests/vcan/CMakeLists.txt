@@ -8,7 +8,7 @@ target_compile_options(health_listen PRIVATE ${DRIFTWATCH_WARNINGS})
 set(_dw_vcan_env
   "DRIFTWATCH_BIN=${PROJECT_BINARY_DIR}"
   "DRIFTWATCH_SRC=${PROJECT_SOURCE_DIR}")
-foreach(t faults interface load telemetry)
+foreach(t faults interface load telemetry replay)
   add_test(NAME vcan_${t}
            COMMAND ${PROJECT_SOURCE_DIR}/scripts/uml/run-in-uml.sh --timeout 400 --
                    bash ${CMAKE_CURRENT_SOURCE_DIR}/vcan_${t}.sh)
