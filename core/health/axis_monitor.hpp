@@ -4,6 +4,10 @@
 // Fed, never calling out (STYLE 5): samples and lost-frame counts arrive as they are decoded, time arrives
 // as an argument (CLOCK_MONOTONIC ns in the daemon, any clock in tests). Fixed size, no heap, no I/O.
 //
+// The long-tau checks (bias_instability, rrw) compare against the reference corrected for what the shorter taus
+// observed (attribute()) and for level shifts in the live window (level_shift.hpp: a bias step or a stuck
+// output explains its own excess of D^2 at long tau).
+//
 // Two cadences:
 //  - evaluate_block(obs): every `block_samples` samples of this axis (sample-driven, so an accelerated
 //    replay gives the same verdicts as real time). Updates arw, bias_instability, rrw, ramp, bias_range

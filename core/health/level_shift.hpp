@@ -27,8 +27,10 @@
 //
 // min_ratio: for a stationary noise the run's mean square is a chi-square mean of nu_run degrees of freedom
 // over the rest's; at the rrw check (N m ~ B) nu_run is about 4 (k B / (N m) spans of the increment, x 1.5
-// for overlap), and P(chi2_4 / 4 > 8) = 2e-6 per run, so with 8 a walk's run is taken for a shift about once
-// in 10^4 evaluations of a window of 20 runs; a shift that lifts D^2 by r times the rest's level over a window
+// for overlap), and P(chi2_4 / 4 > 8) = P(chi2_4 > 32) = 17 e^-16 = 2e-6 per run, so with 8 a walk's run is
+// taken for a shift about once in 2.5e4 evaluations of a window of 20 runs (an ideal chi-square; a walk's
+// blocks are correlated, and measured the rule cost 13 of 354 raised evaluations with W = 4096, none with
+// W = 32 768: docs/driftwatch.md); a shift that lifts D^2 by r times the rest's level over a window
 // of n blocks makes the ratio about 1 + r n / k (a step of 0.01 rad/s in the vcan tests: r ~ 150).
 // A stuck run's start and end are level shifts whose instants the stuck rule already knows: when the window
 // holds such a block, the stretch from it to the k - 1 blocks after the newest one is taken as the shifts'
@@ -37,7 +39,7 @@
 // window nothing is; blocks beyond kLevelShiftBlocks are forgotten (the window's oldest part then has no runs;
 // its sum still counts in the rest). Not persisted: after a resume the window's old part has no blocks.
 //
-// Fixed size, no heap, no I/O. Per evaluation O(n k) with n <= kLevelShiftBlocks. State: 13 * kLevelShiftBlocks
+// Fixed size, no heap, no I/O, O(1) stack. Per evaluation O(n k) with n <= kLevelShiftBlocks. State: 13 * kLevelShiftBlocks
 // + 16 bytes (1 680 B) per check.
 #pragma once
 
