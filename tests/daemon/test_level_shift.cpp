@@ -4,6 +4,8 @@
 #include <catch2/catch.hpp>
 
 #include <cstdint>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "health/level_shift.hpp"
@@ -44,6 +46,15 @@ model::Params nominal_model() {  // tests/vcan/model_nominal.json
   p.set(model::Component::kArw, 1e-4);
   p.set(model::Component::kRrw, 1e-6);
   return p;
+}
+
+// Seeds first .. first + n - 1; n = 3, or DRIFTWATCH_SEEDS (the figures in docs/driftwatch.md: 30 and 40).
+std::vector<std::uint64_t> seeds(std::uint64_t first) {
+  const char* env = std::getenv("DRIFTWATCH_SEEDS");
+  const unsigned long n = env != nullptr ? std::strtoul(env, nullptr, 10) : 3UL;
+  std::vector<std::uint64_t> out;
+  for (unsigned long i = 0; i < (n > 0UL ? n : 3UL); ++i) out.push_back(first + i);
+  return out;
 }
 
 enum class Fault { kStep, kStuck };
@@ -95,7 +106,7 @@ TEST_CASE("a bias step raises bias_range, not rrw or bias_instability (without t
     firmware::DaemonConfig c = vcan_config();
     c.live_window_points = window;
     if (window > 4096U) c.monitor.block_samples = 1000;
-    for (const std::uint64_t seed : {11U, 12U, 13U}) {
+    for (const std::uint64_t seed : seeds(100)) {
       CAPTURE(window, seed);
       const Worst w = run_fault(c, Fault::kStep, 20000, seed);
       CHECK(w[health::Flag::kBiasRange] == health::Level::kFault);
@@ -116,7 +127,7 @@ TEST_CASE("a stuck stretch raises stuck, not rrw or bias_instability", "[monitor
   const firmware::DaemonConfig c = vcan_config();
   // 10 s (the vcan fault test's) and 3 s (shorter than the live window: both shifts in it at once).
   for (const std::uint32_t len : {10000U, 3000U}) {
-    for (const std::uint64_t seed : {21U, 22U, 23U}) {
+    for (const std::uint64_t seed : seeds(200)) {
       CAPTURE(len, seed);
       const Worst w = run_fault(c, Fault::kStuck, len, seed);
       CHECK(w[health::Flag::kStuck] == health::Level::kFault);
@@ -213,7 +224,9 @@ TEST_CASE("a real rate random walk increase still raises rrw: its excess is spre
     firmware::DaemonConfig c = vcan_config();
     c.live_window_points = window;
     if (window > 4096U) c.monitor.block_samples = 1000;
-    for (const std::uint64_t seed : {31U, 32U, 33U}) {
+    unsigned raised_all = 0;
+    unsigned evaluations_all = 0;
+    for (const std::uint64_t seed : seeds(31)) {
       CAPTURE(window, seed);
       firmware::Monitor mon;
       REQUIRE(mon.init(c, strong, [](const protocol::CanFrame&) {}).empty());
@@ -241,6 +254,9 @@ TEST_CASE("a real rate random walk increase still raises rrw: its excess is spre
       // against 400 and 354 without the rule: the live D^2 of a 4 s window of a walk sometimes sits in one stretch).
       CHECK(raised > 0U);
       if (window > 4096U) CHECK(raised * 10U >= evaluations * 8U);
+      raised_all += raised;
+      evaluations_all += evaluations;
     }
+    WARN("W = " << window << ": rrw raised in " << raised_all << " of " << evaluations_all << " evaluations");
   }
 }
