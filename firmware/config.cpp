@@ -51,6 +51,12 @@ double positive(const std::string& v) {
   return d;
 }
 
+double non_negative(const std::string& v) {
+  const double d = to_double(v);
+  if (!(d >= 0.0)) throw KeyError("must be >= 0 (0: no check), got " + v);
+  return d;
+}
+
 std::uint32_t power_of_two(const std::string& v) {
   const auto x = static_cast<std::uint32_t>(to_integer(v, 1, 1LL << 24));
   if ((x & (x - 1U)) != 0U) throw KeyError(v + " is not a power of two (the m ladder is octave)");
@@ -114,6 +120,8 @@ std::vector<Key> keys() {
          if (c.rate_hz > 100000.0) throw KeyError("must be <= 100000 Hz");
        }},
       {"sensor.rate_lsb_rad_s", [](const std::string& v, C& c) { c.rate_lsb_rad_s = positive(v); }},
+      {"sensor.full_scale_rad_s", [](const std::string& v, C& c) { c.full_scale_rad_s = non_negative(v); }},
+      {"sensor.max_step_rad_s", [](const std::string& v, C& c) { c.max_step_rad_s = non_negative(v); }},
       {"model.file", [](const std::string& v, C& c) {
          if (v.empty()) throw KeyError("empty path");
          c.model_file = v;
@@ -195,6 +203,7 @@ std::vector<Key> keys() {
        }},
       {"state.file", [](const std::string& v, C& c) { c.state_file = v; }},
       {"state.period_s", [](const std::string& v, C& c) { c.state_period_s = positive(v); }},
+      {"state.reset_cumulative", [](const std::string& v, C& c) { c.reset_cumulative = to_bool(v); }},
       {"gpio.chip", [](const std::string& v, C& c) { c.gpio_chip = v; }},
       {"gpio.line", [](const std::string& v, C& c) { c.gpio_line = v; }},
       {"gpio.active_low", [](const std::string& v, C& c) { c.gpio_active_low = to_bool(v); }},
@@ -235,6 +244,9 @@ std::string check_whole(const DaemonConfig& c) {
       return std::string("[health] ") + t.key + ": the live window ([estimator] live_window_points = " + std::to_string(c.live_window_points) +
              ") must be at least 2 x order " + std::to_string(t.order) + " x m = " + std::to_string(2U * t.order * t.m) + " points";
   }
+  for (const auto& [key, rad_s] : {std::pair<const char*, double>{"full_scale_rad_s", c.full_scale_rad_s}, {"max_step_rad_s", c.max_step_rad_s}})
+    if (rad_s > 0.0 && c.input == InputFormat::kNativeRate && rad_s < c.rate_lsb_rad_s)
+      return std::string("[sensor] ") + key + ": below one count (rate_lsb_rad_s = " + std::to_string(c.rate_lsb_rad_s) + "); 0 turns the check off";
   if (c.model_file.empty()) return "[model] file: missing (the reference model is required)";
   if (c.gpio_chip.empty() != c.gpio_line.empty()) return "[gpio] chip and line: set both or neither";
   return "";

@@ -35,6 +35,9 @@ struct DaemonConfig {
   unsigned axes = 3;              // 1..3
   double rate_hz = 1000.0;        // sample rate of the sensor frames
   double rate_lsb_rad_s = 1e-6;   // rad/s per rate count (native frames; ARI is 1/128 deg/s)
+  // Plausibility of native samples (docs/driftwatch.md, "Implausible and conflicting frames"); 0: no check.
+  double full_scale_rad_s = 0.0;  // |rate| beyond this is no sample (the sensor saturates below it)
+  double max_step_rad_s = 1.0;    // a step beyond this per sample is taken only when the next frame confirms it
   // [model]
   std::string model_file;         // reference model JSON (driftlab fit --json, or the plain shape)
   // [estimator]
@@ -56,6 +59,7 @@ struct DaemonConfig {
   // [state]
   std::string state_file;         // empty: no persistence
   double state_period_s = 60.0;
+  bool reset_cumulative = false;  // start with empty estimates, keeping the state's sample indices
   // [gpio]
   std::string gpio_chip;          // empty: no health line
   std::string gpio_line;

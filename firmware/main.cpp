@@ -131,10 +131,14 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
       log("state rejected, starting fresh: %s", why.c_str());
     } else {
       const std::string iw = monitor.import_state(st);
-      if (iw.empty())
-        log("state %s: resumed %llu samples on axis 0", config.state_file.c_str(), static_cast<unsigned long long>(monitor.axis_samples(0)));
-      else
+      if (!iw.empty()) {
         log("state rejected, starting fresh: %s: %s", config.state_file.c_str(), iw.c_str());
+      } else if (config.reset_cumulative) {
+        monitor.reset_estimates();
+        log("state %s: sample indices resumed, estimates reset ([state] reset_cumulative)", config.state_file.c_str());
+      } else {
+        log("state %s: resumed %llu samples on axis 0", config.state_file.c_str(), static_cast<unsigned long long>(monitor.axis_samples(0)));
+      }
     }
   }
 
@@ -214,6 +218,14 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
       const hal::ReadyFd& r = ready[static_cast<std::size_t>(i)];
       if (r.tag == kTagSignal) {
         const int sig = signals.read();
+        if (sig == SIGUSR1) {
+          // An operator's reset of the estimates (e.g. after a forged or faulty stretch reached the cumulative
+          // window, which the state file would otherwise carry on for good).
+          monitor.reset_estimates();
+          log("SIGUSR1: estimates reset (live and cumulative windows); saving the state");
+          save_state("SIGUSR1");
+          continue;
+        }
         if (sig == SIGHUP) {
           save_state("SIGHUP");
           write_status();

@@ -69,9 +69,20 @@ struct Monitor::Axis {
   unsigned char* storage = nullptr;
   std::size_t storage_bytes = 0;
   protocol::SequenceTracker sequence;
-  bool held = false;  // a frame with a far sequence waits for the next frame's confirmation
+  bool held = false;  // a frame with a far sequence or a far step waits for the next frame's confirmation
+  bool held_for_step = false;  // held because of its value, not its sequence
   protocol::NativeSample held_sample;
   std::int64_t held_ns = 0;
+  // The frames taken most recently, by sequence modulo kWindow: a repeated sequence within the tracker's window
+  // is compared with what was taken for it (sequences further back are stale and dropped anyway).
+  struct Recent {
+    std::uint32_t sequence = 0;
+    std::uint32_t payload = 0;  // payload_of()
+    bool used = false;
+  };
+  Recent recent[protocol::SequenceTracker::kWindow];
+  bool have_last = false;  // a valid sample taken since the start or the last resync: the step check's base
+  protocol::NativeSample last;
   health::AxisMonitor monitor;
   health::ModelObservation last_obs;
   std::int64_t next_index = -1;
@@ -111,6 +122,13 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
   if (vs != sf::ConfigStatus::kOk) return std::string("estimator configuration: ") + sf::to_string(vs);
   // The longest increment spans max_order * max_m samples: that many missing samples end every increment.
   break_samples_ = max_order * config.max_m;
+  // In counts of the native frame (a bound beyond the int24 field is no bound).
+  auto counts_of = [&](double rad_s) {
+    const double c = rad_s / config.rate_lsb_rad_s;
+    return rad_s > 0.0 && c < static_cast<double>(protocol::kSequenceModulus) ? static_cast<std::int64_t>(std::floor(c)) : 0;
+  };
+  full_scale_counts_ = counts_of(config.full_scale_rad_s);
+  max_step_counts_ = counts_of(config.max_step_rad_s);
   log_.clear();
   log_dropped_ = 0;
 
@@ -312,7 +330,48 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
 namespace {
 // Sequence distance of `s` ahead of `from`, modulo 2^24: 1 .. 2^23 - 1 ahead, 0 equal, >= 2^23 behind.
 std::uint32_t ahead24(std::uint32_t s, std::uint32_t from) { return (s - from) & protocol::kSequenceMask; }
+
+// What a frame says about its sample (value and status bits), compared when a sequence repeats.
+std::uint32_t payload_of(const protocol::NativeSample& s) {
+  return (static_cast<std::uint32_t>(s.rate_counts) & 0xFFFFFFU) | (s.saturated ? 1U << 24 : 0U) | (s.invalid ? 1U << 25 : 0U) |
+         (s.initialising ? 1U << 26 : 0U);
+}
+
+bool value_usable(const protocol::NativeSample& s) { return !s.invalid && !s.initialising; }
 }  // namespace
+
+bool Monitor::beyond_full_scale(const protocol::NativeSample& s) const {
+  return full_scale_counts_ > 0 && value_usable(s) && std::fabs(static_cast<double>(s.rate_counts)) > static_cast<double>(full_scale_counts_);
+}
+
+// A step of more than max_step_rad_s per sample between two usable values `samples` apart.
+bool Monitor::steps_too_far(const protocol::NativeSample& from, const protocol::NativeSample& to, std::uint32_t samples) const {
+  if (max_step_counts_ <= 0 || !value_usable(from) || !value_usable(to)) return false;
+  const std::int64_t step = std::llabs(static_cast<std::int64_t>(to.rate_counts) - static_cast<std::int64_t>(from.rate_counts));
+  return static_cast<double>(step) > static_cast<double>(max_step_counts_) * static_cast<double>(samples);
+}
+
+bool Monitor::conflicts(const Axis& a, const protocol::NativeSample& s) const {
+  const Axis::Recent& r = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
+  return r.used && r.sequence == s.sequence && r.payload != payload_of(s);
+}
+
+void Monitor::integrity_fault(Axis& a, const protocol::NativeSample& s, const char* against) {
+  ++counters_.integrity;
+  a.monitor.on_integrity_fault();
+  char line[200];
+  std::snprintf(line, sizeof(line), "axis %u: conflicting frame dropped: sequence %u again with value %d (status %u), unlike %s", a.index,
+                s.sequence, static_cast<int>(s.rate_counts), static_cast<unsigned>(payload_of(s) >> 24), against);
+  note(line);
+}
+
+void Monitor::implausible(Axis& a, const protocol::NativeSample& s, const char* why) {
+  ++counters_.implausible;
+  char line[200];
+  std::snprintf(line, sizeof(line), "axis %u: implausible frame dropped: sequence %u, value %d counts (%s)", a.index, s.sequence,
+                static_cast<int>(s.rate_counts), why);
+  note(line);
+}
 
 // The newest sample's sequence: the stream's, or (resumed from a state file, no frame taken yet) the state's
 // last one.
@@ -332,41 +391,56 @@ std::vector<std::string> Monitor::take_log() {
   std::vector<std::string> out;
   out.swap(log_);
   if (log_dropped_ > 0U) {
-    out.push_back("... and " + std::to_string(log_dropped_) + " more sequence events (see the counters)");
+    out.push_back("... and " + std::to_string(log_dropped_) + " more input events (see the counters)");
     log_dropped_ = 0;
   }
   return out;
 }
 
 void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+  // Beyond full scale: never a sample, whatever else holds; a held frame waits for the next plausible one.
+  if (beyond_full_scale(s)) {
+    implausible(a, s, "beyond [sensor] full_scale_rad_s");
+    return;
+  }
   char line[200];
   if (a.held) {
     a.held = false;
     const std::uint32_t d = ahead24(s.sequence, a.held_sample.sequence);
-    if (d >= 1U && d <= kConfirmSpan) {
-      // Confirmed: the stream really continues from the held frame's sequence.
-      const std::uint32_t newest = newest_sequence(a);
-      const std::uint32_t jump = ahead24(a.held_sample.sequence, newest);
-      const bool resync = jump >= (1U << 23) || jump - 1U > kMaxGapSamples;
-      if (resync) {
-        ++counters_.resyncs;
-        std::snprintf(line, sizeof(line), "axis %u: sequence resync: %u -> %u (%s %u, confirmed by %u); a break of %u samples",
-                      a.index, newest, a.held_sample.sequence, jump >= (1U << 23) ? "back" : "ahead",
-                      jump >= (1U << 23) ? protocol::kSequenceModulus - jump : jump, s.sequence, break_samples_);
-        note(line);
-        a.sequence.reset();
-        a.monitor.on_lost(1);
-        for (std::uint32_t k = 0; k < break_samples_; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
+    if (d >= 1U && d <= kConfirmSpan && !steps_too_far(a.held_sample, s, d)) {
+      // Confirmed: the stream really continues from the held frame's sequence (and value).
+      bool resync = false;
+      if (!a.held_for_step) {
+        const std::uint32_t newest = newest_sequence(a);
+        const std::uint32_t jump = ahead24(a.held_sample.sequence, newest);
+        resync = jump >= (1U << 23) || jump - 1U > kMaxGapSamples;
+        if (resync) {
+          ++counters_.resyncs;
+          std::snprintf(line, sizeof(line), "axis %u: sequence resync: %u -> %u (%s %u, confirmed by %u); a break of %u samples",
+                        a.index, newest, a.held_sample.sequence, jump >= (1U << 23) ? "back" : "ahead",
+                        jump >= (1U << 23) ? protocol::kSequenceModulus - jump : jump, s.sequence, break_samples_);
+          note(line);
+          a.sequence.reset();
+          for (Axis::Recent& r : a.recent) r.used = false;
+          a.have_last = false;
+          a.monitor.on_lost(1);
+          for (std::uint32_t k = 0; k < break_samples_; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
+        }
       }
       take_native(a, a.held_sample, a.held_ns, resync);
       take_native(a, s, now_ns, false);
       return;
     }
-    ++counters_.outliers;
-    a.monitor.on_lost(1);
-    std::snprintf(line, sizeof(line), "axis %u: outlier frame dropped: sequence %u, newest %u, next %u", a.index,
-                  a.held_sample.sequence, static_cast<unsigned>(newest_sequence(a)), s.sequence);
-    note(line);
+    if (d == 0U && payload_of(s) != payload_of(a.held_sample)) integrity_fault(a, s, "the held frame");
+    if (a.held_for_step) {
+      implausible(a, a.held_sample, "a step beyond [sensor] max_step_rad_s the next frame did not confirm");
+    } else {
+      ++counters_.outliers;
+      a.monitor.on_lost(1);
+      std::snprintf(line, sizeof(line), "axis %u: outlier frame dropped: sequence %u, newest %u, next %u", a.index,
+                    a.held_sample.sequence, static_cast<unsigned>(newest_sequence(a)), s.sequence);
+      note(line);
+    }
   }
   // The newest sample so far: the stream's, or (resumed from a state file, no frame yet) the state's last one,
   // so that the first frame after a resume is judged like any other (a forged first frame used to be taken
@@ -378,6 +452,21 @@ void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t n
     const bool far_behind = d >= (1U << 23) && protocol::kSequenceModulus - d >= protocol::SequenceTracker::kWindow;
     if (far_ahead || far_behind) {
       a.held = true;
+      a.held_for_step = false;
+      a.held_sample = s;
+      a.held_ns = now_ns;
+      return;
+    }
+  }
+  if (conflicts(a, s)) {
+    integrity_fault(a, s, "the frame taken for it");
+    return;
+  }
+  if (a.have_last) {
+    const std::uint32_t d = ahead24(s.sequence, a.last.sequence);
+    if (d >= 1U && d < (1U << 23) && steps_too_far(a.last, s, d)) {
+      a.held = true;
+      a.held_for_step = true;
       a.held_sample = s;
       a.held_ns = now_ns;
       return;
@@ -416,12 +505,22 @@ void Monitor::take_native(Axis& a, const protocol::NativeSample& s, std::int64_t
     case protocol::SequenceEvent::kStale: ++counters_.late; return;
   }
   a.next_index = r.index + 1;
+  Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
+  recent.sequence = s.sequence;
+  recent.payload = payload_of(s);
+  recent.used = true;
   if (s.invalid || s.initialising) {
     ++counters_.invalid;
     a.estimator.push(0, sf::SampleStatus::kMissing);
     return;
   }
+  a.last = s;
+  a.have_last = true;
   push_sample(a, s.rate_counts, s.saturated ? sf::SampleStatus::kSaturated : sf::SampleStatus::kValid, s.saturated, now_ns);
+}
+
+void Monitor::reset_estimates() {
+  for (auto& a : axes_) a->estimator.reset();
 }
 
 void Monitor::on_socket_drops(std::uint64_t n) {
@@ -680,13 +779,14 @@ std::string Monitor::status_text() const {
   std::string s;
   char line[768];
   std::snprintf(line, sizeof(line),
-                "frames=%llu samples=%llu gaps=%llu missing=%llu duplicates=%llu late=%llu outliers=%llu resyncs=%llu rejected=%llu invalid=%llu "
+                "frames=%llu samples=%llu gaps=%llu missing=%llu duplicates=%llu late=%llu outliers=%llu resyncs=%llu implausible=%llu integrity=%llu rejected=%llu invalid=%llu "
                 "saturated=%llu socket_drops=%llu health_frames=%llu evaluations=%llu heartbeats=%llu sf_frames=%llu "
                 "model_frames=%llu reports=%llu late_reports=%llu bus=%s\n",
                 static_cast<unsigned long long>(counters_.frames), static_cast<unsigned long long>(counters_.samples),
                 static_cast<unsigned long long>(counters_.gaps), static_cast<unsigned long long>(counters_.missing),
                 static_cast<unsigned long long>(counters_.duplicates), static_cast<unsigned long long>(counters_.late),
                 static_cast<unsigned long long>(counters_.outliers), static_cast<unsigned long long>(counters_.resyncs),
+                static_cast<unsigned long long>(counters_.implausible), static_cast<unsigned long long>(counters_.integrity),
                 static_cast<unsigned long long>(counters_.rejected), static_cast<unsigned long long>(counters_.invalid),
                 static_cast<unsigned long long>(counters_.saturated), static_cast<unsigned long long>(counters_.socket_drops),
                 static_cast<unsigned long long>(counters_.health_frames), static_cast<unsigned long long>(counters_.evaluations),

@@ -9,6 +9,19 @@
 //   duplicate     -> dropped (counted)
 //   late, stale   -> dropped (the gap was already counted)
 //   bad CRC / DLC -> dropped, counted as one lost sample of the axis the PGN names
+// Plausibility and integrity of the values (docs/driftwatch.md, "Implausible and conflicting frames"), native
+// input only, checked before the sequence is taken, so that a dropped frame leaves its sequence free for the
+// real one:
+//   |rate| beyond [sensor] full_scale_rad_s           -> implausible: dropped, counted, logged
+//   a step from the last sample beyond max_step_rad_s -> held like a far sequence (below); the next frame
+//       confirms it when it continues the sequence and lies within max_step_rad_s per sample of the held one
+//       (a real step of the rate), otherwise the held frame is implausible: dropped, counted, logged
+//   the sequence of a recent frame (within SequenceTracker::kWindow) with another value or status
+//                                                     -> integrity fault: dropped, counted in `integrity`, logged,
+//       and the axis's integrity flag raised (a second sender on the sensor's IDs); the same bytes again are a
+//       plain duplicate
+// A dropped implausible frame is not a lost sample by itself: if no other frame brings its sequence, the next
+// frame's gap counts it.
 // Sequence jumps (docs/driftwatch.md, "Sequence jumps"). A garbage frame on a sensor ID passes the CRC-8 with
 // probability 1/256, and its sequence would otherwise be taken as a gap of up to 2^23 samples. So a frame
 // ahead of the newest by more than kConfirmSpan (a gap of kConfirmSpan or more missing samples), or behind it
@@ -69,6 +82,8 @@ struct MonitorCounters {
   std::uint64_t late = 0;
   std::uint64_t outliers = 0;        // frames with a far sequence that the next frame did not confirm: dropped
   std::uint64_t resyncs = 0;         // confirmed sequence jumps beyond kMaxGapSamples or backwards
+  std::uint64_t implausible = 0;     // values beyond full scale, or unconfirmed steps beyond max_step: dropped
+  std::uint64_t integrity = 0;       // frames repeating a recent sequence with another value or status: dropped
   std::uint64_t rejected = 0;        // bad CRC, wrong DLC, out-of-range fields of our PGNs
   std::uint64_t invalid = 0;         // samples flagged invalid/initialising by the sensor
   std::uint64_t saturated = 0;
@@ -113,6 +128,9 @@ class Monitor {
   void on_frame(const protocol::CanFrame& frame, std::int64_t now_ns);
   void on_error_frame(std::uint32_t error_class, std::uint8_t crtl_detail) { bus_.on_error_frame(error_class, crtl_detail); }
   void on_socket_drops(std::uint64_t n);
+  // Forgets every axis's estimates (live and cumulative windows; SIGUSR1 in the daemon, [state]
+  // reset_cumulative at start-up); sequence tracking, sample indices, counters and flags are kept.
+  void reset_estimates();
   void set_link(bool up) { bus_.set_link(up); }
   // Wall-clock tick (CLOCK_MONOTONIC ns): silence, bus, publishing.
   void tick(std::int64_t now_ns);
@@ -137,7 +155,7 @@ class Monitor {
 
   // One line per axis: flags and counters (for the status file and the log).
   std::string status_text() const;
-  // Log lines of rare events (sequence resyncs, outlier frames) since the last call, at most kMaxLogLines
+  // Log lines of rare events (sequence resyncs, outlier, implausible and conflicting frames) since the last call, at most kMaxLogLines
   // (the rest only counted in the counters and in a final "... more" line).
   static constexpr std::size_t kMaxLogLines = 8;
   std::vector<std::string> take_log();
@@ -155,6 +173,11 @@ class Monitor {
   void push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns);
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync);
+  bool beyond_full_scale(const protocol::NativeSample& s) const;
+  bool steps_too_far(const protocol::NativeSample& from, const protocol::NativeSample& to, std::uint32_t samples) const;
+  bool conflicts(const Axis& a, const protocol::NativeSample& s) const;
+  void integrity_fault(Axis& a, const protocol::NativeSample& s, const char* against);
+  void implausible(Axis& a, const protocol::NativeSample& s, const char* why);
   static std::uint32_t newest_sequence(const Axis& a);
   void note(const std::string& line);
   void evaluate(Axis& a);
@@ -193,6 +216,8 @@ class Monitor {
   std::uint8_t sf_counter_ = 0;
   std::uint8_t mp_counter_ = 0;
   std::uint32_t break_samples_ = 0;  // a resync's break: max_order * max_m missing samples
+  std::int64_t full_scale_counts_ = 0;  // [sensor] full_scale_rad_s in counts; 0: no check
+  std::int64_t max_step_counts_ = 0;    // [sensor] max_step_rad_s in counts; 0: no check
   std::vector<std::string> log_;
   std::uint64_t log_dropped_ = 0;
 };

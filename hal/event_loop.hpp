@@ -1,5 +1,5 @@
 // One epoll loop for the daemon: file descriptors tagged with a small integer, periodic timers on
-// timerfd (CLOCK_MONOTONIC), and a signalfd for SIGTERM/SIGINT/SIGHUP. No heap, no threads.
+// timerfd (CLOCK_MONOTONIC), and a signalfd for SIGTERM/SIGINT/SIGHUP/SIGUSR1. No heap, no threads.
 #pragma once
 
 #include <cstddef>
@@ -49,7 +49,7 @@ class PeriodicTimer {
   int fd_ = -1;
 };
 
-// SIGTERM, SIGINT and SIGHUP delivered through a signalfd (the signals are blocked for the process).
+// SIGTERM, SIGINT, SIGHUP and SIGUSR1 delivered through a signalfd (the signals are blocked for the process).
 class SignalFd {
  public:
   SignalFd() = default;

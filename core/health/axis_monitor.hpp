@@ -1,5 +1,5 @@
 // Health of one gyro axis: the drift flags (live estimates against the reference model) and the data
-// flags (lost frames, silence, stuck output, saturation, bus errors), each with hysteresis.
+// flags (lost frames, silence, stuck output, saturation, bus errors, integrity), each with hysteresis.
 //
 // Fed, never calling out (STYLE 5): samples and lost-frame counts arrive as they are decoded, time arrives
 // as an argument (CLOCK_MONOTONIC ns in the daemon, any clock in tests). Fixed size, no heap, no I/O.
@@ -7,7 +7,7 @@
 // Two cadences:
 //  - evaluate_block(obs): every `block_samples` samples of this axis (sample-driven, so an accelerated
 //    replay gives the same verdicts as real time). Updates arw, bias_instability, rrw, ramp, bias_range
-//    from `obs`, and frames_lost, stuck, saturation from the counts of the block.
+//    from `obs`, and frames_lost, stuck, saturation, integrity from the counts of the block.
 //  - tick(now_ns, bus): on the daemon's wall-clock timer. Updates silent (no sample for longer than
 //    silent_timeout_ns) and bus_errors (the bus-level verdict, the same for every axis).
 //
@@ -60,7 +60,7 @@ struct AxisMonitorConfig {
   HysteresisConfig hysteresis[kFlagCount] = {default_hysteresis(0), default_hysteresis(1), default_hysteresis(2),
                                              default_hysteresis(3), default_hysteresis(4), default_hysteresis(5),
                                              default_hysteresis(6), default_hysteresis(7), default_hysteresis(8),
-                                             default_hysteresis(9)};
+                                             default_hysteresis(9), default_hysteresis(10)};
   RatioBand arw{};
   RatioBand bias_instability{};
   RatioBand rrw{};
@@ -125,6 +125,7 @@ struct AxisMonitorCounters {
   std::uint64_t lost = 0;
   std::uint64_t saturated = 0;
   std::uint64_t stuck_runs = 0;  // runs that reached stuck_samples
+  std::uint64_t integrity_faults = 0;
   std::uint64_t evaluations = 0;
   std::uint64_t changes = 0;     // evaluations or ticks that changed any flag
 };
@@ -166,6 +167,13 @@ class AxisMonitor {
     counters_.lost += n;
   }
 
+  // A frame that contradicts one already taken for the same sample (same sequence, another value): the
+  // integrity flag is at fault for the block it falls in.
+  void on_integrity_fault() {
+    ++block_integrity_;
+    ++counters_.integrity_faults;
+  }
+
   // Returns true if any flag changed.
   bool evaluate_block(const ModelObservation& obs) {
     const AxisFlags before = flags_;
@@ -181,6 +189,8 @@ class AxisMonitor {
     // A run still going at the end of the block keeps counting into the next one.
     set(Flag::kStuck, block_stuck_ ? Level::kFault : Level::kNominal);
     block_stuck_ = run_length_ >= config_.stuck_samples;
+    set(Flag::kIntegrity, block_integrity_ > 0U ? Level::kFault : Level::kNominal);
+    block_integrity_ = 0;
     block_count_ = 0;
     block_lost_ = 0;
     block_saturated_ = 0;
@@ -231,6 +241,7 @@ class AxisMonitor {
   std::uint32_t block_count_ = 0;
   std::uint64_t block_lost_ = 0;
   std::uint64_t block_saturated_ = 0;
+  std::uint64_t block_integrity_ = 0;
   bool block_stuck_ = false;
   bool have_sample_ = false;
 };

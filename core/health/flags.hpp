@@ -20,6 +20,7 @@ enum class Flag : std::uint8_t {
   kStuck,            // the same raw output for too many consecutive samples
   kSaturation,       // samples at or beyond full scale
   kBusErrors,        // controller error frames (bus-off, error-passive), interface down or gone
+  kIntegrity,        // frames repeating a recent sample's sequence with another value (a second sender)
   kCount
 };
 
@@ -30,7 +31,7 @@ inline constexpr std::size_t kFirstDataFlag = static_cast<std::size_t>(Flag::kFr
 
 inline constexpr const char* kFlagNames[kFlagCount] = {"arw",         "bias_instability", "rrw",    "ramp",
                                                        "bias_range",  "frames_lost",      "silent", "stuck",
-                                                       "saturation",  "bus_errors"};
+                                                       "saturation",  "bus_errors",       "integrity"};
 
 constexpr const char* name(Flag f) { return kFlagNames[static_cast<std::size_t>(f)]; }
 constexpr const char* name(Level l) {

@@ -9,10 +9,9 @@ EncodeStatus encode(const HealthFlags& m, CanFrame& out) {
   std::uint64_t w = 0;
   for (std::size_t i = 0; i < kHealthCheckCount; ++i) {
     if (!detail::level_ok(m.check[i])) return EncodeStatus::kOutOfRange;
-    w = bits::put(w, static_cast<unsigned>(2 * i), 2, detail::from_level(m.check[i]));
+    w = bits::put(w, health_check_bit(i), 2, detail::from_level(m.check[i]));
   }
   w = bits::put(w, 20, 2, detail::from_level(m.overall));
-  w = bits::put(w, 22, 2, 0x3);
   w = bits::put(w, 24, 24, m.sample_index);
   w = bits::put(w, 48, 4, m.counter);
   w = bits::put(w, 52, 4, 0xF);
@@ -31,7 +30,7 @@ DecodeStatus decode(const CanFrame& in, HealthFlags& m) {
   HealthFlags r;
   r.axis = static_cast<std::uint8_t>(h.pgn - kPgnHealth);
   for (std::size_t i = 0; i < kHealthCheckCount; ++i) {
-    r.check[i] = detail::to_level(bits::get(w, static_cast<unsigned>(2 * i), 2));
+    r.check[i] = detail::to_level(bits::get(w, health_check_bit(i), 2));
   }
   r.overall = detail::to_level(bits::get(w, 20, 2));
   r.sample_index = static_cast<std::uint32_t>(bits::get(w, 24, 24));

@@ -4,7 +4,8 @@
 //   bits  6-7  rate ramp               bits  8-9  bias out of range    bits 10-11 frames lost
 //   bits 12-13 sensor silent           bits 14-15 stuck output         bits 16-17 saturation
 //   bits 18-19 bus errors              bits 20-21 overall (the monitor's verdict for the axis)
-//   bits 22-23 reserved (1)
+//   bits 22-23 integrity (conflicting frames for one sample; a sender without this check sends 3, not
+//              available: the bits were reserved, sent 1)
 //   bits 24-47 sample index (u24, the newest sample this verdict covers)
 //   bits 48-51 rolling counter (4 bits, +1 per frame of this PGN, wraps 15 -> 0)
 //   bits 52-55 reserved (1)
@@ -31,9 +32,14 @@ enum class HealthCheck : std::uint8_t {
   kStuckOutput,
   kSaturation,
   kBusErrors,
+  kIntegrity,
   kCount
 };
 inline constexpr std::size_t kHealthCheckCount = static_cast<std::size_t>(HealthCheck::kCount);
+// First bit of check i: 2 i, except integrity, added after the overall field (bits 22-23).
+constexpr unsigned health_check_bit(std::size_t i) {
+  return i == static_cast<std::size_t>(HealthCheck::kIntegrity) ? 22U : static_cast<unsigned>(2U * i);
+}
 
 // Signal names as in docs/driftwatch.dbc (suffix _X/_Y/_Z there).
 constexpr const char* health_check_name(HealthCheck c) {
@@ -48,6 +54,7 @@ constexpr const char* health_check_name(HealthCheck c) {
     case HealthCheck::kStuckOutput: return "stuck_output";
     case HealthCheck::kSaturation: return "saturation";
     case HealthCheck::kBusErrors: return "bus_errors";
+    case HealthCheck::kIntegrity: return "integrity";
     case HealthCheck::kCount: break;
   }
   return "?";

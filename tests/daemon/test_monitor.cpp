@@ -125,9 +125,11 @@ TEST_CASE("sequence gaps become missing samples and raise frames_lost; duplicate
   CHECK(r.mon.counters().gaps == 1U);
   CHECK(r.mon.counters().missing == 25U);
   CHECK(r.mon.axis_next_index(0) == 4025);
-  const protocol::CanFrame dup = r.frame(5, r.seq - 1);
+  const protocol::CanFrame dup = r.frame(5, r.seq++);
   r.mon.on_frame(dup, r.t_ns);
+  r.mon.on_frame(dup, r.t_ns);  // the same frame again (a repeat with another value is an integrity fault)
   CHECK(r.mon.counters().duplicates == 1U);
+  CHECK(r.mon.counters().integrity == 0U);
   r.seq += 1;                               // skip one ...
   r.mon.on_frame(r.frame(1, r.seq++), r.t_ns);
   r.mon.on_frame(r.frame(2, r.seq - 2), r.t_ns);  // ... and deliver it late

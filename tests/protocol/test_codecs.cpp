@@ -89,7 +89,7 @@ RefFrame ref(const HealthFlags& m) {
   f.id = ref_id(m.priority, pgn, m.source_address);
   for (unsigned i = 0; i < 10; ++i) ref_set(f.data, 2 * i, 2, lv(m.check[i]));
   ref_set(f.data, 20, 2, lv(m.overall));
-  ref_set(f.data, 22, 2, 3);
+  ref_set(f.data, 22, 2, lv(m.check[10]));  // integrity, in the bits that were reserved
   ref_set(f.data, 24, 24, m.sample_index & 0xFFFFFFu);
   ref_set(f.data, 48, 4, m.counter);
   ref_set(f.data, 52, 4, 0xF);
@@ -472,6 +472,25 @@ TEST_CASE("protocol.health: round trip at the limits", "[protocol][health]") {
   bad = HealthFlags{};
   bad[HealthCheck::kBusErrors] = static_cast<Level>(4);
   check_rejected(bad);
+}
+
+TEST_CASE("protocol.health: integrity in the formerly reserved bits 22-23; an older sender reads as not available", "[protocol][health]") {
+  HealthFlags m;
+  m[HealthCheck::kIntegrity] = Level::kFault;
+  CanFrame f;
+  REQUIRE(encode(m, f) == EncodeStatus::kOk);
+  CHECK(((f.data[2] >> 6) & 0x3U) == 2U);  // bits 22-23 (byte 2, bits 6-7)
+  CHECK((f.data[2] & 0x3FU) == 0U);         // the other checks and overall untouched
+  // A frame of a sender without the check: bits 22-23 are 11b (reserved, sent 1), the CRC over them valid.
+  HealthFlags old_sender;
+  REQUIRE(encode(old_sender, f) == EncodeStatus::kOk);
+  f.data[2] = static_cast<std::uint8_t>(f.data[2] | 0xC0U);
+  f.data[7] = ref_e2e(0xFF20u, f.data);
+  HealthFlags out;
+  REQUIRE(decode(f, out) == DecodeStatus::kOk);
+  CHECK(out[HealthCheck::kIntegrity] == Level::kNotAvailable);
+  for (std::size_t i = 0; i + 1U < kHealthCheckCount; ++i) CHECK(out.check[i] == Level::kNominal);
+  CHECK(out.overall == Level::kNominal);
 }
 
 TEST_CASE("protocol.telemetry: SF, model and heartbeat round trip at the limits", "[protocol][telemetry]") {

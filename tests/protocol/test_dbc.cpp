@@ -74,7 +74,7 @@ Signals signals_of(const NativeSensorInfo& m, std::uint8_t crc) {
 
 Signals signals_of(const HealthFlags& m, std::uint8_t crc) {
   const char* names[kHealthCheckCount] = {"ARW", "BiasInstability", "RateRandomWalk", "RateRamp", "BiasOutOfRange",
-                                          "FramesLost", "SensorSilent", "StuckOutput", "Saturation", "BusErrors"};
+                                          "FramesLost", "SensorSilent", "StuckOutput", "Saturation", "BusErrors", "Integrity"};
   const std::string ax = std::string("_") + kAxis[m.axis];
   Signals s;
   for (std::size_t i = 0; i < kHealthCheckCount; ++i) s.emplace_back(names[i] + ax, lvd(m.check[i]));

@@ -18,7 +18,7 @@ seen anywhere else is a false flag and fails the test (the nominal stretches: 0-
 """
 import sys
 
-FLAGS = ["arw", "bias_instability", "rrw", "ramp", "bias_range", "frames_lost", "silent", "stuck", "saturation", "bus_errors"]
+FLAGS = ["arw", "bias_instability", "rrw", "ramp", "bias_range", "frames_lost", "silent", "stuck", "saturation", "bus_errors", "integrity"]
 W, B, R, RD, C, S = 4096, 500, 3, 1, 4, 200
 DRIFT_RAISE, DRIFT_CLEAR = 2 * W + (R + 1) * B, 2 * W + (C + 1) * B
 DATA_RAISE, DATA_CLEAR = (RD + 1) * B, (C + 1) * B
