@@ -360,7 +360,7 @@ void Monitor::integrity_fault(Axis& a, const protocol::NativeSample& s, const ch
   ++counters_.integrity;
   a.monitor.on_integrity_fault();
   char line[200];
-  std::snprintf(line, sizeof(line), "axis %u: conflicting frame dropped: sequence %u again with value %d (status %u), unlike %s", a.index,
+  std::snprintf(line, sizeof(line), "axis %u: conflicting frame dropped: sequence %u with value %d (status %u), unlike %s", a.index,
                 s.sequence, static_cast<int>(s.rate_counts), static_cast<unsigned>(payload_of(s) >> 24), against);
   note(line);
 }
@@ -431,8 +431,10 @@ void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t n
       take_native(a, s, now_ns, false);
       return;
     }
-    if (d == 0U && payload_of(s) != payload_of(a.held_sample)) integrity_fault(a, s, "the held frame");
-    if (a.held_for_step) {
+    if (d == 0U && payload_of(s) != payload_of(a.held_sample)) {
+      // Two frames for one sample: the held one is dropped as the conflict, the next one judged on its own.
+      integrity_fault(a, a.held_sample, "the next frame for it");
+    } else if (a.held_for_step) {
       implausible(a, a.held_sample, "a step beyond [sensor] max_step_rad_s the next frame did not confirm");
     } else {
       ++counters_.outliers;

@@ -19,7 +19,8 @@
 //   the sequence of a recent frame (within SequenceTracker::kWindow) with another value or status
 //                                                     -> integrity fault: dropped, counted in `integrity`, logged,
 //       and the axis's integrity flag raised (a second sender on the sensor's IDs); the same bytes again are a
-//       plain duplicate
+//       plain duplicate. A held frame followed by another frame for its sequence is dropped the same way (one
+//       count: the held frame), and the other frame is judged on its own.
 // A dropped implausible frame is not a lost sample by itself: if no other frame brings its sequence, the next
 // frame's gap counts it.
 // Sequence jumps (docs/driftwatch.md, "Sequence jumps"). A garbage frame on a sensor ID passes the CRC-8 with

@@ -10,8 +10,8 @@
 // Properties checked after every record (any violation aborts):
 //   - every frame the monitor sends decodes (health, heartbeat, SF telemetry, model parameter), from its own
 //     source address, and the numbers sent match its counters (health_frames, heartbeats, sf_frames, model_frames);
-//   - every native-rate frame is accounted for exactly once (rejected, duplicate, late, outlier, a sample, an
-//     invalid sample, or held awaiting confirmation: at most one per axis);
+//   - every native-rate frame is accounted for exactly once (rejected, duplicate, late, outlier, implausible,
+//     conflicting, a sample, an invalid sample, or held awaiting confirmation: at most one per axis);
 //   - per-axis samples sum to the total; levels are valid; mode() and status_text() do not fail;
 //   - at the end, exported state imports into a second monitor and exports the same bytes.
 #include <cstddef>
@@ -197,7 +197,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     check(sent.health == c.health_frames && sent.heartbeat == c.heartbeats && sent.sf == c.sf_frames && sent.model == c.model_frames);
     if (config.input == firmware::InputFormat::kNativeRate) {
       // Rejected frames of a configured axis's PGN are native frames too; everything else is foreign.
-      const std::uint64_t accounted = c.rejected + c.duplicates + c.late + c.outliers + c.samples + c.invalid;
+      const std::uint64_t accounted =
+          c.rejected + c.duplicates + c.late + c.outliers + c.implausible + c.integrity + c.samples + c.invalid;
       check(mon.held_frames() <= config.axes && accounted + mon.held_frames() == native_frames);
     }
     std::uint64_t per_axis = 0;

@@ -118,21 +118,37 @@ TEST_CASE("the forged next-sequence frame at 2^23-1 counts is dropped: no flag, 
   r.send(forged);  // just before the real frame of sequence 15001
   r.run(30000 - 15001);
   twin.run(30000 - 15001);
-  CHECK(r.mon.counters().implausible == 1U);
+  // Held for its step; the real frame of that sequence came next with another value: the held frame is dropped
+  // as a conflict (counted once), the real one taken.
+  CHECK(r.mon.counters().integrity == 1U);
+  CHECK(r.mon.counters().implausible == 0U);
   CHECK(r.mon.counters().samples == 30000U);
   CHECK(r.mon.counters().duplicates == 0U);
   CHECK(r.mon.counters().gaps == 0U);
   CHECK(r.mon.counters().outliers == 0U);
-  // The real frame of that sequence came after it with another value: a conflict, flagged.
-  CHECK(r.mon.counters().integrity == 1U);
-  CHECK(r.mon.status_text().find("implausible=1 integrity=1 ") != std::string::npos);
-  // Live and cumulative windows the twin's, to the byte; no drift flag ever raised.
+  CHECK(r.mon.status_text().find("implausible=0 integrity=1 ") != std::string::npos);
+  // Live and cumulative windows the twin's, to the byte; no drift flag ever raised; the integrity flag raised.
   CHECK(state_bytes(r.mon) == state_bytes(twin.mon));
   CHECK_FALSE(any_drift_flag_raised(r.published));
+  bool integrity_raised = false;
+  for (const protocol::HealthFlags& h : r.published) integrity_raised |= h[protocol::HealthCheck::kIntegrity] == protocol::Level::kFault;
+  CHECK(integrity_raised);
   const std::vector<std::string> log = r.mon.take_log();
-  REQUIRE(log.size() == 2U);
-  CHECK(log[0].find("conflicting frame") != std::string::npos);
-  CHECK(log[1].find("implausible frame dropped: sequence 15001") != std::string::npos);
+  REQUIRE(log.size() == 1U);
+  CHECK(log[0].find("conflicting frame dropped: sequence 15001 with value 8388607") != std::string::npos);
+}
+
+TEST_CASE("the same forged frame in place of the real one is implausible, its sample a gap", "[monitor][gate]") {
+  Feed r(50);
+  r.run(15001);
+  (void)r.next_counts();  // the real frame of 15001 never arrives
+  r.send(Feed::frame(protocol::kNativeRateMax, r.seq++));
+  r.run(1000);
+  CHECK(r.mon.counters().implausible == 1U);
+  CHECK(r.mon.counters().integrity == 0U);
+  CHECK(r.mon.counters().gaps == 1U);
+  CHECK(r.mon.counters().missing == 1U);
+  CHECK_FALSE(any_drift_flag_raised(r.published));
 }
 
 TEST_CASE("a repeated sequence with another value raises integrity; the same bytes again are a duplicate", "[monitor][gate]") {
@@ -181,7 +197,7 @@ TEST_CASE("a value beyond full scale is dropped; its sequence is a gap unless th
 }
 
 TEST_CASE("a step beyond max_step_rad_s is taken only when the next frame confirms it", "[monitor][gate]") {
-  SECTION("a lone spike is dropped and the real frame of its sequence taken") {
+  SECTION("a lone spike is dropped (a conflict with the real frame of its sequence) and the real frame taken") {
     Feed r(54);
     Feed twin(54);
     r.run(2000);
@@ -189,7 +205,8 @@ TEST_CASE("a step beyond max_step_rad_s is taken only when the next frame confir
     r.send(Feed::frame(3000000, r.seq));  // 3 rad/s from about 0.001: beyond the default 1 rad/s per sample
     r.run(1000);
     twin.run(1000);
-    CHECK(r.mon.counters().implausible == 1U);
+    CHECK(r.mon.counters().implausible == 0U);
+    CHECK(r.mon.counters().integrity == 1U);
     CHECK(r.mon.counters().samples == 3000U);
     CHECK(state_bytes(r.mon) == state_bytes(twin.mon));
   }
