@@ -765,9 +765,11 @@ std::string Monitor::import_state(const std::vector<AxisState>& state) {
     backup[i].resize(axes_[i]->estimator.export_state(backup[i].data(), backup[i].size()));
   }
   for (std::size_t i = 0; i < state.size(); ++i) {
-    if (!axes_[i]->estimator.import_state(state[i].estimator.data(), state[i].estimator.size())) {
+    // Checked field by field (sf::Estimator::check_state) before anything is taken.
+    const sf::StateStatus st = axes_[i]->estimator.check_state(state[i].estimator.data(), state[i].estimator.size());
+    if (st != sf::StateStatus::kOk || !axes_[i]->estimator.import_state(state[i].estimator.data(), state[i].estimator.size())) {
       for (std::size_t k = 0; k < i; ++k) (void)axes_[k]->estimator.import_state(backup[k].data(), backup[k].size());
-      return "estimator state of axis " + std::to_string(i) + " does not match this configuration (m ladder, order, window)";
+      return "estimator state of axis " + std::to_string(i) + ": " + sf::to_string(st);
     }
   }
   for (std::size_t i = 0; i < state.size(); ++i) {

@@ -92,6 +92,11 @@ std::string decode_state(const unsigned char* data, std::size_t n, std::vector<A
     if (get_u32(data + at + 4) != 0U) return "section " + std::to_string(s) + ": reserved field is not zero";
     a.next_index = static_cast<std::int64_t>(get_u64(data + at + 8));
     a.samples = get_u64(data + at + 16);
+    if (a.axis != s) return "section " + std::to_string(s) + " is for axis " + std::to_string(a.axis);
+    if (a.next_index < -1 || a.next_index > kMaxStateSamples)
+      return "section " + std::to_string(s) + ": next sample index " + std::to_string(a.next_index) + " outside -1..2^53";
+    if (a.samples > static_cast<std::uint64_t>(kMaxStateSamples))
+      return "section " + std::to_string(s) + ": sample count " + std::to_string(a.samples) + " above 2^53";
     const std::uint64_t bytes = get_u64(data + at + 24);
     at += kSectionHeaderBytes;
     if (bytes > kMaxEstimatorBytes || bytes > n - at) return "section " + std::to_string(s) + ": estimator bytes run past the end";

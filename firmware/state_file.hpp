@@ -10,7 +10,9 @@
 //                         then the estimator bytes
 // All little-endian. Written to "<path>.tmp", fsync'ed, renamed over <path>, then the directory is fsync'ed,
 // so a crash leaves either the old or the new file. A file that is short, long, of another version, or whose
-// CRC does not match is rejected with a reason and never partly used.
+// CRC does not match is rejected with a reason and never partly used; so is one whose fields are out of range
+// (section i for axis i, next index -1 .. kMaxStateSamples, samples 0 .. kMaxStateSamples). The estimator
+// bytes are checked field by field by their own configuration (sf::Estimator::check_state) at import.
 #pragma once
 
 #include <cstdint>
@@ -20,6 +22,9 @@
 namespace driftwatch::firmware {
 
 inline constexpr std::uint32_t kStateVersion = 1;
+// Largest sample index and sample count a state may carry: 2^53 (285 000 years at 1 kHz); a larger value is
+// corruption, not history.
+inline constexpr std::int64_t kMaxStateSamples = std::int64_t{1} << 53;
 
 struct AxisState {
   std::uint32_t axis = 0;

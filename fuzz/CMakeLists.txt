@@ -1,5 +1,6 @@
 # libFuzzer targets (clang only, -DDRIFTWATCH_FUZZ=ON): every CAN frame decoder, the daemon's monitor, its config parser
-# (and the model JSON reader), the state-file decoder. The code under test is compiled into each target with
+# (and the model JSON reader), the state-file decoder, the estimator's state validator (sf::Estimator::check_state).
+# The code under test is compiled into each target with
 # -fsanitize=fuzzer,address,undefined. ctest label `fuzz`: each target runs for DRIFTWATCH_FUZZ_SECONDS
 # (default 20) from its seed corpus; any crash, leak or sanitizer report fails the test.
 # Added from firmware/CMakeLists.txt (the top level does not list fuzz/).
@@ -31,6 +32,7 @@ endfunction()
 
 driftwatch_fuzz(fuzz_frames SOURCES fuzz_frames.cpp ${_fz_protocol_src})
 driftwatch_fuzz(fuzz_state SOURCES fuzz_state.cpp ${_fz_fw}/state_file.cpp INCLUDES ${_fz_fw})
+driftwatch_fuzz(fuzz_state_validator SOURCES fuzz_state_validator.cpp ${PROJECT_SOURCE_DIR}/core/sf/estimator.cpp)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_fw}/reference_model.cpp

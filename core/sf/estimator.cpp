@@ -997,52 +997,127 @@ std::size_t Estimator::export_state(void* out, std::size_t out_bytes) const {
   return n;
 }
 
-bool Estimator::import_state(const void* in, std::size_t in_bytes) {
-  if (base_ == nullptr || in == nullptr) return false;
+const char* to_string(StateStatus s) {
+  switch (s) {
+    case StateStatus::kOk: return "ok";
+    case StateStatus::kNotReady: return "estimator not configured, or no state bytes";
+    case StateStatus::kWrongSize: return "state size differs from this configuration's";
+    case StateStatus::kOtherFormat: return "not an estimator state of this layout version (magic, version)";
+    case StateStatus::kOtherConfiguration: return "state of another configuration (m ladder, order, overlap, window)";
+    case StateStatus::kBadPosition: return "inconsistent positions (point index, barrier, live snapshots, ring heads)";
+    case StateStatus::kBadCounters: return "inconsistent counters (samples, points, missing, saturated)";
+    case StateStatus::kBadSums: return "inconsistent sums (more increments than formed, live snapshots not nested)";
+    case StateStatus::kBadPoints: return "angle points beyond the fast path's bound 2^58 while the state says none is";
+  }
+  return "unknown status";
+}
+
+namespace {
+bool u128_le(const wide::U128& a, const wide::U128& b) {
+  wide::U128 t = b;
+  return wide::sub(t, a);  // b - a without borrow
+}
+}  // namespace
+
+StateStatus Estimator::check_state(const void* in, std::size_t in_bytes) const {
+  if (base_ == nullptr || in == nullptr) return StateStatus::kNotReady;
   const Header* mine = header();
-  if (in_bytes != mine->total_bytes || in_bytes < sizeof(Header)) return false;
+  if (in_bytes != mine->total_bytes || in_bytes < sizeof(Header)) return StateStatus::kWrongSize;
   Header theirs;
   std::memcpy(&theirs, in, sizeof(Header));
+  if (theirs.magic != kMagic || theirs.version != kLayoutVersion) return StateStatus::kOtherFormat;
   // Every structural field must equal ours; only counters, sums and positions may differ.
-  if (theirs.magic != kMagic || theirs.version != kLayoutVersion || theirs.fingerprint != mine->fingerprint ||
-      theirs.kind != mine->kind || theirs.has_live != mine->has_live || theirs.total_bytes != mine->total_bytes ||
-      theirs.level_count != mine->level_count || theirs.ring_count != mine->ring_count ||
-      theirs.max_order != mine->max_order || theirs.overlap_p != mine->overlap_p ||
-      theirs.live_window != mine->live_window || theirs.levels_off != mine->levels_off ||
-      theirs.rings_off != mine->rings_off || theirs.ring_levels_off != mine->ring_levels_off ||
-      theirs.acc_off != mine->acc_off || theirs.points_off != mine->points_off || theirs.have_prev > 1U ||
-      theirs.wide > 1U) {
-    return false;
+  if (theirs.fingerprint != mine->fingerprint || theirs.kind != mine->kind || theirs.has_live != mine->has_live ||
+      theirs.total_bytes != mine->total_bytes || theirs.level_count != mine->level_count ||
+      theirs.ring_count != mine->ring_count || theirs.max_order != mine->max_order ||
+      theirs.overlap_p != mine->overlap_p || theirs.live_window != mine->live_window ||
+      theirs.levels_off != mine->levels_off || theirs.rings_off != mine->rings_off ||
+      theirs.ring_levels_off != mine->ring_levels_off || theirs.acc_off != mine->acc_off ||
+      theirs.points_off != mine->points_off) {
+    return StateStatus::kOtherConfiguration;
   }
-  // Structural fields of levels and rings must match ours exactly; only counters/sums may differ.
-  const auto* in_bytes_p = static_cast<const unsigned char*>(in);
-  const auto* their_levels = reinterpret_cast<const Level*>(in_bytes_p + theirs.levels_off);
-  const auto* their_rings = reinterpret_cast<const Ring*>(in_bytes_p + theirs.rings_off);
-  for (std::uint32_t i = 0; i < mine->level_count; ++i) {
-    Level a{};
-    std::memcpy(&a, their_levels + i, sizeof(Level));
-    const Level& b = levels()[i];
-    if (a.m != b.m || a.lag != b.lag || a.ring != b.ring) return false;
+  const auto* bytes = static_cast<const unsigned char*>(in);
+  if (std::memcmp(bytes + theirs.ring_levels_off, base_ + mine->ring_levels_off, mine->level_count) != 0) {
+    return StateStatus::kOtherConfiguration;
   }
+  const auto kind = static_cast<InputKind>(theirs.kind);
+  const bool rate = kind == InputKind::kRateCounts;
+  // Positions.
+  if (theirs.have_prev > 1U || theirs.wide > 1U || theirs.has_missing > 1U) return StateStatus::kBadPosition;
+  if (theirs.barrier > theirs.t_next || (rate && theirs.t_next == 0U)) return StateStatus::kBadPosition;
+  if (theirs.has_missing != 0U && (rate || theirs.last_missing_t >= theirs.t_next)) return StateStatus::kBadPosition;
+  if (theirs.has_live != 0U) {
+    // Rotations every W points: snap_t[0] = k W (the newest), snap_t[1] = snap_t[0] - W (or both 0), and the
+    // countdown is what is left of the current W.
+    const std::uint64_t w = theirs.live_window;
+    if (theirs.live_countdown == 0U || theirs.live_countdown > w || theirs.snap_t[0] > theirs.t_next ||
+        theirs.snap_t[0] % w != 0U || theirs.t_next - theirs.snap_t[0] != w - theirs.live_countdown ||
+        !(theirs.snap_t[1] + w == theirs.snap_t[0] || (theirs.snap_t[0] == 0U && theirs.snap_t[1] == 0U))) {
+      return StateStatus::kBadPosition;
+    }
+  }
+  const auto* their_levels = reinterpret_cast<const Level*>(bytes + theirs.levels_off);
+  const auto* their_rings = reinterpret_cast<const Ring*>(bytes + theirs.rings_off);
   for (std::uint32_t r = 0; r < mine->ring_count; ++r) {
     Ring a{};
     std::memcpy(&a, their_rings + r, sizeof(Ring));
     const Ring& b = rings()[r];
     if (a.d != b.d || a.capacity != b.capacity || a.data_off != b.data_off || a.first_level != b.first_level ||
-        a.level_end != b.level_end || a.nested != b.nested || a.head >= a.capacity ||
-        a.next_t != (theirs.t_next + a.d - 1U) / a.d * a.d) {
-      return false;
+        a.level_end != b.level_end || a.nested != b.nested) {
+      return StateStatus::kOtherConfiguration;
+    }
+    if (a.head >= a.capacity || a.next_t != (theirs.t_next + a.d - 1U) / a.d * a.d) return StateStatus::kBadPosition;
+  }
+  // Counters.
+  const Counters& c = theirs.counters;
+  if (c.points != theirs.t_next || c.samples + (rate ? 1U : 0U) != c.points || c.missing > c.samples ||
+      c.saturated > c.samples - c.missing || c.input_overflows > c.samples) {
+    return StateStatus::kBadCounters;
+  }
+  // Sums: no more increments than formed by each set's point index; live snapshots nested in the cumulative sums.
+  const std::uint64_t set_t[3] = {theirs.t_next, theirs.snap_t[0], theirs.snap_t[1]};
+  const std::size_t sets = theirs.has_live != 0U ? 3U : 1U;
+  const std::size_t per_set = static_cast<std::size_t>(theirs.level_count) * theirs.max_order;
+  const auto* their_acc = reinterpret_cast<const Accumulator*>(bytes + theirs.acc_off);
+  for (std::uint32_t i = 0; i < theirs.level_count; ++i) {
+    Level lv{};
+    std::memcpy(&lv, their_levels + i, sizeof(Level));
+    const Level& b = levels()[i];
+    if (lv.m != b.m || lv.lag != b.lag || lv.ring != b.ring) return StateStatus::kOtherConfiguration;
+    if ((lv.overflow_bits >> theirs.max_order) != 0U) return StateStatus::kBadSums;
+    const std::uint32_t d = rings()[lv.ring].d;
+    for (unsigned n = 1; n <= theirs.max_order; ++n) {
+      Accumulator prev{};
+      for (std::size_t set = 0; set < sets; ++set) {
+        Accumulator a{};
+        std::memcpy(&a, their_acc + set * per_set + i * theirs.max_order + (n - 1U), sizeof(Accumulator));
+        if (a.count > attempts(set_t[set], n, lv.m, d)) return StateStatus::kBadSums;
+        if (a.count == 0U && (a.sumsq.lo != 0U || a.sumsq.hi != 0U || a.sum.lo != 0U || a.sum.hi != 0)) return StateStatus::kBadSums;
+        if (set > 0U && (a.count > prev.count || !u128_le(a.sumsq, prev.sumsq))) return StateStatus::kBadSums;
+        prev = a;
+      }
     }
   }
-  if (theirs.has_live != 0U && (theirs.live_countdown == 0U || theirs.live_countdown > theirs.live_window)) {
-    return false;
+  // Points: the unchecked difference table (wide == 0) needs every history point and the running angle below
+  // 2^58 in magnitude; only angle input stores the missing-point marker.
+  if (theirs.wide == 0U) {
+    auto unsafe = [](std::int64_t x) { return static_cast<std::uint64_t>(x ^ (x >> 63U)) >= kSafeMagnitude; };
+    if (kind != InputKind::kAngleCounts && unsafe(theirs.x)) return StateStatus::kBadPoints;
+    for (std::uint32_t r = 0; r < mine->ring_count; ++r) {
+      const Ring& ring = rings()[r];
+      for (std::uint32_t k = 0; k < ring.capacity; ++k) {
+        std::int64_t x = 0;
+        std::memcpy(&x, bytes + ring.data_off + 8U * k, sizeof(x));
+        if (x == kMissingPoint && !rate) continue;
+        if (unsafe(x)) return StateStatus::kBadPoints;
+      }
+    }
   }
-  if (std::memcmp(in_bytes_p + theirs.ring_levels_off, base_ + mine->ring_levels_off, mine->level_count) != 0) {
-    return false;
-  }
-  if (theirs.barrier > theirs.t_next || theirs.snap_t[0] > theirs.t_next || theirs.snap_t[1] > theirs.snap_t[0]) {
-    return false;
-  }
+  return StateStatus::kOk;
+}
+
+bool Estimator::import_state(const void* in, std::size_t in_bytes) {
+  if (check_state(in, in_bytes) != StateStatus::kOk) return false;
   std::memcpy(base_, in, in_bytes);
   return true;
 }

@@ -96,6 +96,24 @@ enum class ConfigStatus : std::uint8_t {
 
 const char* to_string(ConfigStatus s);
 
+// Why persisted estimator bytes are refused (check_state(); import_state() takes only kOk). Beyond the
+// configuration they must hold the invariants push() and the readouts rely on.
+enum class StateStatus : std::uint8_t {
+  kOk = 0,
+  kNotReady,            // this estimator has no configuration (init() not called) or no bytes were given
+  kWrongSize,           // not state_bytes() of this configuration
+  kOtherFormat,         // magic or layout version
+  kOtherConfiguration,  // fingerprint or a structural field (levels, rings, offsets) differs from this one's
+  kBadPosition,         // point index, barrier, live snapshots and countdown, ring positions inconsistent
+  kBadCounters,         // sample, point, missing, saturated or overflow counts inconsistent with each other
+  kBadSums,             // an accumulator with more increments than could have been formed, live snapshots not
+                        // nested (older <= newer <= cumulative), or an overflow bit of an order not kept
+  kBadPoints,           // an angle point at or beyond 2^58 in magnitude (the fast path's bound) while the state
+                        // says none is
+};
+
+const char* to_string(StateStatus s);
+
 struct Config {
   InputKind kind = InputKind::kRateCounts;
   unsigned max_order = 3;                  // estimates for N = 1..max_order
@@ -176,11 +194,18 @@ class Estimator {
   RawEstimate live(std::size_t level, unsigned order) const;
   Counters counters() const;
 
-  // The whole state as bytes, for persistence: export copies state_bytes() bytes; import checks the
-  // header (magic, layout version, configuration fingerprint, size) before taking anything and returns
-  // false, leaving the current state untouched, when the bytes do not belong to this configuration.
+  // The whole state as bytes, for persistence: export copies state_bytes() bytes; import takes them only when
+  // check_state() finds them sound and returns false otherwise, leaving the current state untouched.
   std::size_t export_state(void* out, std::size_t out_bytes) const;
   [[nodiscard]] bool import_state(const void* in, std::size_t in_bytes);
+  // Field by field, without taking anything: the bytes belong to this configuration (header, levels, rings)
+  // and hold the invariants the per-sample path assumes: positions (t_next, barrier, ring heads and next
+  // points, live snapshots W apart and the countdown between them), counters (points = t_next, samples =
+  // points - 1 for rate input, missing + saturated <= samples), sums (each count at most the increments
+  // formed by its point index, live snapshots nested), and, unless the sticky `wide` flag is set, every
+  // history point below 2^58 in magnitude (else the unchecked difference table could overflow int64).
+  // O(state bytes), no allocation.
+  [[nodiscard]] StateStatus check_state(const void* in, std::size_t in_bytes) const;
   std::size_t used_bytes() const;
 
  private:

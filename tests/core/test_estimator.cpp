@@ -490,3 +490,145 @@ TEST_CASE("push_block leaves the same state, byte for byte, as push() sample by 
   REQUIRE(std::memcmp(one.storage, blk.storage, one.bytes) == 0);
   REQUIRE(one.est.counters().samples == blk.est.counters().samples);
 }
+
+// check_state() field by field. The offsets are those of the layout-version-1 Header in estimator.cpp; the
+// test first confirms them against the public counters, so a layout change fails here loudly.
+namespace {
+struct StateBytes {
+  std::vector<unsigned char> b;
+  template <class T>
+  T get(std::size_t at) const {
+    T v{};
+    std::memcpy(&v, b.data() + at, sizeof(T));
+    return v;
+  }
+  template <class T>
+  void set(std::size_t at, T v) {
+    std::memcpy(b.data() + at, &v, sizeof(T));
+  }
+};
+constexpr std::size_t kOffLiveWindow = 40, kOffLiveCountdown = 44, kOffAcc = 56, kOffPoints = 60, kOffWide = 68,
+                      kOffTNext = 88, kOffBarrier = 96, kOffSnap0 = 104, kOffSnap1 = 112, kOffCountPoints = 136,
+                      kOffCountSamples = 144, kOffCountMissing = 152;
+}  // namespace
+
+TEST_CASE("check_state refuses persisted bytes that break an invariant, naming which", "[sf][state]") {
+  using driftwatch::sf::StateStatus;
+  std::mt19937_64 rng(52);
+  const auto samples = random_record(rng, 3000, 0.01, 20000);
+  Config c;
+  c.kind = InputKind::kRateCounts;
+  c.max_order = 3;
+  c.overlap_p = 4;
+  c.live_window_points = 300;
+  const std::vector<std::uint32_t> ms{1, 2, 4, 8, 16, 32, 64, 128};
+  Harness src;
+  REQUIRE(src.init(c, ms) == ConfigStatus::kOk);
+  feed(src.est, samples);
+  StateBytes good;
+  good.b.resize(src.est.used_bytes());
+  REQUIRE(src.est.export_state(good.b.data(), good.b.size()) == good.b.size());
+  // The offsets, confirmed.
+  REQUIRE(good.get<std::uint32_t>(0) == 0x44574546U);
+  REQUIRE(good.get<std::uint32_t>(kOffLiveWindow) == 300U);
+  REQUIRE(good.get<std::uint64_t>(kOffCountPoints) == src.est.counters().points);
+  REQUIRE(good.get<std::uint64_t>(kOffCountSamples) == 3000U);
+  REQUIRE(good.get<std::uint64_t>(kOffCountMissing) == src.est.counters().missing);
+  REQUIRE(good.get<std::uint64_t>(kOffTNext) == 3001U);
+  REQUIRE(good.get<std::uint32_t>(kOffWide) == 0U);
+
+  Harness dst;
+  REQUIRE(dst.init(c, ms) == ConfigStatus::kOk);
+  REQUIRE(dst.est.check_state(good.b.data(), good.b.size()) == StateStatus::kOk);
+  auto verdict = [&](const StateBytes& s) {
+    const StateStatus st = dst.est.check_state(s.b.data(), s.b.size());
+    // import_state() takes exactly what check_state() passes.
+    CHECK(dst.est.import_state(s.b.data(), s.b.size()) == (st == StateStatus::kOk));
+    return st;
+  };
+  const auto acc_off = good.get<std::uint32_t>(kOffAcc);
+  const auto points_off = good.get<std::uint32_t>(kOffPoints);
+  const std::size_t per_set = ms.size() * c.max_order * sizeof(driftwatch::sf::Accumulator);
+  StateBytes s = good;
+  SECTION("a history point at 2^58 with the wide flag clear (the fast path would overflow int64)") {
+    s.set<std::int64_t>(points_off, std::int64_t{1} << 58);
+    CHECK(verdict(s) == StateStatus::kBadPoints);
+    s.set<std::int64_t>(points_off, -(std::int64_t{1} << 58) - 1);
+    CHECK(verdict(s) == StateStatus::kBadPoints);
+    // With the flag set every subtraction is checked: the same point is sound, and streaming on is defined.
+    s.set<std::uint32_t>(kOffWide, 1U);
+    CHECK(verdict(s) == StateStatus::kOk);
+    feed(dst.est, std::vector<NaiveSample>(samples.begin(), samples.begin() + 500));
+    CHECK(dst.est.counters().samples == 3500U);
+  }
+  SECTION("counters") {
+    s.set<std::uint64_t>(kOffCountSamples, ~std::uint64_t{0});
+    CHECK(verdict(s) == StateStatus::kBadCounters);
+    s = good;
+    s.set<std::uint64_t>(kOffCountMissing, 3001U);
+    CHECK(verdict(s) == StateStatus::kBadCounters);
+    s = good;
+    s.set<std::uint64_t>(kOffCountPoints, 3002U);
+    CHECK(verdict(s) == StateStatus::kBadCounters);
+  }
+  SECTION("positions") {
+    s.set<std::uint64_t>(kOffTNext, 3002U);  // rings' next points no longer follow
+    CHECK(verdict(s) == StateStatus::kBadPosition);
+    s = good;
+    s.set<std::uint64_t>(kOffBarrier, 3002U);
+    CHECK(verdict(s) == StateStatus::kBadPosition);
+    s = good;
+    s.set<std::uint32_t>(kOffLiveCountdown, good.get<std::uint32_t>(kOffLiveCountdown) - 1U);  // still in 1..W
+    CHECK(verdict(s) == StateStatus::kBadPosition);
+    s = good;
+    s.set<std::uint64_t>(kOffSnap1, good.get<std::uint64_t>(kOffSnap0) - 299U);
+    CHECK(verdict(s) == StateStatus::kBadPosition);
+  }
+  SECTION("sums") {
+    s.set<std::uint64_t>(acc_off, std::uint64_t{1} << 62);  // level 0, order 1: more increments than points
+    CHECK(verdict(s) == StateStatus::kBadSums);
+    s = good;
+    // The older live snapshot (set 2) ahead of the newer one (set 1).
+    s.set<std::uint64_t>(acc_off + 2U * per_set, good.get<std::uint64_t>(acc_off + per_set) + 1U);
+    CHECK(verdict(s) == StateStatus::kBadSums);
+  }
+  SECTION("format and configuration") {
+    s.set<std::uint32_t>(0, 0U);
+    CHECK(verdict(s) == StateStatus::kOtherFormat);
+    CHECK(dst.est.check_state(good.b.data(), good.b.size() - 1U) == StateStatus::kWrongSize);
+    Harness other;
+    Config c2 = c;
+    c2.live_window_points = 600;
+    REQUIRE(other.init(c2, ms) == ConfigStatus::kOk);
+    StateBytes o;
+    o.b.resize(other.est.used_bytes());
+    REQUIRE(other.est.export_state(o.b.data(), o.b.size()) == o.b.size());
+    CHECK(verdict(o) == StateStatus::kOtherConfiguration);
+  }
+}
+
+TEST_CASE("every exported state passes check_state: rate, angle and counter input, push and push_block", "[sf][state][property]") {
+  using driftwatch::sf::StateStatus;
+  for (const InputKind kind : {InputKind::kRateCounts, InputKind::kAngleCounts, InputKind::kAngleCounter32}) {
+    for (const std::uint32_t live : {0U, 256U}) {
+      CAPTURE(static_cast<int>(kind), live);
+      std::mt19937_64 rng(53 + live);
+      Config c;
+      c.kind = kind;
+      c.max_order = 4;
+      c.overlap_p = 2;
+      c.live_window_points = live;
+      Harness h;
+      REQUIRE(h.init(c, {1, 2, 4, 8, 16, 32}) == ConfigStatus::kOk);
+      std::vector<unsigned char> st(h.est.used_bytes());
+      for (int round = 0; round < 40; ++round) {
+        feed(h.est, random_record(rng, 37U + static_cast<std::size_t>(round) * 11U, 0.02, 1 << 20));
+        std::vector<std::int64_t> block(200);
+        for (auto& v : block) v = static_cast<std::int64_t>(rng() % 4096U);
+        h.est.push_block(block.data(), block.size());
+        REQUIRE(h.est.export_state(st.data(), st.size()) == st.size());
+        REQUIRE(h.est.check_state(st.data(), st.size()) == StateStatus::kOk);
+      }
+    }
+  }
+}

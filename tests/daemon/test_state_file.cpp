@@ -84,3 +84,38 @@ TEST_CASE("a truncated state file on disk is reported and not used", "[state]") 
   CHECK(read_state_file(path, out2, missing).empty());
   CHECK(missing);
 }
+
+TEST_CASE("a state with a valid CRC but a field out of range is rejected, naming it", "[state]") {
+  struct Case {
+    const char* what;
+    void (*damage)(AxisState&);
+    const char* reason;
+  };
+  const Case cases[] = {
+      {"next index INT64_MAX", [](AxisState& a) { a.next_index = INT64_MAX; }, "next sample index"},
+      {"next index -2", [](AxisState& a) { a.next_index = -2; }, "next sample index"},
+      {"next index 2^53 + 1", [](AxisState& a) { a.next_index = kMaxStateSamples + 1; }, "next sample index"},
+      {"samples 2^64 - 1", [](AxisState& a) { a.samples = ~std::uint64_t{0}; }, "sample count"},
+      {"section for another axis", [](AxisState& a) { a.axis = 2; }, "is for axis 2"},
+  };
+  for (const Case& c : cases) {
+    CAPTURE(c.what);
+    auto st = sample_state(11);
+    c.damage(st[1]);
+    const auto bytes = encode_state(st);  // a fresh CRC over the damaged fields
+    std::vector<AxisState> out;
+    const std::string e = decode_state(bytes.data(), bytes.size(), out);
+    INFO(e);
+    CHECK(e.find("section 1") != std::string::npos);
+    CHECK(e.find(c.reason) != std::string::npos);
+    CHECK(out.empty());
+  }
+  // The bounds themselves are valid.
+  auto st = sample_state(12);
+  st[0].next_index = -1;
+  st[1].next_index = kMaxStateSamples;
+  st[2].samples = static_cast<std::uint64_t>(kMaxStateSamples);
+  const auto bytes = encode_state(st);
+  std::vector<AxisState> out;
+  CHECK(decode_state(bytes.data(), bytes.size(), out).empty());
+}
