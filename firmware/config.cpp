@@ -1,11 +1,12 @@
 #include "config.hpp"
 
+#include "regular_file.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <functional>
 #include <sstream>
 #include <stdexcept>
@@ -297,12 +298,10 @@ std::string parse_config(const std::string& text, const std::string& where, Daem
 }
 
 std::string load_config(const std::string& path, DaemonConfig& out) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return "config " + path + ": cannot open (missing or unreadable)";
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) return "config " + path + ": read error";
-  return parse_config(ss.str(), path, out);
+  std::string text;
+  const std::string why = read_regular_file(path, kMaxConfigBytes, text);
+  if (!why.empty()) return "config " + path + ": " + why;
+  return parse_config(text, path, out);
 }
 
 }  // namespace driftwatch::firmware

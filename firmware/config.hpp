@@ -3,6 +3,7 @@
 // errors (a typo must not silently fall back to a default). firmware/driftwatch.ini is the annotated example.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -74,7 +75,10 @@ struct DaemonConfig {
 // Parses INI/TOML text (CLI11 ConfigINI). Returns "" on success, else "config <where>: [section] key:
 // <problem>". `where` is used in messages (the file name).
 std::string parse_config(const std::string& text, const std::string& where, DaemonConfig& out);
-// Reads a file and parses it; a missing or unreadable file is an error naming the path.
+// The largest configuration file read (the example is ~5 KiB).
+inline constexpr std::size_t kMaxConfigBytes = 1U << 20;
+// Reads a file and parses it; a missing or unreadable file, one that is not a regular file (a FIFO, a device,
+// a directory) or one larger than kMaxConfigBytes is an error naming the path.
 std::string load_config(const std::string& path, DaemonConfig& out);
 
 }  // namespace driftwatch::firmware

@@ -115,6 +115,14 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
         config.telemetry.max_frames_per_s);
   else
     log("telemetry: heartbeat 1 Hz; SF reports off ([telemetry] period_s = 0)");
+  // Before anything could block or be overwritten: the state path must be absent, empty or a state file.
+  if (!config.state_file.empty()) {
+    const std::string se = firmware::check_state_target(config.state_file);
+    if (!se.empty()) {
+      log("[state] file: %s", se.c_str());
+      return 1;
+    }
+  }
   if (check_only) {
     log("configuration and model OK (%u axes at %g Hz on %s)", config.axes, config.rate_hz, config.iface.c_str());
     return 0;

@@ -4,6 +4,7 @@
 #include <exception>
 
 #include "modelio/model_file.hpp"
+#include "regular_file.hpp"
 
 namespace driftwatch::firmware {
 namespace {
@@ -33,12 +34,10 @@ std::string parse_reference_model(const std::string& text, const std::string& wh
 }
 
 std::string load_reference_model(const std::string& path, model::Params& out, ReferenceQuality* quality) {
-  try {
-    take(modelio::read_model_file(path), out, quality);
-  } catch (const std::exception& e) {
-    return std::string("model ") + e.what();
-  }
-  return "";
+  std::string text;
+  const std::string why = read_regular_file(path, kMaxModelBytes, text);
+  if (!why.empty()) return "model " + path + ": " + why;
+  return parse_reference_model(text, path, out, quality);
 }
 
 }  // namespace driftwatch::firmware

@@ -4,6 +4,7 @@
 // host-sim/modelio, the project's one model-file reader.
 #pragma once
 
+#include <cstddef>
 #include <string>
 
 #include "model/components.hpp"
@@ -18,7 +19,10 @@ struct ReferenceQuality {
   bool poorly_constrained[model::kComponentCount][model::kMaxParams] = {};
 };
 
-// "" on success, else "model <path>: <what and where>". `quality` (optional) receives the per-parameter standing.
+// The largest model file read (a `driftlab fit --json` output is a few KiB).
+inline constexpr std::size_t kMaxModelBytes = 4U << 20;
+// "" on success, else "model <path>: <what and where>" (also for a file that is not a regular file or is larger
+// than kMaxModelBytes). `quality` (optional) receives the per-parameter standing.
 std::string load_reference_model(const std::string& path, model::Params& out, ReferenceQuality* quality = nullptr);
 std::string parse_reference_model(const std::string& text, const std::string& where, model::Params& out,
                                   ReferenceQuality* quality = nullptr);

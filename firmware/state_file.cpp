@@ -1,5 +1,7 @@
 #include "state_file.hpp"
 
+#include "regular_file.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -14,6 +16,7 @@ constexpr char kMagic[8] = {'D', 'W', 'S', 'T', 'A', 'T', 'E', '\0'};
 constexpr std::size_t kHeaderBytes = 32;
 constexpr std::size_t kSectionHeaderBytes = 32;
 constexpr std::uint64_t kMaxEstimatorBytes = 1ULL << 30;
+constexpr std::size_t kMaxStateFileBytes = std::size_t{1} << 31;
 
 void put_u32(std::vector<unsigned char>& b, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) b.push_back(static_cast<unsigned char>(v >> (8 * i)));
@@ -110,10 +113,26 @@ std::string decode_state(const unsigned char* data, std::size_t n, std::vector<A
 }
 
 std::string write_state_file(const std::string& path, const std::vector<AxisState>& axes) {
+  // The target is checked at every write, not only at start-up: it may have been replaced meanwhile.
+  const std::string target = check_state_target(path);
+  if (!target.empty()) return target;
   const std::vector<unsigned char> bytes = encode_state(axes);
   const std::string tmp = path + ".tmp";
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+  // O_NOFOLLOW: a symbolic link at the temporary name is refused, not followed and truncated; O_NONBLOCK: a
+  // FIFO there fails at once (ENXIO without a reader) instead of blocking; anything else but a regular file
+  // is refused before a byte is written.
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK, 0600);
   if (fd < 0) return errno_text("cannot create", tmp);
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    return tmp + ": " + file_kind(static_cast<unsigned>(st.st_mode)) + ", not a regular file; state not saved";
+  }
+  if (::ftruncate(fd, 0) != 0) {
+    const std::string e = errno_text("cannot truncate", tmp);
+    ::close(fd);
+    return e;
+  }
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t w = ::write(fd, bytes.data() + done, bytes.size() - done);
@@ -132,7 +151,11 @@ std::string write_state_file(const std::string& path, const std::vector<AxisStat
     ::unlink(tmp.c_str());
     return e;
   }
-  ::close(fd);
+  if (::close(fd) != 0) {
+    const std::string e = errno_text("cannot close", tmp);
+    ::unlink(tmp.c_str());
+    return e;
+  }
   if (::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string e = errno_text("cannot rename onto", path);
     ::unlink(tmp.c_str());
@@ -149,35 +172,34 @@ std::string write_state_file(const std::string& path, const std::vector<AxisStat
 }
 
 std::string read_state_file(const std::string& path, std::vector<AxisState>& out, bool& missing) {
-  missing = false;
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) {
-    if (errno == ENOENT) {
-      missing = true;
-      return "";
-    }
-    return errno_text("cannot open", path);
+  std::string bytes;
+  const std::string why = read_regular_file(path, kMaxStateFileBytes, bytes, &missing, false);
+  if (missing) return "";
+  if (!why.empty()) return path + ": " + why;
+  const std::string bad = decode_state(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), out);
+  return bad.empty() ? "" : path + ": " + bad;
+}
+
+std::string check_state_target(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) return "";
+    return errno_text("cannot stat", path);
   }
-  std::vector<unsigned char> bytes;
-  unsigned char buf[65536];
-  for (;;) {
-    const ssize_t r = ::read(fd, buf, sizeof(buf));
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      const std::string e = errno_text("cannot read", path);
-      ::close(fd);
-      return e;
-    }
-    if (r == 0) break;
-    bytes.insert(bytes.end(), buf, buf + r);
-    if (bytes.size() > (1ULL << 31)) {
-      ::close(fd);
-      return path + ": larger than 2 GiB, not a state file";
-    }
-  }
+  if (!S_ISREG(st.st_mode))
+    return path + ": " + file_kind(static_cast<unsigned>(st.st_mode)) + ", not a regular file; refusing to replace it with the state";
+  if (st.st_size == 0) return "";
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return errno_text("cannot open", path);
+  char head[8] = {};
+  ssize_t got = 0;
+  do {
+    got = ::read(fd, head, sizeof(head));
+  } while (got < 0 && errno == EINTR);
   ::close(fd);
-  const std::string why = decode_state(bytes.data(), bytes.size(), out);
-  return why.empty() ? "" : path + ": " + why;
+  if (got != static_cast<ssize_t>(sizeof(head)) || std::memcmp(head, kMagic, sizeof(head)) != 0)
+    return path + ": exists and is not a driftwatch state file; refusing to overwrite it (move it away or set another [state] file)";
+  return "";
 }
 
 }  // namespace driftwatch::firmware

@@ -40,9 +40,16 @@ std::vector<unsigned char> encode_state(const std::vector<AxisState>& axes);
 // "" on success; else the reason ("truncated: 100 of 4160 bytes", "CRC mismatch", ...).
 std::string decode_state(const unsigned char* data, std::size_t n, std::vector<AxisState>& out);
 
-// write + fsync + rename + fsync(dir). "" on success, else what failed and errno text.
+// Whether `path` may receive the state: "" when it does not exist, is empty, or is a regular file starting with
+// the state magic; else the reason (a FIFO, device, directory, symbolic link or socket; a regular file of
+// something else, which is never overwritten). The daemon checks it at start-up and write_state_file() at every
+// write.
+std::string check_state_target(const std::string& path);
+// check_state_target + write + fsync + close + rename + fsync(dir). "" on success, else what failed and errno
+// text. The temporary "<path>.tmp" must be a regular file or absent (a symbolic link or FIFO there is refused).
 std::string write_state_file(const std::string& path, const std::vector<AxisState>& axes);
-// "" on success; a missing file gives "absent" in `missing` = true and "" (nothing to resume).
+// "" on success; a missing file gives "absent" in `missing` = true and "" (nothing to resume). Only a regular
+// file (not through a symbolic link) of at most 2 GiB is read; opening never blocks.
 std::string read_state_file(const std::string& path, std::vector<AxisState>& out, bool& missing);
 
 }  // namespace driftwatch::firmware

@@ -31,15 +31,15 @@ function(driftwatch_fuzz name)
 endfunction()
 
 driftwatch_fuzz(fuzz_frames SOURCES fuzz_frames.cpp ${_fz_protocol_src})
-driftwatch_fuzz(fuzz_state SOURCES fuzz_state.cpp ${_fz_fw}/state_file.cpp INCLUDES ${_fz_fw})
+driftwatch_fuzz(fuzz_state SOURCES fuzz_state.cpp ${_fz_fw}/state_file.cpp ${_fz_fw}/regular_file.cpp INCLUDES ${_fz_fw})
 driftwatch_fuzz(fuzz_state_validator SOURCES fuzz_state_validator.cpp ${PROJECT_SOURCE_DIR}/core/sf/estimator.cpp)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
-driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_fw}/reference_model.cpp
+driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_fw}/reference_model.cpp ${_fz_fw}/regular_file.cpp
                 ${PROJECT_SOURCE_DIR}/core/model/structure_function.cpp ${PROJECT_SOURCE_DIR}/host-sim/modelio/model_file.cpp
                 INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/host-sim
                 LIBS CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The monitor itself, with the core it runs on compiled in (fuzz flags on all of it).
 file(GLOB _fz_core_src ${PROJECT_SOURCE_DIR}/core/sf/*.cpp ${PROJECT_SOURCE_DIR}/core/model/*.cpp ${PROJECT_SOURCE_DIR}/core/stats/*.cpp)
-driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_fz_fw}/state_file.cpp ${_fz_protocol_src} ${_fz_core_src}
+driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_fz_fw}/state_file.cpp ${_fz_fw}/regular_file.cpp ${_fz_protocol_src} ${_fz_core_src}
                 INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal)
