@@ -1,11 +1,13 @@
 #include "config.hpp"
 
+#include "period.hpp"
 #include "regular_file.hpp"
 
 #include <CLI/CLI.hpp>
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <functional>
 #include <sstream>
@@ -49,6 +51,17 @@ bool to_bool(const std::string& v) {
 double positive(const std::string& v) {
   const double d = to_double(v);
   if (!(d > 0.0)) throw KeyError("must be > 0, got " + v);
+  return d;
+}
+
+// A period in seconds within lo..hi (hi <= kMaxPeriodS), checked before any conversion to nanoseconds.
+double seconds(const std::string& v, double lo, double hi) {
+  const double d = to_double(v);
+  if (!(d >= lo && d <= hi)) {
+    char range[96];
+    std::snprintf(range, sizeof(range), "must be %g..%g s, got ", lo, hi);
+    throw KeyError(range + v);
+  }
   return d;
 }
 
@@ -132,11 +145,8 @@ std::vector<Key> keys() {
       {"estimator.live_window_points", [](const std::string& v, C& c) {
          c.live_window_points = static_cast<std::uint32_t>(to_integer(v, 16, 1LL << 26));
        }},
-      {"health.publish_period_s", [](const std::string& v, C& c) { c.publish_period_s = positive(v); }},
-      {"health.tick_period_s", [](const std::string& v, C& c) {
-         c.tick_period_s = positive(v);
-         if (c.tick_period_s < 0.001 || c.tick_period_s > 10.0) throw KeyError("must be 0.001..10 s");
-       }},
+      {"health.publish_period_s", [](const std::string& v, C& c) { c.publish_period_s = seconds(v, 0.001, 3600.0); }},
+      {"health.tick_period_s", [](const std::string& v, C& c) { c.tick_period_s = seconds(v, 0.001, 10.0); }},
       {"health.block_samples", [](const std::string& v, C& c) { c.monitor.block_samples = static_cast<std::uint32_t>(to_integer(v, 16, 1 << 24)); }},
       {"health.raise_after", [](const std::string& v, C& c) {
          const auto n = static_cast<std::uint16_t>(to_integer(v, 1, 1000));
@@ -181,7 +191,7 @@ std::vector<Key> keys() {
       {"health.silent_timeout_s", [](const std::string& v, C& c) {
          const double s = positive(v);
          if (s > 3600.0) throw KeyError("must be <= 3600 s");
-         c.monitor.silent_timeout_ns = static_cast<std::int64_t>(s * 1e9);
+         c.monitor.silent_timeout_ns = period_ns(s);
        }},
       {"telemetry.period_s", [](const std::string& v, C& c) {
          const double p = to_double(v);
@@ -203,7 +213,7 @@ std::vector<Key> keys() {
          if (c.telemetry.max_frames_per_s > 1000.0) throw KeyError("must be <= 1000 frames/s");
        }},
       {"state.file", [](const std::string& v, C& c) { c.state_file = v; }},
-      {"state.period_s", [](const std::string& v, C& c) { c.state_period_s = positive(v); }},
+      {"state.period_s", [](const std::string& v, C& c) { c.state_period_s = seconds(v, 1.0, kMaxPeriodS); }},
       {"state.reset_cumulative", [](const std::string& v, C& c) { c.reset_cumulative = to_bool(v); }},
       {"gpio.chip", [](const std::string& v, C& c) { c.gpio_chip = v; }},
       {"gpio.line", [](const std::string& v, C& c) { c.gpio_line = v; }},
@@ -217,7 +227,7 @@ std::vector<Key> keys() {
            throw KeyError("'" + v + "' is not one of level, toggle");
        }},
       {"log.status_file", [](const std::string& v, C& c) { c.status_file = v; }},
-      {"log.status_period_s", [](const std::string& v, C& c) { c.status_period_s = positive(v); }},
+      {"log.status_period_s", [](const std::string& v, C& c) { c.status_period_s = seconds(v, 0.01, 86400.0); }},
       {"log.verbose", [](const std::string& v, C& c) { c.verbose = to_bool(v); }},
   };
 }

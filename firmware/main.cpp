@@ -25,6 +25,7 @@
 #include "event_loop.hpp"
 #include "health_line.hpp"
 #include "monitor.hpp"
+#include "period.hpp"
 #include "protocol/pgn.hpp"
 #include "reference_model.hpp"
 #include "state_file.hpp"
@@ -175,7 +176,7 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
   hal::EventLoop loop;
   hal::PeriodicTimer timer;
   hal::SignalFd signals;
-  if (!loop.open() || !signals.open() || !timer.open(static_cast<std::int64_t>(config.tick_period_s * 1e9))) {
+  if (!loop.open() || !signals.open() || !timer.open(firmware::period_ns(config.tick_period_s))) {
     log("cannot set up the event loop: %s", std::strerror(errno));
     return 1;
   }
@@ -197,7 +198,7 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
   sd_notify("READY=1");
 
   const std::int64_t start_ns = hal::monotonic_ns();
-  std::int64_t next_state_ns = hal::monotonic_ns() + static_cast<std::int64_t>(config.state_period_s * 1e9);
+  std::int64_t next_state_ns = hal::monotonic_ns() + firmware::period_ns(config.state_period_s);
   std::int64_t next_status_ns = hal::monotonic_ns();
   std::int64_t next_watchdog_ns = 0;
   std::uint64_t seen_drops = 0;
@@ -302,7 +303,7 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
         // wake-up takes a batch (one recvmmsg instead of an epoll_wait + recvmsg per frame).
         if (drained < hal::CanSocket::kMaxBatch / 2 && config.rx_coalesce_s > 0.0) {
           timespec ts{};
-          ts.tv_nsec = static_cast<long>(config.rx_coalesce_s * 1e9);
+          ts.tv_nsec = static_cast<long>(firmware::period_ns(config.rx_coalesce_s));
           nanosleep(&ts, nullptr);
         }
         const std::uint64_t drops = can.counters().rx_dropped;
@@ -331,11 +332,11 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
         was_healthy = healthy;
         if (now >= next_status_ns) {
           write_status();
-          next_status_ns = now + static_cast<std::int64_t>(config.status_period_s * 1e9);
+          next_status_ns = now + firmware::period_ns(config.status_period_s);
         }
         if (now >= next_state_ns) {
           save_state("periodic");
-          next_state_ns = now + static_cast<std::int64_t>(config.state_period_s * 1e9);
+          next_state_ns = now + firmware::period_ns(config.state_period_s);
         }
         if (now >= next_watchdog_ns) {
           sd_notify("WATCHDOG=1");

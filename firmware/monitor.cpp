@@ -8,6 +8,7 @@
 #include <new>
 
 #include "model/structure_function.hpp"
+#include "period.hpp"
 #include "protocol/ari.hpp"
 #include "protocol/counter.hpp"
 #include "protocol/health.hpp"
@@ -100,7 +101,10 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
                           const ReferenceQuality* quality) {
   config_ = config;
   send_ = std::move(send);
-  publish_period_ns_ = static_cast<std::int64_t>(config.publish_period_s * 1e9);
+  publish_period_ns_ = period_ns(config.publish_period_s);
+  if (publish_period_ns_ < 0) return "[health] publish_period_s: " + std::to_string(config.publish_period_s) + " s is outside 0..1 week";
+  if (period_ns(config.telemetry.period_s) < 0) return "[telemetry] period_s: " + std::to_string(config.telemetry.period_s) + " s is outside 0..1 week";
+  if (period_ns(config.tick_period_s) <= 0) return "[health] tick_period_s: " + std::to_string(config.tick_period_s) + " s is outside (0, 1 week]";
   m_list_.clear();
   for (std::uint32_t m = 1; m <= config.max_m; m *= 2U) m_list_.push_back(m);
   const TelemetryConfig& tc = config.telemetry;
@@ -201,7 +205,7 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
   // The report's frames in send order: model parameters (per axis), then per axis, window (live, cumulative),
   // order and tau the SF estimates. The values are filled at each snapshot.
   report_.clear();
-  report_period_ns_ = reports ? static_cast<std::int64_t>(tc.period_s * 1e9) : 0;
+  report_period_ns_ = reports ? period_ns(tc.period_s) : 0;
   ticked_ = false;
   report_active_ = false;
   if (reports) {

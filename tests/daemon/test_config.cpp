@@ -162,3 +162,27 @@ TEST_CASE("reference model quality: unresolved or stderr >= |value| is poorly co
   CHECK_FALSE(weak(Component::kBias, 0));  // a plain number: no uncertainty given
   CHECK(p.get(Component::kArw) == 1e-4);
 }
+
+TEST_CASE("every period is range-checked before it becomes nanoseconds", "[config][periods]") {
+  struct Case {
+    const char* text;
+    const char* must_contain;
+  } cases[] = {
+      {"[state]\nperiod_s = 1e10\n", "[state] period_s: must be 1..604800 s, got 1e10"},
+      {"[health]\npublish_period_s = 1e300\n", "[health] publish_period_s: must be 0.001..3600 s, got 1e300"},
+      {"[log]\nstatus_period_s = 1e300\n", "[log] status_period_s: must be 0.01..86400 s"},
+      {"[health]\ntick_period_s = 1e300\n", "[health] tick_period_s: must be 0.001..10 s"},
+      {"[health]\nsilent_timeout_s = 1e300\n", "[health] silent_timeout_s: must be <= 3600 s"},
+      {"[telemetry]\nperiod_s = 1e300\n", "[telemetry] period_s: must be 0 (off) or 1..86400 s"},
+      {"[can]\nrx_coalesce_s = 1e300\n", "[can] rx_coalesce_s: must be 0..0.02 s"},
+      {"[state]\nperiod_s = 0\n", "[state] period_s: must be 1..604800 s"},
+      {"[health]\npublish_period_s = nan\n", "[health] publish_period_s: 'nan' is not a finite number"},
+  };
+  for (const Case& k : cases) {
+    const std::string e = err_of(std::string(kMinimal) + k.text);
+    INFO("input: " << k.text << "\nerror: " << e);
+    CHECK(e.find(k.must_contain) != std::string::npos);
+  }
+  // The bounds themselves are accepted.
+  CHECK(err_of(std::string(kMinimal) + "[state]\nperiod_s = 604800\n[health]\npublish_period_s = 3600\n").empty());
+}

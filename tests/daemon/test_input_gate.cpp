@@ -328,3 +328,16 @@ TEST_CASE("ADIS16405: every real sample passes the full-scale and step rules", "
     CHECK(mon.counters().samples == 3U * rec.rows);
   }
 }
+
+TEST_CASE("init refuses periods that cannot be nanoseconds (a configuration not from the parser)", "[monitor][periods]") {
+  for (const double bad : {1e300, 1e10, -1.0, std::nan("")}) {
+    CAPTURE(bad);
+    firmware::DaemonConfig c = gate_config();
+    c.publish_period_s = bad;
+    firmware::Monitor m;
+    CHECK(m.init(c, nominal_model(), nullptr).find("[health] publish_period_s") != std::string::npos);
+    c = gate_config();
+    c.telemetry.period_s = bad;
+    CHECK(m.init(c, nominal_model(), nullptr).find("[telemetry] period_s") != std::string::npos);
+  }
+}
