@@ -145,6 +145,7 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
   } checks[] = {{"arw", config.arw_m, &ref.arw_sf},
                 {"bias_instability", config.bias_instability_m, &ref.bias_instability_sf},
                 {"rrw", config.rrw_m, &ref.rrw_sf}};
+  std::string no_noise;  // checks whose reference has no noise component at their tau
   for (std::size_t ci = 0; ci < 3; ++ci) {
     const Check& c = checks[ci];
     // The EDF of the check's interval assumes the noise that dominates D^2 at this tau in the reference.
@@ -171,7 +172,23 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
       return std::string("reference model: D^2 at the ") + c.name + " tau (" + std::to_string(static_cast<double>(c.m) * tau0) +
              " s): " + model::to_string(v.status);
     *c.out = v.value;
+    // A check against a reference without noise at its tau would never raise (an empty model {} passed).
+    double noise = 0.0;
+    for (const model::Component comp : {model::Component::kWhiteAngle, model::Component::kArw, model::Component::kGmAngle,
+                                        model::Component::kGmRate, model::Component::kBiasInstability, model::Component::kRrw}) {
+      if (!reference.has(comp)) continue;
+      const model::SfValue cv = model::component_sf(comp, reference.value[static_cast<std::size_t>(comp)], 2, tau);
+      if (cv.ok()) noise += cv.value;
+    }
+    if (!(noise > 0.0)) {
+      if (!no_noise.empty()) no_noise += ", ";
+      no_noise += c.name;
+    }
   }
+  if (!no_noise.empty())
+    return "reference model: no noise at the tau of the " + no_noise +
+           " check(s) (D^2 of white_angle, arw, gm_angle, gm_rate, bias_instability and rrw is 0 there), so they could never "
+           "raise; the model needs at least arw.N (driftlab fit --json of a calibration recording gives it)";
   // Attribution parts (core/health/axis_monitor.hpp, attribute()): the white-rate and flicker components' D^2.
   auto part = [&](model::Component comp, std::uint32_t m) {
     if (!reference.has(comp)) return 0.0;

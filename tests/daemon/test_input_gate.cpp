@@ -341,3 +341,19 @@ TEST_CASE("init refuses periods that cannot be nanoseconds (a configuration not 
     CHECK(m.init(c, nominal_model(), nullptr).find("[telemetry] period_s") != std::string::npos);
   }
 }
+
+TEST_CASE("a reference model without noise at the checks' taus is refused, naming the checks", "[monitor][model]") {
+  model::Params empty;
+  firmware::Monitor m;
+  const std::string e = m.init(gate_config(), empty, nullptr);
+  INFO(e);
+  CHECK(e.find("no noise at the tau of the arw, bias_instability, rrw check(s)") != std::string::npos);
+  CHECK(e.find("arw.N") != std::string::npos);
+  model::Params deterministic;  // a bias and a ramp only: still no noise
+  deterministic.set(model::Component::kBias, 1e-3);
+  deterministic.set(model::Component::kRamp, 1e-6);
+  CHECK(m.init(gate_config(), deterministic, nullptr).find("no noise") != std::string::npos);
+  model::Params white;  // white rate alone gives D^2 > 0 at every tau
+  white.set(model::Component::kArw, 1e-4);
+  CHECK(m.init(gate_config(), white, nullptr).empty());
+}
