@@ -21,8 +21,16 @@ struct KeyError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Numbers are decimal only: C's readers would take 0100 as octal 64 (strtoll base 0) and 0x1p3 as a hex float.
+bool decimal_number_chars(const std::string& v) {
+  for (const char ch : v)
+    if (!((ch >= '0' && ch <= '9') || ch == '.' || ch == 'e' || ch == 'E' || ch == '+' || ch == '-')) return false;
+  return true;
+}
+
 double to_double(const std::string& v) {
   if (v.empty()) throw KeyError("empty value, expected a number");
+  if (!decimal_number_chars(v)) throw KeyError("'" + v + "' is not a finite decimal number");
   const char* s = v.c_str();
   char* end = nullptr;
   errno = 0;
@@ -31,14 +39,29 @@ double to_double(const std::string& v) {
   return d;
 }
 
+// Optional sign, then decimal digits only (leading zeros are decimal: 0100 is 100); the value is compared with
+// lo..hi before any narrowing, and a value beyond int64 is out of range, not wrapped.
 long long to_integer(const std::string& v, long long lo, long long hi) {
   if (v.empty()) throw KeyError("empty value, expected an integer");
-  const char* s = v.c_str();
-  char* end = nullptr;
-  errno = 0;
-  const long long x = std::strtoll(s, &end, 0);
-  if (end == s || *end != '\0' || errno == ERANGE) throw KeyError("'" + v + "' is not an integer");
-  if (x < lo || x > hi) throw KeyError(std::to_string(x) + " is outside " + std::to_string(lo) + ".." + std::to_string(hi));
+  std::size_t i = v[0] == '-' || v[0] == '+' ? 1U : 0U;
+  const bool negative = v[0] == '-';
+  if (i == v.size()) throw KeyError("'" + v + "' is not an integer");
+  if (v.size() > i + 1U && v[i] == '0' && (v[i + 1U] == 'x' || v[i + 1U] == 'X'))
+    throw KeyError("'" + v + "' is not a decimal integer (hexadecimal is not read; write it in decimal)");
+  const std::string range = " is outside " + std::to_string(lo) + ".." + std::to_string(hi);
+  constexpr unsigned long long kLimit = 1ULL << 63;  // |INT64_MIN|
+  unsigned long long mag = 0;
+  for (; i < v.size(); ++i) {
+    const char ch = v[i];
+    if (ch < '0' || ch > '9') throw KeyError("'" + v + "' is not an integer");
+    const auto digit = static_cast<unsigned>(ch - '0');
+    if (mag > (kLimit - digit) / 10U) throw KeyError(v + range);  // before the product could pass 2^63
+    mag = mag * 10U + digit;
+  }
+  if (!negative && mag == kLimit) throw KeyError(v + range);
+  const long long x = !negative ? static_cast<long long>(mag)
+                                : (mag == kLimit ? INT64_MIN : -static_cast<long long>(mag));
+  if (x < lo || x > hi) throw KeyError(v + range);
   return x;
 }
 
@@ -268,8 +291,10 @@ std::string check_whole(const DaemonConfig& c) {
 std::string parse_config(const std::string& text, const std::string& where, DaemonConfig& out) {
   DaemonConfig c;
   std::vector<CLI::ConfigItem> items;
+  // A UTF-8 byte-order mark (as some editors write) is not part of the first key.
+  const std::size_t bom = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3U : 0U;
   try {
-    std::istringstream in(text);
+    std::istringstream in(text.substr(bom));
     CLI::ConfigINI reader;
     items = reader.from_config(in);
   } catch (const std::exception& e) {

@@ -38,7 +38,7 @@ TEST_CASE("the shipped example configuration parses", "[config]") {
 TEST_CASE("values are read into the configuration", "[config]") {
   DaemonConfig c;
   const std::string text = std::string(kMinimal) +
-                           "[can]\niface = vcan7\nsensor_address = 0xE2\n[sensor]\naxes = 2\nrate_hz = 500\n"
+                           "[can]\niface = vcan7\nsensor_address = 226\n[sensor]\naxes = 2\nrate_hz = 500\n"
                            "[health]\nraise_after = 4\nsilent_timeout_s = 0.5\n[gpio]\nchip = gpiochip1\nline = HEALTH\nmode = toggle\n";
   REQUIRE(parse_config(text, "t.ini", c).empty());
   CHECK(c.iface == "vcan7");
@@ -176,7 +176,7 @@ TEST_CASE("every period is range-checked before it becomes nanoseconds", "[confi
       {"[telemetry]\nperiod_s = 1e300\n", "[telemetry] period_s: must be 0 (off) or 1..86400 s"},
       {"[can]\nrx_coalesce_s = 1e300\n", "[can] rx_coalesce_s: must be 0..0.02 s"},
       {"[state]\nperiod_s = 0\n", "[state] period_s: must be 1..604800 s"},
-      {"[health]\npublish_period_s = nan\n", "[health] publish_period_s: 'nan' is not a finite number"},
+      {"[health]\npublish_period_s = nan\n", "[health] publish_period_s: 'nan' is not a finite decimal number"},
   };
   for (const Case& k : cases) {
     const std::string e = err_of(std::string(kMinimal) + k.text);
@@ -185,4 +185,42 @@ TEST_CASE("every period is range-checked before it becomes nanoseconds", "[confi
   }
   // The bounds themselves are accepted.
   CHECK(err_of(std::string(kMinimal) + "[state]\nperiod_s = 604800\n[health]\npublish_period_s = 3600\n").empty());
+}
+
+TEST_CASE("numbers are decimal: leading zeros are not octal, hexadecimal is refused, overflow is out of range", "[config][numbers]") {
+  DaemonConfig c;
+  REQUIRE(parse_config(std::string(kMinimal) + "[can]\nrcvbuf_bytes = 0100\nmonitor_address = 010\n", "t.ini", c).empty());
+  CHECK(c.rcvbuf_bytes == 100);  // strtoll base 0 read 64
+  CHECK(c.monitor_address == 10U);
+  REQUIRE(parse_config(std::string(kMinimal) + "[sensor]\nrate_hz = 0100\n", "t.ini", c).empty());
+  CHECK(c.rate_hz == 100.0);
+  struct Case {
+    const char* text;
+    const char* must_contain;
+  } cases[] = {
+      {"[can]\nmonitor_address = 0x80\n", "[can] monitor_address: '0x80' is not a decimal integer"},
+      {"[sensor]\nrate_hz = 0x1p10\n", "[sensor] rate_hz: '0x1p10' is not a finite decimal number"},
+      {"[sensor]\nrate_hz = inf\n", "[sensor] rate_hz: 'inf' is not a finite decimal number"},
+      {"[can]\nrcvbuf_bytes = 99999999999999999999999\n", "[can] rcvbuf_bytes: 99999999999999999999999 is outside 0..268435456"},
+      {"[can]\nrcvbuf_bytes = 9223372036854775808\n", "is outside 0..268435456"},
+      {"[can]\nrcvbuf_bytes = -9223372036854775809\n", "is outside 0..268435456"},
+      {"[can]\nrcvbuf_bytes = 1e3\n", "[can] rcvbuf_bytes: '1e3' is not an integer"},
+      {"[can]\nrcvbuf_bytes = -\n", "'-' is not an integer"},
+      {"[sensor]\naxes = -1\n", "[sensor] axes: -1 is outside 1..3"},
+  };
+  for (const Case& k : cases) {
+    const std::string e = err_of(std::string(kMinimal) + k.text);
+    INFO("input: " << k.text << "\nerror: " << e);
+    CHECK(e.find(k.must_contain) != std::string::npos);
+  }
+}
+
+TEST_CASE("a UTF-8 byte-order mark at the start of the file is accepted", "[config]") {
+  DaemonConfig c;
+  const std::string e = parse_config("\xEF\xBB\xBF[sensor]\naxes = 2\n[model]\nfile = /tmp/m.json\n", "bom.ini", c);
+  INFO(e);
+  CHECK(e.empty());
+  CHECK(c.axes == 2U);
+  // Only at the start: elsewhere it is part of a key, and an unknown key.
+  CHECK(err_of(std::string(kMinimal) + "[sensor]\n\xEF\xBB\xBF" "axes = 2\n").find("unknown key") != std::string::npos);
 }
