@@ -1,11 +1,14 @@
 #include "config.hpp"
 
+#include "period.hpp"
+#include "regular_file.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <functional>
 #include <sstream>
 #include <stdexcept>
@@ -18,8 +21,16 @@ struct KeyError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Numbers are decimal only: C's readers would take 0100 as octal 64 (strtoll base 0) and 0x1p3 as a hex float.
+bool decimal_number_chars(const std::string& v) {
+  for (const char ch : v)
+    if (!((ch >= '0' && ch <= '9') || ch == '.' || ch == 'e' || ch == 'E' || ch == '+' || ch == '-')) return false;
+  return true;
+}
+
 double to_double(const std::string& v) {
   if (v.empty()) throw KeyError("empty value, expected a number");
+  if (!decimal_number_chars(v)) throw KeyError("'" + v + "' is not a finite decimal number");
   const char* s = v.c_str();
   char* end = nullptr;
   errno = 0;
@@ -28,14 +39,29 @@ double to_double(const std::string& v) {
   return d;
 }
 
+// Optional sign, then decimal digits only (leading zeros are decimal: 0100 is 100); the value is compared with
+// lo..hi before any narrowing, and a value beyond int64 is out of range, not wrapped.
 long long to_integer(const std::string& v, long long lo, long long hi) {
   if (v.empty()) throw KeyError("empty value, expected an integer");
-  const char* s = v.c_str();
-  char* end = nullptr;
-  errno = 0;
-  const long long x = std::strtoll(s, &end, 0);
-  if (end == s || *end != '\0' || errno == ERANGE) throw KeyError("'" + v + "' is not an integer");
-  if (x < lo || x > hi) throw KeyError(std::to_string(x) + " is outside " + std::to_string(lo) + ".." + std::to_string(hi));
+  std::size_t i = v[0] == '-' || v[0] == '+' ? 1U : 0U;
+  const bool negative = v[0] == '-';
+  if (i == v.size()) throw KeyError("'" + v + "' is not an integer");
+  if (v.size() > i + 1U && v[i] == '0' && (v[i + 1U] == 'x' || v[i + 1U] == 'X'))
+    throw KeyError("'" + v + "' is not a decimal integer (hexadecimal is not read; write it in decimal)");
+  const std::string range = " is outside " + std::to_string(lo) + ".." + std::to_string(hi);
+  constexpr unsigned long long kLimit = 1ULL << 63;  // |INT64_MIN|
+  unsigned long long mag = 0;
+  for (; i < v.size(); ++i) {
+    const char ch = v[i];
+    if (ch < '0' || ch > '9') throw KeyError("'" + v + "' is not an integer");
+    const auto digit = static_cast<unsigned>(ch - '0');
+    if (mag > (kLimit - digit) / 10U) throw KeyError(v + range);  // before the product could pass 2^63
+    mag = mag * 10U + digit;
+  }
+  if (!negative && mag == kLimit) throw KeyError(v + range);
+  const long long x = !negative ? static_cast<long long>(mag)
+                                : (mag == kLimit ? INT64_MIN : -static_cast<long long>(mag));
+  if (x < lo || x > hi) throw KeyError(v + range);
   return x;
 }
 
@@ -48,6 +74,23 @@ bool to_bool(const std::string& v) {
 double positive(const std::string& v) {
   const double d = to_double(v);
   if (!(d > 0.0)) throw KeyError("must be > 0, got " + v);
+  return d;
+}
+
+// A period in seconds within lo..hi (hi <= kMaxPeriodS), checked before any conversion to nanoseconds.
+double seconds(const std::string& v, double lo, double hi) {
+  const double d = to_double(v);
+  if (!(d >= lo && d <= hi)) {
+    char range[96];
+    std::snprintf(range, sizeof(range), "must be %g..%g s, got ", lo, hi);
+    throw KeyError(range + v);
+  }
+  return d;
+}
+
+double non_negative(const std::string& v) {
+  const double d = to_double(v);
+  if (!(d >= 0.0)) throw KeyError("must be >= 0 (0: no check), got " + v);
   return d;
 }
 
@@ -114,6 +157,8 @@ std::vector<Key> keys() {
          if (c.rate_hz > 100000.0) throw KeyError("must be <= 100000 Hz");
        }},
       {"sensor.rate_lsb_rad_s", [](const std::string& v, C& c) { c.rate_lsb_rad_s = positive(v); }},
+      {"sensor.full_scale_rad_s", [](const std::string& v, C& c) { c.full_scale_rad_s = non_negative(v); }},
+      {"sensor.max_step_rad_s", [](const std::string& v, C& c) { c.max_step_rad_s = non_negative(v); }},
       {"model.file", [](const std::string& v, C& c) {
          if (v.empty()) throw KeyError("empty path");
          c.model_file = v;
@@ -123,11 +168,8 @@ std::vector<Key> keys() {
       {"estimator.live_window_points", [](const std::string& v, C& c) {
          c.live_window_points = static_cast<std::uint32_t>(to_integer(v, 16, 1LL << 26));
        }},
-      {"health.publish_period_s", [](const std::string& v, C& c) { c.publish_period_s = positive(v); }},
-      {"health.tick_period_s", [](const std::string& v, C& c) {
-         c.tick_period_s = positive(v);
-         if (c.tick_period_s < 0.001 || c.tick_period_s > 10.0) throw KeyError("must be 0.001..10 s");
-       }},
+      {"health.publish_period_s", [](const std::string& v, C& c) { c.publish_period_s = seconds(v, 0.001, 3600.0); }},
+      {"health.tick_period_s", [](const std::string& v, C& c) { c.tick_period_s = seconds(v, 0.001, 10.0); }},
       {"health.block_samples", [](const std::string& v, C& c) { c.monitor.block_samples = static_cast<std::uint32_t>(to_integer(v, 16, 1 << 24)); }},
       {"health.raise_after", [](const std::string& v, C& c) {
          const auto n = static_cast<std::uint16_t>(to_integer(v, 1, 1000));
@@ -172,7 +214,7 @@ std::vector<Key> keys() {
       {"health.silent_timeout_s", [](const std::string& v, C& c) {
          const double s = positive(v);
          if (s > 3600.0) throw KeyError("must be <= 3600 s");
-         c.monitor.silent_timeout_ns = static_cast<std::int64_t>(s * 1e9);
+         c.monitor.silent_timeout_ns = period_ns(s);
        }},
       {"telemetry.period_s", [](const std::string& v, C& c) {
          const double p = to_double(v);
@@ -194,7 +236,8 @@ std::vector<Key> keys() {
          if (c.telemetry.max_frames_per_s > 1000.0) throw KeyError("must be <= 1000 frames/s");
        }},
       {"state.file", [](const std::string& v, C& c) { c.state_file = v; }},
-      {"state.period_s", [](const std::string& v, C& c) { c.state_period_s = positive(v); }},
+      {"state.period_s", [](const std::string& v, C& c) { c.state_period_s = seconds(v, 1.0, kMaxPeriodS); }},
+      {"state.reset_cumulative", [](const std::string& v, C& c) { c.reset_cumulative = to_bool(v); }},
       {"gpio.chip", [](const std::string& v, C& c) { c.gpio_chip = v; }},
       {"gpio.line", [](const std::string& v, C& c) { c.gpio_line = v; }},
       {"gpio.active_low", [](const std::string& v, C& c) { c.gpio_active_low = to_bool(v); }},
@@ -207,7 +250,7 @@ std::vector<Key> keys() {
            throw KeyError("'" + v + "' is not one of level, toggle");
        }},
       {"log.status_file", [](const std::string& v, C& c) { c.status_file = v; }},
-      {"log.status_period_s", [](const std::string& v, C& c) { c.status_period_s = positive(v); }},
+      {"log.status_period_s", [](const std::string& v, C& c) { c.status_period_s = seconds(v, 0.01, 86400.0); }},
       {"log.verbose", [](const std::string& v, C& c) { c.verbose = to_bool(v); }},
   };
 }
@@ -235,6 +278,9 @@ std::string check_whole(const DaemonConfig& c) {
       return std::string("[health] ") + t.key + ": the live window ([estimator] live_window_points = " + std::to_string(c.live_window_points) +
              ") must be at least 2 x order " + std::to_string(t.order) + " x m = " + std::to_string(2U * t.order * t.m) + " points";
   }
+  for (const auto& [key, rad_s] : {std::pair<const char*, double>{"full_scale_rad_s", c.full_scale_rad_s}, {"max_step_rad_s", c.max_step_rad_s}})
+    if (rad_s > 0.0 && c.input == InputFormat::kNativeRate && rad_s < c.rate_lsb_rad_s)
+      return std::string("[sensor] ") + key + ": below one count (rate_lsb_rad_s = " + std::to_string(c.rate_lsb_rad_s) + "); 0 turns the check off";
   if (c.model_file.empty()) return "[model] file: missing (the reference model is required)";
   if (c.gpio_chip.empty() != c.gpio_line.empty()) return "[gpio] chip and line: set both or neither";
   return "";
@@ -245,8 +291,10 @@ std::string check_whole(const DaemonConfig& c) {
 std::string parse_config(const std::string& text, const std::string& where, DaemonConfig& out) {
   DaemonConfig c;
   std::vector<CLI::ConfigItem> items;
+  // A UTF-8 byte-order mark (as some editors write) is not part of the first key.
+  const std::size_t bom = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3U : 0U;
   try {
-    std::istringstream in(text);
+    std::istringstream in(text.substr(bom));
     CLI::ConfigINI reader;
     items = reader.from_config(in);
   } catch (const std::exception& e) {
@@ -285,12 +333,10 @@ std::string parse_config(const std::string& text, const std::string& where, Daem
 }
 
 std::string load_config(const std::string& path, DaemonConfig& out) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) return "config " + path + ": cannot open (missing or unreadable)";
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  if (f.bad()) return "config " + path + ": read error";
-  return parse_config(ss.str(), path, out);
+  std::string text;
+  const std::string why = read_regular_file(path, kMaxConfigBytes, text);
+  if (!why.empty()) return "config " + path + ": " + why;
+  return parse_config(text, path, out);
 }
 
 }  // namespace driftwatch::firmware

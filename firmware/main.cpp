@@ -27,6 +27,8 @@
 #include "event_loop.hpp"
 #include "health_line.hpp"
 #include "monitor.hpp"
+#include "period.hpp"
+#include "protocol/pgn.hpp"
 #include "reference_model.hpp"
 #include "replay.hpp"
 #include "state_file.hpp"
@@ -114,6 +116,14 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
         config.telemetry.max_frames_per_s);
   else
     log("telemetry: heartbeat 1 Hz; SF reports off ([telemetry] period_s = 0)");
+  // Before anything could block or be overwritten: the state path must be absent, empty or a state file.
+  if (!config.state_file.empty()) {
+    const std::string se = firmware::check_state_target(config.state_file);
+    if (!se.empty()) {
+      log("[state] file: %s", se.c_str());
+      return 1;
+    }
+  }
   if (check_only) {
     log("configuration and model OK (%u axes at %g Hz on %s)", config.axes, config.rate_hz, config.iface.c_str());
     return 0;
@@ -130,10 +140,14 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
       log("state rejected, starting fresh: %s", why.c_str());
     } else {
       const std::string iw = monitor.import_state(st);
-      if (iw.empty())
-        log("state %s: resumed %llu samples on axis 0", config.state_file.c_str(), static_cast<unsigned long long>(monitor.axis_samples(0)));
-      else
+      if (!iw.empty()) {
         log("state rejected, starting fresh: %s: %s", config.state_file.c_str(), iw.c_str());
+      } else if (config.reset_cumulative) {
+        monitor.reset_estimates();
+        log("state %s: sample indices resumed, estimates reset ([state] reset_cumulative)", config.state_file.c_str());
+      } else {
+        log("state %s: resumed %llu samples on axis 0", config.state_file.c_str(), static_cast<unsigned long long>(monitor.axis_samples(0)));
+      }
     }
   }
 
@@ -162,7 +176,7 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
   hal::EventLoop loop;
   hal::PeriodicTimer timer;
   hal::SignalFd signals;
-  if (!loop.open() || !signals.open() || !timer.open(static_cast<std::int64_t>(config.tick_period_s * 1e9))) {
+  if (!loop.open() || !signals.open() || !timer.open(firmware::period_ns(config.tick_period_s))) {
     log("cannot set up the event loop: %s", std::strerror(errno));
     return 1;
   }
@@ -184,7 +198,7 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
   sd_notify("READY=1");
 
   const std::int64_t start_ns = hal::monotonic_ns();
-  std::int64_t next_state_ns = hal::monotonic_ns() + static_cast<std::int64_t>(config.state_period_s * 1e9);
+  std::int64_t next_state_ns = hal::monotonic_ns() + firmware::period_ns(config.state_period_s);
   std::int64_t next_status_ns = hal::monotonic_ns();
   std::int64_t next_watchdog_ns = 0;
   std::uint64_t seen_drops = 0;
@@ -213,6 +227,14 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
       const hal::ReadyFd& r = ready[static_cast<std::size_t>(i)];
       if (r.tag == kTagSignal) {
         const int sig = signals.read();
+        if (sig == SIGUSR1) {
+          // An operator's reset of the estimates (e.g. after a forged or faulty stretch reached the cumulative
+          // window, which the state file would otherwise carry on for good).
+          monitor.reset_estimates();
+          log("SIGUSR1: estimates reset (live and cumulative windows); saving the state");
+          save_state("SIGUSR1");
+          continue;
+        }
         if (sig == SIGHUP) {
           save_state("SIGHUP");
           write_status();
@@ -281,7 +303,7 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
         // wake-up takes a batch (one recvmmsg instead of an epoll_wait + recvmsg per frame).
         if (drained < hal::CanSocket::kMaxBatch / 2 && config.rx_coalesce_s > 0.0) {
           timespec ts{};
-          ts.tv_nsec = static_cast<long>(config.rx_coalesce_s * 1e9);
+          ts.tv_nsec = static_cast<long>(firmware::period_ns(config.rx_coalesce_s));
           nanosleep(&ts, nullptr);
         }
         const std::uint64_t drops = can.counters().rx_dropped;
@@ -310,11 +332,11 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
         was_healthy = healthy;
         if (now >= next_status_ns) {
           write_status();
-          next_status_ns = now + static_cast<std::int64_t>(config.status_period_s * 1e9);
+          next_status_ns = now + firmware::period_ns(config.status_period_s);
         }
         if (now >= next_state_ns) {
           save_state("periodic");
-          next_state_ns = now + static_cast<std::int64_t>(config.state_period_s * 1e9);
+          next_state_ns = now + firmware::period_ns(config.state_period_s);
         }
         if (now >= next_watchdog_ns) {
           sd_notify("WATCHDOG=1");

@@ -1,5 +1,6 @@
 # libFuzzer targets (clang only, -DDRIFTWATCH_FUZZ=ON): every CAN frame decoder, the daemon's monitor, its config parser
-# (and the model JSON reader), the state-file decoder, the host tools' recording reader (with its line cap). The code under test is compiled into each target with
+# (and the model JSON reader), the state-file decoder, the estimator's state validator (sf::Estimator::check_state),
+# the host tools' recording reader (with its line cap). The code under test is compiled into each target with
 # -fsanitize=fuzzer,address,undefined. ctest label `fuzz`: each target runs for DRIFTWATCH_FUZZ_SECONDS
 # (default 20) from its seed corpus; any crash, leak or sanitizer report fails the test.
 # Added from firmware/CMakeLists.txt (the top level does not list fuzz/).
@@ -30,16 +31,17 @@ function(driftwatch_fuzz name)
 endfunction()
 
 driftwatch_fuzz(fuzz_frames SOURCES fuzz_frames.cpp ${_fz_protocol_src})
-driftwatch_fuzz(fuzz_state SOURCES fuzz_state.cpp ${_fz_fw}/state_file.cpp INCLUDES ${_fz_fw})
+driftwatch_fuzz(fuzz_state SOURCES fuzz_state.cpp ${_fz_fw}/state_file.cpp ${_fz_fw}/regular_file.cpp INCLUDES ${_fz_fw})
+driftwatch_fuzz(fuzz_state_validator SOURCES fuzz_state_validator.cpp ${PROJECT_SOURCE_DIR}/core/sf/estimator.cpp)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
-driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_fw}/reference_model.cpp
+driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_fw}/reference_model.cpp ${_fz_fw}/regular_file.cpp
                 ${PROJECT_SOURCE_DIR}/core/model/structure_function.cpp ${PROJECT_SOURCE_DIR}/host-sim/modelio/model_file.cpp
                 INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/host-sim
                 LIBS CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The monitor itself, with the core it runs on compiled in (fuzz flags on all of it).
 file(GLOB _fz_core_src ${PROJECT_SOURCE_DIR}/core/sf/*.cpp ${PROJECT_SOURCE_DIR}/core/model/*.cpp ${PROJECT_SOURCE_DIR}/core/stats/*.cpp)
-driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_fz_fw}/state_file.cpp ${_fz_protocol_src} ${_fz_core_src}
+driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_fz_fw}/state_file.cpp ${_fz_fw}/regular_file.cpp ${_fz_protocol_src} ${_fz_core_src}
                 INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal)
 # The recording reader of driftlab/driftsim (host-sim/io): text and gzip input, the line cap.
 find_package(ZLIB REQUIRED)
