@@ -29,6 +29,7 @@
 #include "monitor.hpp"
 #include "period.hpp"
 #include "protocol/pgn.hpp"
+#include "regular_file.hpp"
 #include "reference_model.hpp"
 #include "replay.hpp"
 #include "state_file.hpp"
@@ -66,17 +67,6 @@ void sd_notify(const char* msg) {
                    static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + n));
   }
   ::close(fd);
-}
-
-bool write_text_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::trunc);
-    if (!f) return false;
-    f << text;
-    if (!f) return false;
-  }
-  return std::rename(tmp.c_str(), path.c_str()) == 0;
 }
 
 enum Tag : int { kTagCan = 1, kTagTimer = 2, kTagSignal = 3 };
@@ -121,6 +111,14 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
     const std::string se = firmware::check_state_target(config.state_file);
     if (!se.empty()) {
       log("[state] file: %s", se.c_str());
+      return 1;
+    }
+  }
+  // The status file is replaced at every write: it must be absent or a regular file (never a FIFO or a device).
+  if (!config.status_file.empty()) {
+    const std::string se = firmware::check_replaceable(config.status_file);
+    if (!se.empty()) {
+      log("[log] status_file: %s", se.c_str());
       return 1;
     }
   }
@@ -212,8 +210,22 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
     else if (config.verbose)
       log("state saved (%s)", why);
   };
+  // A failed status write is logged when its reason changes (not every period), and once when it recovers.
+  std::string status_error;
   auto write_status = [&]() {
-    if (!config.status_file.empty()) (void)write_text_file(config.status_file, monitor.status_text());
+    if (config.status_file.empty()) return;
+    std::string e = firmware::check_replaceable(config.status_file);
+    if (e.empty()) {
+      const std::string text = monitor.status_text();
+      e = firmware::write_file_atomically(config.status_file, text.data(), text.size());
+    }
+    if (e != status_error) {
+      if (!e.empty())
+        log("status not written: %s", e.c_str());
+      else
+        log("status written again to %s", config.status_file.c_str());
+      status_error = e;
+    }
   };
 
   hal::ReadyFd ready[8];

@@ -1,5 +1,5 @@
 // The daemon's input files (configuration, model, state) must be regular files of bounded size, read without
-// ever blocking; the state path must be absent, empty or a driftwatch state file, and is never clobbered.
+// ever blocking; the status file is replaced atomically and only if it is a regular file; the state path must be absent, empty or a driftwatch state file, and is never clobbered.
 // A FIFO that the old reader would have waited on forever: an alarm turns such a hang into a failure.
 #include <catch2/catch.hpp>
 
@@ -14,6 +14,7 @@
 
 #include "config.hpp"
 #include "reference_model.hpp"
+#include "regular_file.hpp"
 #include "state_file.hpp"
 
 using namespace driftwatch::firmware;
@@ -28,7 +29,7 @@ struct TempDir {
     path = tmpl;
   }
   ~TempDir() {
-    for (const char* f : {"/fifo", "/cfg.ini", "/big.ini", "/other.txt", "/state.bin", "/state.bin.tmp", "/empty.bin", "/link.bin"})
+    for (const char* f : {"/fifo", "/cfg.ini", "/big.ini", "/other.txt", "/state.bin", "/state.bin.tmp", "/empty.bin", "/link.bin", "/status.txt", "/status.txt.tmp"})
       std::remove((path + f).c_str());
     ::rmdir(path.c_str());
   }
@@ -126,5 +127,39 @@ TEST_CASE("the state path must be absent, empty or a state file; anything else i
     REQUIRE(::symlink((d / "other.txt").c_str(), (d / "state.bin.tmp").c_str()) == 0);
     CHECK_FALSE(write_state_file(d / "state.bin", st).empty());
     CHECK(contents(d / "other.txt") == "precious notes\n");
+  }
+}
+
+TEST_CASE("the status file is replaced whole, and never written through a FIFO, a device or a link", "[status][files]") {
+  TempDir d;
+  NoHang guard;
+  SECTION("absent, then replaced whole") {
+    CHECK(check_replaceable(d / "status.txt").empty());
+    REQUIRE(write_file_atomically(d / "status.txt", "samples=1\n", 10).empty());
+    CHECK(contents(d / "status.txt") == "samples=1\n");
+    CHECK(check_replaceable(d / "status.txt").empty());
+    REQUIRE(write_file_atomically(d / "status.txt", "samples=22\n", 11).empty());
+    CHECK(contents(d / "status.txt") == "samples=22\n");
+    struct stat sb {};
+    CHECK(::lstat((d / "status.txt.tmp").c_str(), &sb) != 0);  // no temporary left behind
+  }
+  SECTION("a FIFO at the path is refused by kind") {
+    REQUIRE(::mkfifo((d / "status.txt").c_str(), 0600) == 0);
+    CHECK(check_replaceable(d / "status.txt").find("a FIFO, not a regular file") != std::string::npos);
+  }
+  SECTION("a device at the path is refused by kind") {
+    CHECK(check_replaceable("/dev/null").find("a character device, not a regular file") != std::string::npos);
+  }
+  SECTION("a FIFO or a link at the temporary name fails at once, the old status stays") {
+    REQUIRE(write_file_atomically(d / "status.txt", "old\n", 4).empty());
+    REQUIRE(::mkfifo((d / "status.txt.tmp").c_str(), 0600) == 0);
+    CHECK_FALSE(write_file_atomically(d / "status.txt", "new\n", 4).empty());
+    CHECK(contents(d / "status.txt") == "old\n");
+    std::remove((d / "status.txt.tmp").c_str());
+    { std::ofstream f(d / "other.txt"); f << "precious notes\n"; }
+    REQUIRE(::symlink((d / "other.txt").c_str(), (d / "status.txt.tmp").c_str()) == 0);
+    CHECK_FALSE(write_file_atomically(d / "status.txt", "new\n", 4).empty());
+    CHECK(contents(d / "other.txt") == "precious notes\n");
+    CHECK(contents(d / "status.txt") == "old\n");
   }
 }
