@@ -168,20 +168,24 @@ struct Naive {
   std::uint64_t count = 0;
 };
 
-Naive naive_sf(const std::vector<std::int32_t>& y, const std::vector<bool>& ok, std::uint64_t n, unsigned order, std::uint32_t m,
-               std::uint64_t from_point) {
+// Indices are std::size_t: they index the recorded samples (32 bits on armhf); the caller checks that the
+// frame's 64-bit sample count fits the record before converting it.
+Naive naive_sf(const std::vector<std::int32_t>& y, const std::vector<bool>& ok, std::size_t n, unsigned order, std::size_t m,
+               std::size_t from_point) {
+  REQUIRE(n <= y.size());
+  REQUIRE(n <= ok.size());
   std::vector<std::int64_t> x(n + 1, 0);
-  std::vector<std::uint64_t> last_missing(n + 1, 0);  // the latest missing sample index (1-based) at or before k
-  for (std::uint64_t k = 1; k <= n; ++k) {
+  std::vector<std::size_t> last_missing(n + 1, 0);  // the latest missing sample index (1-based) at or before k
+  for (std::size_t k = 1; k <= n; ++k) {
     x[k] = x[k - 1] + (ok[k - 1] ? y[k - 1] : 0);
     last_missing[k] = ok[k - 1] ? last_missing[k - 1] : k;
   }
   static const int kBinom[5][5] = {{1}, {1, 1}, {1, 2, 1}, {1, 3, 3, 1}, {1, 4, 6, 4, 1}};
   Naive r;
   double sum = 0.0;
-  const std::uint64_t span = static_cast<std::uint64_t>(order) * m;
-  for (std::uint64_t s = 0; s + span <= n; ++s) {
-    const std::uint64_t e = s + span;
+  const std::size_t span = order * m;
+  for (std::size_t s = 0; s + span <= n; ++s) {
+    const std::size_t e = s + span;
     if (e < from_point) continue;
     if (last_missing[e] > s) continue;  // a missing sample among y_{s+1} .. y_e
     std::int64_t d = 0;
@@ -201,8 +205,8 @@ Naive naive_sf(const std::vector<std::int32_t>& y, const std::vector<bool>& ok, 
 // First point of the increments the live window holds after T angle points: the estimator keeps the
 // increments completed in the last W..2W points, i.e. since the older of two snapshots taken every W points
 // (core/sf/estimator.hpp); floor(T / W) snapshots so far, the older at (floor(T / W) - 1) W.
-std::uint64_t live_from(std::uint64_t points) {
-  const std::uint64_t r = points / kWindow;
+std::size_t live_from(std::size_t points) {
+  const std::size_t r = points / kWindow;
   return r >= 1U ? (r - 1U) * kWindow : 0U;
 }
 
@@ -260,8 +264,11 @@ TEST_CASE("SF telemetry carries D^N(tau) as computed by the definition from the 
   unsigned checked = 0, degraded = 0, unavailable = 0;
   for (std::size_t rep = 0; (rep + 1U) * F <= report_frames.size(); ++rep) {
     // The snapshot is taken in the tick that sends the report's first frame: the samples fed until then.
-    const std::uint64_t n = report_frames[rep * F].samples;
-    CAPTURE(rep, n);
+    const std::uint64_t samples = report_frames[rep * F].samples;
+    CAPTURE(rep, samples);
+    // Every axis recorded every sample index; a count beyond the record would be the daemon's error.
+    REQUIRE(samples <= r.counts[0].size());
+    const auto n = static_cast<std::size_t>(samples);
     std::set<std::tuple<unsigned, unsigned, unsigned, unsigned>> seen;
     for (std::size_t i = rep * F; i < (rep + 1U) * F; ++i) {
       const protocol::CanFrame& f = report_frames[i].frame;
@@ -488,7 +495,7 @@ TEST_CASE("ReportPacer: the even spread and the bucket bound hold for jittered t
   CAPTURE(seed);
   std::mt19937_64 g(seed);
   for (int trial = 0; trial < 50; ++trial) {
-    const std::size_t frames = 1U + g() % 300U;
+    const auto frames = static_cast<std::size_t>(1U + g() % 300U);  // 1..300: fits a 32-bit size_t
     const std::int64_t period = 1'000'000'000LL * static_cast<std::int64_t>(1U + g() % 10U);
     const double rate = static_cast<double>(frames) / (static_cast<double>(period) * 1e-9) * (1.0 + static_cast<double>(g() % 100U) / 50.0);
     const double depth = std::max(1.0, rate * 0.05);
