@@ -1,17 +1,17 @@
 #!/usr/bin/env bash
-# Cross CI: configures the cross presets (CMakePresets.json), builds what their tests need and runs them:
-#   aarch64, armhf  every test target (and what it links; stale ones are rebuilt), run by ctest under
-#                   qemu-user; the golden-digest
-#                   test (tests/cross) proves the estimates bit-identical to x86-64
+# Cross CI: configures the cross presets (CMakePresets.json), builds them and runs their tests:
+#   aarch64, armhf  every target of the tree (tools, daemon, libraries, tests), then the tests under qemu-user
+#                   through ctest; the golden-digest test (tests/cross) proves the estimates bit-identical to
+#                   x86-64
 #   cortex-m4       the fixed-point core and the bare-metal images (post-link heap/new/__cxa_* check), run
 #                   under qemu-system-arm -M mps2-an386: the example, the golden digests, the check's control
 #   host, host-asan also accepted (scripts/test.sh already covers the host Release build in .ci/run)
 # Usage: scripts/ci-cross.sh [preset ...]       (default: aarch64 armhf cortex-m4)
 # Environment: DRIFTWATCH_CROSS_BUILD_ROOT (default <repo>/build; builds go to <root>/<preset>),
-#   DRIFTWATCH_JOBS (default nproc), DRIFTWATCH_CROSS_LENIENT=1 (a test target that does not build and is
-#   not listed in tests/cross/cross-skips.txt is reported but does not fail the run), DRIFTWATCH_CROSS_FULL=1
-#   (also build and run the test targets listed there as "slow"), DRIFTWATCH_CROSS_TARGETS="t1 t2 ..." (build
-#   and run only these test targets).
+#   DRIFTWATCH_JOBS (default nproc), DRIFTWATCH_CROSS_LENIENT=1 (a target that does not build is reported
+#   but does not fail the run; the tests that built still run), DRIFTWATCH_CROSS_FULL=1 (also run the tests
+#   listed as "slow" in tests/cross/cross-skips.txt), DRIFTWATCH_CROSS_RUN="t1 t2 ..." (run only the tests of
+#   these test targets; every target is built all the same).
 # Needs scripts/setup.sh first (cross compilers, qemu, multiarch libraries via scripts/setup-cross.sh).
 set -uo pipefail
 top="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,19 +24,44 @@ presets=("$@")
 failures=()
 summary=()
 
-# skip_entries <preset> <kind>: names listed for this preset (or "all") of kind target|label.
+if [ -n "${DRIFTWATCH_CROSS_TARGETS:-}" ]; then
+  echo "scripts/ci-cross.sh: DRIFTWATCH_CROSS_TARGETS is no longer read (every target is always built);" \
+    "DRIFTWATCH_CROSS_RUN=\"t1 t2 ...\" selects the test targets whose tests run" >&2
+  exit 2
+fi
+
+# skip_entries <preset> <kind>: names listed for this preset (or "all") of kind label|slow.
 skip_entries() {
   [ -f "$skips" ] || return 0
   awk -v p="$1" -v k="$2" '!/^[[:space:]]*(#|$)/ && ($1 == "all" || $1 == p) && $2 == k { print $3 }' "$skips"
 }
 
-# not_built <dir>: test targets whose executables do not exist yet (Catch2 registers a placeholder test).
-not_built() {
-  ctest --test-dir "$1" -N 2>/dev/null | sed -nE 's/^ *Test +#[0-9]+: (.+)_NOT_BUILT(-[0-9a-f]+)?$/\1/p' | sort -u
+# check_skips: every entry has a known kind (an entry this script would ignore is a mistake in the file).
+check_skips() {
+  [ -f "$skips" ] || return 0
+  awk '!/^[[:space:]]*(#|$)/ && !(($1 == "all" || $1 == "aarch64" || $1 == "armhf") && ($2 == "label" || $2 == "slow") && NF >= 3) {
+         printf "%s:%d: not \"<all|aarch64|armhf> <label|slow> <name> <why>\": %s\n", FILENAME, NR, $0; bad = 1 }
+       END { exit bad }' "$skips"
+}
+
+# test_targets <dir>: the target of every test executable ctest knows (Catch2 registers a <target>_NOT_BUILT
+# placeholder for a test executable that does not exist).
+test_targets() {
+  {
+    ctest --test-dir "$1" -N 2>/dev/null | sed -nE 's/^ *Test +#[0-9]+: (.+)_NOT_BUILT(-[0-9a-f]+)?$/\1/p'
+    ctest --test-dir "$1" --show-only=json-v1 2>/dev/null | python3 -c '
+import json, os, sys
+d = os.path.abspath(sys.argv[1]) + "/"
+for t in json.load(sys.stdin).get("tests", []):
+    for c in t.get("command") or []:
+        if c.startswith(d):
+            print(c.rsplit("/", 1)[-1])
+' "$1" 2>/dev/null
+  } | grep -v '_NOT_BUILT' | sort -u
 }
 
 # exclude_regex <dir> <target...>: a ctest -E regex for the placeholders and for every test whose executable
-# is one of the skipped targets (in case an earlier full build made them).
+# is one of the given targets.
 exclude_regex() {
   local dir="$1"
   shift
@@ -52,22 +77,6 @@ print("|".join(["_NOT_BUILT"] + names))
 ' "$@" 2>/dev/null || echo "_NOT_BUILT"
 }
 
-# test_targets <dir>: every test executable's target, built or not (the built ones are rebuilt if stale).
-test_targets() {
-  {
-    not_built "$1"
-    ctest --test-dir "$1" --show-only=json-v1 2>/dev/null | python3 -c '
-import json, sys
-import os
-d = os.path.abspath(sys.argv[1]) + "/"
-for t in json.load(sys.stdin).get("tests", []):
-    for c in t.get("command") or []:
-        if c.startswith(d):
-            print(c.rsplit("/", 1)[-1])
-' "$1" 2>/dev/null
-  } | grep -v '_NOT_BUILT' | sort -u
-}
-
 keep_going_flag() {
   if grep -q '^CMAKE_GENERATOR:INTERNAL=Ninja' "$1/CMakeCache.txt" 2>/dev/null; then echo "-k 0"; else echo "-k"; fi
 }
@@ -81,49 +90,49 @@ run_linux() {
     failures+=("$preset: configure failed (log: $log)")
     return
   fi
-  mapfile -t skip_targets < <(skip_entries "$preset" target)
-  if [ "${DRIFTWATCH_CROSS_FULL:-0}" != "1" ]; then
-    mapfile -t -O "${#skip_targets[@]}" skip_targets < <(skip_entries "$preset" slow)
-  fi
-  mapfile -t skip_labels < <(skip_entries "$preset" label)
-  local targets=()
-  for t in $(test_targets "$dir"); do
-    [[ " ${skip_targets[*]} " == *" $t "* ]] && continue
-    # DRIFTWATCH_CROSS_TARGETS: only these test targets (CI keeps the cross stage short); the others are
-    # treated like skipped ones.
-    if [ -n "${DRIFTWATCH_CROSS_TARGETS:-}" ] && [[ " ${DRIFTWATCH_CROSS_TARGETS} " != *" $t "* ]]; then
-      skip_targets+=("$t")
-      continue
-    fi
-    targets+=("$t")
-  done
-  echo "== $preset: build ${#targets[@]} test targets: ${targets[*]}"
-  [ ${#skip_targets[@]} -eq 0 ] || echo "   not built here (tests/cross/cross-skips.txt): ${skip_targets[*]}"
-  if [ ${#targets[@]} -gt 0 ]; then
-    # shellcheck disable=SC2046
-    cmake --build "$dir" -j "$jobs" --target "${targets[@]}" -- $(keep_going_flag "$dir") >>"$log" 2>&1
-  fi
-  # Not built at all, or not remade (make -k keeps a stale executable when its rebuild fails).
-  local broken=()
-  for t in $(not_built "$dir") $(sed -nE "s/^g?make: Target '([^']+)' not remade because of errors\.$/\1/p" "$log"); do
-    [[ " ${skip_targets[*]} " == *" $t "* ]] || [[ " ${broken[*]} " == *" $t "* ]] || broken+=("$t")
-  done
-  if [ ${#broken[@]} -gt 0 ]; then
-    echo "== $preset: test targets that do not build: ${broken[*]}"
-    grep -E 'error:|Error [0-9]+' "$log" | grep -v '^gmake' | head -n 40
+  echo "== $preset: build every target"
+  # shellcheck disable=SC2046
+  if ! cmake --build "$dir" -j "$jobs" -- $(keep_going_flag "$dir") >>"$log" 2>&1; then
+    # make and ninja both name the failed object as .../CMakeFiles/<target>.dir/<source>.o
+    local broken
+    broken=$(grep -E '(\] Error [0-9]+$|^FAILED: )' "$log" | sed -nE 's@.*CMakeFiles/([^/]+)\.dir/.*@\1@p' | sort -u | tr '\n' ' ')
+    echo "== $preset: targets that do not build: ${broken:-?}"
+    grep -E 'error:' "$log" | head -n 40
     if [ "${DRIFTWATCH_CROSS_LENIENT:-0}" = "1" ]; then
-      echo "   (DRIFTWATCH_CROSS_LENIENT=1: reported, not failed)"
+      echo "   (DRIFTWATCH_CROSS_LENIENT=1: reported, not failed; the tests that built run)"
     else
-      failures+=("$preset: test targets do not build: ${broken[*]} (log: $log)")
+      failures+=("$preset: targets do not build: ${broken:-see log} (log: $log)")
     fi
   fi
+  local t_built=$SECONDS
+  mapfile -t all_targets < <(test_targets "$dir")
+  local no_run=()
+  if [ "${DRIFTWATCH_CROSS_FULL:-0}" != "1" ]; then mapfile -t no_run < <(skip_entries "$preset" slow); fi
+  # DRIFTWATCH_CROSS_RUN: only these test targets run (CI keeps the emulated test time short).
+  if [ -n "${DRIFTWATCH_CROSS_RUN:-}" ]; then
+    for t in ${DRIFTWATCH_CROSS_RUN}; do
+      if [[ " ${all_targets[*]} " != *" $t "* ]]; then
+        failures+=("$preset: DRIFTWATCH_CROSS_RUN names $t, which is not a test target")
+      fi
+    done
+    no_run=()
+    for t in "${all_targets[@]}"; do
+      [[ " ${DRIFTWATCH_CROSS_RUN} " == *" $t "* ]] || no_run+=("$t")
+    done
+  fi
+  local run=()
+  for t in "${all_targets[@]}"; do
+    [[ " ${no_run[*]} " == *" $t "* ]] || run+=("$t")
+  done
+  mapfile -t skip_labels < <(skip_entries "$preset" label)
   local label_re=""
   if [ ${#skip_labels[@]} -gt 0 ]; then label_re="^($(IFS='|'; echo "${skip_labels[*]}"))\$"; fi
-  echo "== $preset: ctest (under $(grep -oE 'qemu-[a-z0-9]+' "$dir/CMakeCache.txt" | head -n 1 || echo '?'))"
-  local ctest_args=(--test-dir "$dir" --output-on-failure --no-tests=error -j "$jobs" -E "$(exclude_regex "$dir" "${skip_targets[@]}")")
+  echo "== $preset: ctest (under $(grep -oE 'qemu-[a-z0-9]+' "$dir/CMakeCache.txt" | head -n 1 || echo '?')):" \
+    "the tests of ${#run[@]} of ${#all_targets[@]} test targets${label_re:+, without the labels $label_re}: ${run[*]}"
+  local ctest_args=(--test-dir "$dir" --output-on-failure --no-tests=error -j "$jobs" -E "$(exclude_regex "$dir" "${no_run[@]}")")
   [ -z "$label_re" ] || ctest_args+=(-LE "$label_re")
   if ! ctest "${ctest_args[@]}"; then failures+=("$preset: tests failed"); fi
-  summary+=("$preset: $((SECONDS - t0)) s")
+  summary+=("$preset: $((SECONDS - t0)) s (build $((t_built - t0)) s, tests $((SECONDS - t_built)) s)")
 }
 
 run_baremetal() {
@@ -150,6 +159,7 @@ run_baremetal() {
 }
 
 mkdir -p "$root"
+if ! check_skips; then exit 2; fi
 for p in "${presets[@]}"; do
   case "$p" in
     cortex-m4) run_baremetal "$p" ;;
