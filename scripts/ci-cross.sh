@@ -25,7 +25,7 @@ failures=()
 summary=()
 
 if [ -n "${DRIFTWATCH_CROSS_TARGETS:-}" ]; then
-  echo "scripts/ci-cross.sh: DRIFTWATCH_CROSS_TARGETS is no longer read (every target is always built);" \
+  echo "scripts/ci-cross.sh: DRIFTWATCH_CROSS_TARGETS is not a setting: every target is built, and" \
     "DRIFTWATCH_CROSS_RUN=\"t1 t2 ...\" selects the test targets whose tests run" >&2
   exit 2
 fi
@@ -90,6 +90,16 @@ run_linux() {
     failures+=("$preset: configure failed (log: $log)")
     return
   fi
+  # Every test target is known after configuring (unbuilt ones by their placeholders).
+  mapfile -t all_targets < <(test_targets "$dir")
+  local unknown=()
+  for t in ${DRIFTWATCH_CROSS_RUN:-}; do
+    [[ " ${all_targets[*]} " == *" $t "* ]] || unknown+=("$t")
+  done
+  if [ ${#unknown[@]} -gt 0 ]; then
+    failures+=("$preset: DRIFTWATCH_CROSS_RUN names what is not a test target: ${unknown[*]}")
+    return
+  fi
   echo "== $preset: build every target"
   # shellcheck disable=SC2046
   if ! cmake --build "$dir" -j "$jobs" -- $(keep_going_flag "$dir") >>"$log" 2>&1; then
@@ -105,16 +115,10 @@ run_linux() {
     fi
   fi
   local t_built=$SECONDS
-  mapfile -t all_targets < <(test_targets "$dir")
   local no_run=()
   if [ "${DRIFTWATCH_CROSS_FULL:-0}" != "1" ]; then mapfile -t no_run < <(skip_entries "$preset" slow); fi
   # DRIFTWATCH_CROSS_RUN: only these test targets run (CI keeps the emulated test time short).
   if [ -n "${DRIFTWATCH_CROSS_RUN:-}" ]; then
-    for t in ${DRIFTWATCH_CROSS_RUN}; do
-      if [[ " ${all_targets[*]} " != *" $t "* ]]; then
-        failures+=("$preset: DRIFTWATCH_CROSS_RUN names $t, which is not a test target")
-      fi
-    done
     no_run=()
     for t in "${all_targets[@]}"; do
       [[ " ${DRIFTWATCH_CROSS_RUN} " == *" $t "* ]] || no_run+=("$t")
