@@ -822,6 +822,32 @@ LmOutcome grid_search_fit(Workspace& w, Vec& theta, double rate_lo, double rate_
 }
 
 // The fit proper (fit_sf below chooses the path and the start search).
+// FitResult's misfit summary: the usable points whose standardised residual exceeds kMisfitZ at theta.
+void locate_misfit(const Workspace& w, const Vec& theta, FitResult& out) {
+  model::Params p;
+  fill_params(w, theta, p);
+  for (std::size_t i = 0; i < w.n; ++i) {
+    if (!w.usable[i]) continue;
+    const model::SfPoint& pt = w.pts[i];
+    const double d = model_total(w, p, pt);
+    if (!(d > 0.0) || !std::isfinite(d)) continue;
+    double var = 0.0;
+    double bias = 0.0;
+    point_weight(w, i, p, var, bias);
+    const double z = (w.y[i] - (std::log(d) + bias)) / std::sqrt(var);
+    if (std::fabs(z) > std::fabs(out.worst_z)) {
+      out.worst_z = z;
+      out.worst_tau_s = pt.tau_s;
+      out.worst_order = pt.order;
+    }
+    if (!(std::fabs(z) > kMisfitZ)) continue;
+    out.misfit_tau_lo_s = out.misfit_points == 0U ? pt.tau_s : std::fmin(out.misfit_tau_lo_s, pt.tau_s);
+    out.misfit_tau_hi_s = out.misfit_points == 0U ? pt.tau_s : std::fmax(out.misfit_tau_hi_s, pt.tau_s);
+    out.misfit_orders |= 1U << (pt.order - 1U);
+    ++out.misfit_points;
+  }
+}
+
 FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const ComponentSet& set, const FitOptions& options,
                      FitResult& out) {
   out = FitResult{};
@@ -1033,6 +1059,9 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
       const auto sin_i = static_cast<std::size_t>(Component::kSinusoid);
       const bool has_sinusoid = pm.has(Component::kSinusoid) && pm.value[sin_i][0] > 0.0 && pm.value[sin_i][1] > 0.0;
       Mat bmat = Mat::Zero();
+      // tr(W Sigma) and tr((W Sigma)^2) for chi2's distribution (FitResult::chi2_edof).
+      double tr1 = 0.0;
+      double tr2 = 0.0;
       for (std::size_t i = 0; i < w.n; ++i) {
         if (!w.usable[i]) continue;
         for (std::size_t k = i; k < w.n; ++k) {
@@ -1043,6 +1072,8 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
           const bool far = (ratio > 8.0 || ratio < 0.125) && !has_deterministic;
           if (far && !has_sinusoid) continue;
           const double c = estimate_covariance(pm, w.pts[i], w.pts[k], nullptr, !far) / (w.dmod[i] * w.dmod[k]);
+          if (k == i) tr1 += c / w.var[i];
+          tr2 += (k == i ? 1.0 : 2.0) * c * c / (w.var[i] * w.var[k]);
           Vec ji = Vec::Zero();
           Vec jk = Vec::Zero();
           for (std::size_t j = 0; j < w.np; ++j) {
@@ -1063,6 +1094,11 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
         }
       }
       cov.noalias() = ainv * bmat * ainv;
+      if (tr1 > 0.0 && tr2 > 0.0 && std::isfinite(tr1) && std::isfinite(tr2)) {
+        const double n_used = static_cast<double>(out.points_used);
+        out.chi2_scale = tr1 / n_used;
+        out.chi2_edof = tr1 * tr1 / (n_used * tr2);  // per point; times dof below
+      }
     } else {
       cov = ainv;
     }
@@ -1106,6 +1142,10 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
   }
   out.dof = static_cast<unsigned>(out.points_used) > nfree ? static_cast<unsigned>(out.points_used) - nfree : 0U;
   out.chi2_dof = out.dof > 0U ? out.chi2 / out.dof : HUGE_VAL;
+  // Satterthwaite: h = tr(W Sigma)^2 / tr((W Sigma)^2) for the n residuals, scaled to the dof left after the
+  // fit (the fitted parameters remove about P of the tr terms' share).
+  out.chi2_edof = out.chi2_edof > 0.0 ? out.chi2_edof * out.dof : static_cast<double>(out.dof);
+  locate_misfit(w, theta, out);
   if (singular) return out.status = FitStatus::kSingular;
   if (!out.converged) return out.status = FitStatus::kNotConverged;
   return out.status = FitStatus::kOk;

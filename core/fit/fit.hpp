@@ -160,7 +160,26 @@ struct FitResult {
   unsigned mean_rows = 0;
   double mean_chi2 = 0.0;
   unsigned mean_dof = 0;
+  // What chi2 may be under the fitted model (verdict.hpp): the estimates are correlated, so chi2 is close to
+  // scale * chi2(edof) rather than chi2(dof) (Satterthwaite's two-moment match, from the sandwich's Sigma:
+  // scale = tr(W Sigma) / n, edof = dof * tr(W Sigma)^2 / (n tr((W Sigma)^2)), W = diag(1 / var_i)). Without
+  // the correlations (correlated_covariance false): scale 1, edof = dof.
+  double chi2_scale = 1.0;
+  double chi2_edof = 0.0;
+  // Where the model misses: the points whose standardised residual |r_i| / sd_i exceeds kMisfitZ, their tau
+  // range, orders (bit N-1) and the worst one (signed: > 0 the data above the model).
+  std::size_t misfit_points = 0;
+  double misfit_tau_lo_s = 0.0;
+  double misfit_tau_hi_s = 0.0;
+  unsigned misfit_orders = 0;
+  double worst_z = 0.0;
+  double worst_tau_s = 0.0;
+  unsigned worst_order = 0;
 };
+
+// |standardised residual| beyond which a point counts in FitResult::misfit_points (3 sd: ~0.3 % of the
+// points of a correct model).
+inline constexpr double kMisfitZ = 3.0;
 
 // Fits `set` to points[0..count). Returns out.status.
 FitStatus fit_sf(const model::SfPoint* points, std::size_t count, const ComponentSet& set, const FitOptions& options,

@@ -12,6 +12,7 @@
 
 #include "command.hpp"
 #include "fit/fit.hpp"
+#include "fit/verdict.hpp"
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/recording.hpp"
@@ -37,7 +38,10 @@ const char* const kUsage =
     "                 arw, gm_angle, gm_rate, bias_instability, rrw, sinusoid)\n"
     "  --json         print the model file (SI units; valid input for driftsim and driftlab loop)\n"
     "  other options as for driftlab sf (--orders default 1,2,3; octave taus; full overlap)\n"
-    "exit status: 0 fit ok; 4 fit flagged (not converged / parameters not separable); 1 input error; 2 usage\n";
+    "status: ok | misfit | not_converged | not_separable | unresolved:<param>,... (docs/model.md, Verdict)\n"
+    "exit status: 0 ok or unresolved (a parameter the data cannot tell from 0, reported as 0); 3 misfit (the\n"
+    "             model does not describe the data: results printed with a warning); 4 not_converged or\n"
+    "             not_separable; 1 input error; 2 usage\n";
 
 using io::UsageError;
 
@@ -167,6 +171,51 @@ void poly_order_json(const io::InputOptions& o, const io::Column& col, double fa
   out["chi2_limit"] = pr.chi2_limit;
 }
 
+nlohmann::ordered_json json_number(double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); }
+
+std::string orders_text(unsigned mask) {
+  std::string s;
+  for (unsigned n = 1; n <= 4U; ++n) {
+    if ((mask & (1U << (n - 1U))) != 0U) s += (s.empty() ? "D^" : ",") + std::to_string(n);
+  }
+  return s;
+}
+
+// The verdict (fit/verdict.hpp) with its one-line hint: where the model misses and what to try.
+struct Verdict {
+  fit::Verdict verdict;
+  std::string text;
+  double limit;
+  std::string hint;
+};
+Verdict verdict_of(const fit::FitResult& fr) {
+  Verdict v;
+  v.verdict = fit::judge(fr);
+  char buf[256];
+  fit::status_text(fr, v.verdict, buf, sizeof buf);
+  v.text = buf;
+  v.limit = fit::misfit_limit(fr.chi2_scale, fr.chi2_edof);
+  char h[400] = "";
+  if (v.verdict == fit::Verdict::kMisfit) {
+    if (fr.misfit_points > 0U) {
+      std::snprintf(h, sizeof h,
+                    "misfit: chi2/dof %.4g above %.3g; %zu estimates beyond %.0f sd at tau %.3g-%.3g s (%s), worst %s at "
+                    "tau %.3g s, data %.1f sd %s the model: a component is missing there, try driftlab explain",
+                    fr.chi2_dof, v.limit, fr.misfit_points, fit::kMisfitZ, fr.misfit_tau_lo_s, fr.misfit_tau_hi_s,
+                    orders_text(fr.misfit_orders).c_str(), orders_text(1U << (fr.worst_order - 1U)).c_str(),
+                    fr.worst_tau_s, std::fabs(fr.worst_z), fr.worst_z > 0.0 ? "above" : "below");
+    } else {
+      std::snprintf(h, sizeof h, "misfit: chi2/dof %.4g above %.3g with no single estimate beyond %.0f sd: a "
+                    "systematic bend over many taus, try driftlab explain", fr.chi2_dof, v.limit, fit::kMisfitZ);
+    }
+  } else if (v.verdict == fit::Verdict::kUnresolved) {
+    std::snprintf(h, sizeof h, "unresolved parameters are reported as 0 with an infinite stderr: the data cannot tell "
+                  "them from zero at these taus");
+  }
+  v.hint = h;
+  return v;
+}
+
 int run(int argc, char** argv) {
   const Options opts = parse(argc, argv);
   const io::InputOptions& o = opts.in;
@@ -217,6 +266,7 @@ int run(int argc, char** argv) {
 
   nlohmann::ordered_json poly;
   poly_order_json(o, col, factor, max_order, poly);
+  const Verdict verdict = verdict_of(fr);
 
   modelio::ModelFile mf;
   mf.params = fr.params;
@@ -230,7 +280,12 @@ int run(int argc, char** argv) {
   mf.has_chi2_dof = true;
   mf.chi2_dof = fr.chi2_dof;
   nlohmann::ordered_json extra;
-  extra["fit"] = {{"status", fit::to_string(st)},
+  extra["fit"] = {{"status", verdict.text},
+                  {"fit_status", fit::to_string(st)},
+                  {"chi2_dof_limit", json_number(verdict.limit)},
+                  {"chi2_effective_dof", fr.chi2_edof},
+                  {"chi2_scale", fr.chi2_scale},
+                  {"hint", verdict.hint},
                   {"converged", fr.converged},
                   {"iterations", fr.iterations},
                   {"chi2", fr.chi2},
@@ -260,10 +315,12 @@ int run(int argc, char** argv) {
   if (opts.json) {
     std::printf("%s\n", modelio::write_model(mf, 1).c_str());
   } else {
-    std::printf("driftlab fit %s (column '%s', %zu samples, tau0 %.6g s, input %s): %s\n", rec.source.c_str(),
-                col.name.c_str(), rec.rows, o.tau0_s, o.unit.c_str(), fit::to_string(st));
-    std::printf("  %zu estimates used, %zu skipped (not stationary for the model), chi2/dof %.4g (dof %u)\n",
-                fr.points_used, fr.points_skipped, fr.chi2_dof, fr.dof);
+    std::printf("driftlab fit %s (column '%s', %zu samples, tau0 %.6g s, input %s): status %s\n", rec.source.c_str(),
+                col.name.c_str(), rec.rows, o.tau0_s, o.unit.c_str(), verdict.text.c_str());
+    std::printf("  %zu estimates used, %zu skipped (not stationary for the model), chi2/dof %.4g (dof %u; misfit above "
+                "%.3g)\n",
+                fr.points_used, fr.points_skipped, fr.chi2_dof, fr.dof, verdict.limit);
+    if (!verdict.hint.empty()) std::printf("  %s\n", verdict.hint.c_str());
     std::printf("  %-17s %-6s %14s %12s %-10s %14s %12s %s\n", "component", "param", "value", "stderr", "SI unit",
                 "IEEE 952", "stderr", "unit");
     for (std::size_t i = 0; i < model::kComponentCount; ++i) {
@@ -283,7 +340,11 @@ int run(int argc, char** argv) {
                   poly["tau_s"].get<double>(), poly["meaning"].get<std::string>().c_str());
     }
   }
-  if (st != fit::FitStatus::kOk) {
+  if (verdict.verdict == fit::Verdict::kMisfit) {
+    std::fprintf(stderr, "driftlab fit: warning: %s\n", verdict.hint.c_str());
+    return 3;
+  }
+  if (verdict.verdict == fit::Verdict::kNotConverged || verdict.verdict == fit::Verdict::kNotSeparable) {
     std::fprintf(stderr, "driftlab fit: warning: %s — the values above are flagged, not a converged fit\n", fit::to_string(st));
     return 4;
   }

@@ -64,6 +64,10 @@ TEST_CASE("driftlab fit --json is a model file; driftlab loop reads it") {
   REQUIRE(m.params.has(Component::kArw));
   REQUIRE(m.params.has(Component::kGmAngle));
   CHECK(m.has_chi2_dof);
+  // The model's own components: the verdict is ok (fit/verdict.hpp), its limit reported.
+  const auto fit_json = nlohmann::json::parse(fit.out);
+  CHECK(fit_json["fit"]["status"] == "ok");
+  CHECK(fit_json["fit"]["chi2_dof_limit"].get<double>() > fit_json["chi2_dof"].get<double>());
   // Near the truth (well within the fit's own error bars for this seed; loose on purpose).
   CHECK(m.params.get(Component::kBias) == Approx(2e-5).epsilon(0.3));
   CHECK(m.params.get(Component::kArw) == Approx(3e-4).epsilon(0.5));
@@ -82,7 +86,37 @@ TEST_CASE("driftlab fit --json is a model file; driftlab loop reads it") {
   // The human table names IEEE 952 units.
   const Run table = run("fit " + csv + " --rate 1 --unit deg/s --orders 1", "table");
   CHECK(table.status == 0);
+  CHECK_THAT(table.out, Catch::Contains("status ok"));
   CHECK_THAT(table.out, Catch::Contains("deg/sqrt(h)") && Catch::Contains("deg/h"));
+}
+
+TEST_CASE("driftlab fit: a model lacking the record's component is a misfit, exit 3, with a hint") {
+  // White rate plus a rate random walk that dominates D^2 beyond ~200 s; fitted with arw alone.
+  model::Params truth;
+  truth.set(Component::kArw, 3e-4);
+  truth.set(Component::kRrw, 3e-6);
+  const auto rates = sim::generate_rates(truth, 1.0, 40000, 7);
+  const std::string csv = std::string(DRIFTWATCH_BINARY_DIR) + "/fit_cli_misfit.csv";
+  {
+    std::ofstream f(csv);
+    f << "rate\n";
+    char b[40];
+    for (double r : rates) {
+      std::snprintf(b, sizeof b, "%.9e\n", r);
+      f << b;
+    }
+  }
+  const Run miss = run("fit " + csv + " --rate 1 --unit rad/s --orders 2,3 --model arw --json", "misfit");
+  CAPTURE(miss.err, "seed 7");
+  CHECK(miss.status == 3);
+  const auto j = nlohmann::json::parse(miss.out);
+  CHECK(j["fit"]["status"] == "misfit");
+  CHECK(j["chi2_dof"].get<double>() > j["fit"]["chi2_dof_limit"].get<double>());
+  CHECK_THAT(miss.err, Catch::Contains("try driftlab explain") && Catch::Contains("above the model"));
+  const Run full = run("fit " + csv + " --rate 1 --unit rad/s --orders 2,3 --model arw,rrw --json", "misfit_full");
+  CAPTURE(full.err);
+  CHECK(full.status == 0);
+  CHECK(nlohmann::json::parse(full.out)["fit"]["status"] == "ok");
 }
 
 TEST_CASE("driftlab fit / loop: bad arguments are clear errors") {

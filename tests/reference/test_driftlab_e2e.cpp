@@ -94,3 +94,21 @@ TEST_CASE("driftlab sf reads the gzip GPS phase record in seconds", "[reference]
   CHECK(j.at("quantisation").at("exact") == true);
   compare(j, oadev, 2);
 }
+
+TEST_CASE("driftlab fit on an ADIS16405 axis: the paper model and the IEEE 952 set are misfits, never ok",
+          "[reference][e2e]") {
+  // The sensor's output filter bends the first octaves and its flicker floor is not in the paper's model:
+  // chi2/dof ~ 10^3 against a limit ~2 (fit/verdict.hpp). Exit 3 = misfit, results printed with a warning.
+  DRIFTWATCH_REQUIRE_DATA(data, "imudata-adis16405/adis16405_imu1.csv.gz");
+  for (const char* model : {"paper", "all"}) {
+    INFO("--model " << model);
+    int code = -1;
+    const std::string out =
+        run_json("fit '" + data + "' --column gyro_x_dps --rate 100 --unit deg/s --model " + model + " --json 2>/dev/null", code);
+    CHECK(code == 3);
+    const nlohmann::json j = nlohmann::json::parse(out);
+    CHECK(j.at("fit").at("status") == "misfit");
+    CHECK(j.at("chi2_dof").get<double>() > 10.0 * j.at("fit").at("chi2_dof_limit").get<double>());
+    CHECK_THAT(j.at("fit").at("hint").get<std::string>(), Catch::Contains("try driftlab explain"));
+  }
+}
