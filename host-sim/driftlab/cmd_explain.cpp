@@ -17,11 +17,10 @@
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/recording.hpp"
+#include "io/units.hpp"
 
 namespace driftwatch::host {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 const char* const kUsage =
     "usage: driftlab explain INPUT [--column NAME|INDEX] (--rate HZ | --tau0 S) [--unit U]\n"
@@ -33,7 +32,8 @@ const char* const kUsage =
     "  INPUT          text file of rate samples (comma or whitespace separated, '#' comments, header row), .gz ok\n"
     "  --column C     column by header name or 0-based index (required when the file has several)\n"
     "  --rate HZ      sample rate; or --tau0 S, the sample period (exactly one of the two)\n"
-    "  --unit U       unit of the rate values: rad/s (default), deg/s, deg/h, mrad/s\n"
+    "  --unit U       unit of the rate values: rad/s, mrad/s, deg/s, deg/h; required unless the column name\n"
+    "                 ends in a unit suffix (_rad_s, _mrad_s, _dps, _deg_s, _dph, ...; io/units.hpp)\n"
     "  --baseline B   paper (default: bias + arw + gm_angle, Eq. 14) or a JSON file\n"
     "                 {\"components\": [\"bias\", \"arw\", ...]} (or an object keyed by component name)\n"
     "  --report DIR   write DIR/README.md with PNG plots (gnuplot)\n"
@@ -46,14 +46,6 @@ using io::UsageError;
 
 unsigned positive_unsigned(const std::string& opt, const std::string& text, unsigned max) {
   return static_cast<unsigned>(io::parse_count(opt, text, max));
-}
-
-double unit_to_rad_s(const std::string& u) {
-  if (u == "rad/s") return 1.0;
-  if (u == "mrad/s") return 1e-3;
-  if (u == "deg/s" || u == "dps") return kPi / 180.0;
-  if (u == "deg/h") return kPi / 180.0 / 3600.0;
-  throw UsageError("--unit: explain needs a rate unit it can convert to rad/s (rad/s, mrad/s, deg/s, deg/h), got '" + u + "'");
 }
 
 std::vector<model::Component> baseline_from(const std::string& spec) {
@@ -93,7 +85,7 @@ std::vector<model::Component> baseline_from(const std::string& spec) {
 }
 
 int run(int argc, char** argv) {
-  std::string unit = "rad/s", baseline = "paper", report;
+  std::string baseline = "paper", report;
   bool json = false;
   explain::ExplainOptions opt;
   std::string cmdline = "driftlab explain";
@@ -117,10 +109,15 @@ int run(int argc, char** argv) {
         else if (a == "--max-causes") opt.max_causes = positive_unsigned(a, value, 7);
       });
   const std::string& input = in_opts.input;
-  if (!in_opts.unit.empty()) unit = in_opts.unit;
   const double tau0 = in_opts.tau0_s;
   if (opt.mc_runs < 10U) throw UsageError("--runs must be at least 10 for a band");
-  const double to_si = unit_to_rad_s(unit);
+  // The unit is never assumed (io/units.hpp): --unit, or the column's name. Checked before the record is
+  // read when the options alone decide it.
+  std::string unit_from;
+  const std::string& cname = in_opts.column;
+  if (!in_opts.unit.empty() || (!cname.empty() && cname.find_first_not_of("0123456789") != std::string::npos)) {
+    (void)io::resolve_unit(in_opts.unit, cname, io::Quantity::kRate, unit_from);
+  }
   opt.baseline = baseline_from(baseline);
   std::vector<model::Component> cands;
   for (model::Component c : opt.candidates) {
@@ -132,6 +129,11 @@ int run(int argc, char** argv) {
 
   io::Recording rec = io::read_input(in_opts, 3);  // rate samples, D^1..D^3
   io::Column& col = rec.columns.at(0);
+  const io::Unit& rate_unit = io::resolve_unit(in_opts.unit, col.name, io::Quantity::kRate, unit_from);
+  const std::string unit = rate_unit.name;
+  const double to_si = rate_unit.to_si;
+  std::fprintf(stderr, "driftlab explain: column '%s' in %s (from the %s)\n", col.name.c_str(), rate_unit.name,
+               unit_from.c_str());
   explain::ExplainInput in;
   in.name = input + " column '" + col.name + "'";
   if (col.missing == col.counts.size()) throw std::runtime_error(in.name + ": every sample is missing");
@@ -154,6 +156,7 @@ int run(int argc, char** argv) {
   if (json) {
     std::printf("%s\n", explain::to_json(r, opt, ctx).dump(2).c_str());
   } else {
+    std::printf("%s (in %s from the %s)\n", in.name.c_str(), unit.c_str(), unit_from.c_str());
     std::printf("%s: baseline %s chi2/dof %.3g, %zu misfit run(s)\n", in.name.c_str(),
                 explain::component_list(r.baseline.fit.components).c_str(), r.baseline.chi2_dof, r.baseline.misfit.size());
     for (const explain::Misfit& m : r.baseline.misfit)

@@ -17,6 +17,7 @@
 #include "io/input_options.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
+#include "io/units.hpp"
 #include "model/components.hpp"
 #include "model/poly_order.hpp"
 #include "modelio/model_file.hpp"
@@ -28,11 +29,12 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = 180.0 / kPi;
 
 const char* const kUsage =
-    "usage: driftlab fit INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) --unit U\n"
+    "usage: driftlab fit INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) [--unit U]\n"
     "                   [--orders 1,2,3] [--taus octave|decade|all|M1,M2,...] [--overlap full|P]\n"
     "                   [--binary i32le --lsb VALUE] [--model paper|all|c1,c2,...] [--json]\n"
     "  INPUT          text recording (as for driftlab sf), '-' for standard input, or --binary i32le counts\n"
-    "  --unit U       what the input is in: deg/s or rad/s (rate), deg or rad (angle); required\n"
+    "  --unit U       what the input is in: rad/s, mrad/s, deg/s, deg/h (rate), rad, mrad, deg (angle); required\n"
+    "                 unless the column name ends in a unit suffix (_rad_s, _dps, _dph, _deg, ...; io/units.hpp)\n"
     "  --model M      paper (bias + arw + gm_angle, Eq. 14, default), all (white_angle, arw, bias_instability,\n"
     "                 rrw, bias, ramp) or a comma-separated list of components (bias, ramp, poly, white_angle,\n"
     "                 arw, gm_angle, gm_rate, bias_instability, rrw, sinusoid)\n"
@@ -58,18 +60,10 @@ Options parse(int argc, char** argv) {
     if (a == "--model") o.model = v;
     if (a == "--json") o.json = true;
   });
-  if (o.in.unit.empty()) throw UsageError("missing --unit (deg/s, rad/s, deg or rad): the fit reports SI values");
   return o;
 }
 
-// Input unit -> rad (angle) or rad/s (rate) factor.
-double si_factor(const std::string& unit, bool rate) {
-  if (rate && unit == "rad/s") return 1.0;
-  if (rate && unit == "deg/s") return kPi / 180.0;
-  if (!rate && unit == "rad") return 1.0;
-  if (!rate && unit == "deg") return kPi / 180.0;
-  throw UsageError("--unit '" + unit + "' does not fit --kind " + (rate ? "rate (use deg/s or rad/s)" : "angle (use deg or rad)"));
-}
+io::Quantity quantity_of(const io::InputOptions& o) { return o.rate_kind ? io::Quantity::kRate : io::Quantity::kAngle; }
 
 fit::ComponentSet parse_model(const std::string& m) {
   if (m == "paper") return fit::paper_set();
@@ -219,11 +213,17 @@ Verdict verdict_of(const fit::FitResult& fr) {
 int run(int argc, char** argv) {
   const Options opts = parse(argc, argv);
   const io::InputOptions& o = opts.in;
-  const double factor = si_factor(o.unit, o.rate_kind);  // input unit -> SI
+  std::string unit_from;
+  // A wrong --unit, or a named column without one, is reported before the record is read.
+  if (!o.unit.empty() || (!o.column.empty() && o.column.find_first_not_of("0123456789") != std::string::npos)) {
+    (void)io::resolve_unit(o.unit, o.column, quantity_of(o), unit_from);
+  }
   const fit::ComponentSet set = parse_model(opts.model);
   const unsigned max_order = o.orders.back();
   const io::Recording rec = io::read_input(o, max_order);
   const io::Column& col = rec.columns.front();
+  const io::Unit& unit = io::resolve_unit(o.unit, col.name, quantity_of(o), unit_from);
+  const double factor = unit.to_si;  // input unit -> SI
   const io::SfRequest req = io::sf_request(o, col);
   const io::SfResult res = io::run_sf(col.counts, col.status, req);
 
@@ -307,7 +307,7 @@ int run(int argc, char** argv) {
     extra["fit"]["mean_dof"] = fr.mean_dof;
   }
   extra["input"] = {{"source", rec.source}, {"column", col.name}, {"kind", o.rate_kind ? "rate" : "angle"},
-                    {"unit", o.unit}, {"tau0_s", o.tau0_s}, {"samples", rec.rows}};
+                    {"unit", unit.name}, {"unit_from", unit_from}, {"tau0_s", o.tau0_s}, {"samples", rec.rows}};
   extra["poly_order"] = poly;
   const std::string body = extra.dump();
   mf.extra_json = body.substr(1, body.size() - 2);
@@ -315,8 +315,9 @@ int run(int argc, char** argv) {
   if (opts.json) {
     std::printf("%s\n", modelio::write_model(mf, 1).c_str());
   } else {
-    std::printf("driftlab fit %s (column '%s', %zu samples, tau0 %.6g s, input %s): status %s\n", rec.source.c_str(),
-                col.name.c_str(), rec.rows, o.tau0_s, o.unit.c_str(), verdict.text.c_str());
+    std::printf("driftlab fit %s (column '%s', %zu samples, tau0 %.6g s, input in %s from the %s): status %s\n",
+                rec.source.c_str(), col.name.c_str(), rec.rows, o.tau0_s, unit.name, unit_from.c_str(),
+                verdict.text.c_str());
     std::printf("  %zu estimates used, %zu skipped (not stationary for the model), chi2/dof %.4g (dof %u; misfit above "
                 "%.3g)\n",
                 fr.points_used, fr.points_skipped, fr.chi2_dof, fr.dof, verdict.limit);

@@ -123,7 +123,8 @@ TEST_CASE("driftlab fit / loop: bad arguments are clear errors") {
   const Run a = run("fit /nonexistent.csv --rate 1 --unit deg/s --model arw,nosuch", "bad1");
   CHECK(a.status == 2);
   CHECK_THAT(a.err, Catch::Contains("unknown component 'nosuch'"));
-  const Run b = run("fit /nonexistent.csv --rate 1", "bad2");
+  // A column named without a unit and no --unit: a usage error before the file is opened.
+  const Run b = run("fit /nonexistent.csv --column rate --rate 1", "bad2");
   CHECK(b.status == 2);
   CHECK_THAT(b.err, Catch::Contains("--unit"));
   const std::string model_path = std::string(DRIFTWATCH_BINARY_DIR) + "/fit_cli_plain.json";
