@@ -21,8 +21,8 @@ for imu in ${IMUS:-1 2 3}; do
       mkdir -p "$dir"
       echo "imu$imu gyro_$axis ..." >&2
       (cd "$root" && "$build/host-sim/driftlab" explain "$data/adis16405_imu$imu.csv.gz" --column "gyro_${axis}_dps" \
-          --rate 100 --unit deg/s --runs "$runs" --seed 1 --threads 1 --report "docs/results/imu${imu}_${axis}" --json) \
-          > "$dir/result.json"
+          --rate 100 --unit deg/s --runs "$runs" --seed 1 --threads 1 --report "docs/results/imu${imu}_${axis}" --json \
+          > "$dir/result.json") || [ $? -eq 3 ]  # 3: results with a warning (the extended model's status misfit)
     done
   ) &
 done

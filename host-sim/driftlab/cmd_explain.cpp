@@ -40,7 +40,10 @@ const char* const kUsage =
     "  --json         print the result as JSON (default: a short text summary)\n"
     "  --runs N       Monte Carlo runs per band (default 50); --seed S (default 1); --threads T (default 2)\n"
     "  --loop-hz F    natural frequency of the example loop (default 0.05 Hz, zeta 0.7071)\n"
-    "  --max-causes K at most K added components (default 3)\n";
+    "  --max-causes K at most K added components (default 3)\n"
+    "status (of the extended model): ok | misfit | not_converged | not_separable | unresolved:<param>,...\n"
+    "exit status: 0 ok or unresolved; 3 misfit (results printed, warning on stderr); 4 not_converged or\n"
+    "             not_separable; 1 input error; 2 usage\n";
 
 using io::UsageError;
 
@@ -168,6 +171,19 @@ int run(int argc, char** argv) {
     std::printf("  extended %s chi2/dof %.3g; hold-out error %.3g -> %.3g; AIC delta %.4g\n",
                 explain::component_list(r.extended.fit.components).c_str(), r.extended.chi2_dof, r.gain.holdout_baseline,
                 r.gain.holdout_extended, r.gain.aic_delta);
+    std::printf("  status %s (extended model: chi2/dof %.3g, misfit above %.3g on its own Monte Carlo band)\n",
+                r.extended.status.c_str(), r.extended.chi2_dof, r.extended.chi2_dof_limit);
+  }
+  if (r.extended.verdict == fit::Verdict::kMisfit) {
+    std::fprintf(stderr,
+                 "driftlab explain: warning: misfit: the extended model's chi2/dof %.3g is above %.3g; %zu misfit run(s) "
+                 "remain (a component outside the table, e.g. the sensor's output filter, or more causes: --max-causes)\n",
+                 r.extended.chi2_dof, r.extended.chi2_dof_limit, r.extended.misfit.size());
+    return 3;
+  }
+  if (r.extended.verdict == fit::Verdict::kNotConverged || r.extended.verdict == fit::Verdict::kNotSeparable) {
+    std::fprintf(stderr, "driftlab explain: warning: the extended model's fit is %s\n", r.extended.status.c_str());
+    return 4;
   }
   return 0;
 }

@@ -106,6 +106,7 @@ Band monte_carlo_band(const model::Params& params, const RecordSf& meas, const B
 
   Band b;
   b.runs = runs;
+  b.replica_ln = ln;
   b.center_ln.assign(np, NAN);
   b.sd_ln.assign(np, NAN);
   for (std::size_t i = 0; i < np; ++i) {
@@ -125,6 +126,26 @@ Band monte_carlo_band(const model::Params& params, const RecordSf& meas, const B
     b.sd_ln[i] = std::sqrt(s2 / (n - 1U));
   }
   return b;
+}
+
+ReplicaChi2 replica_chi2(const Band& band, const std::vector<double>& sd_ln) {
+  ReplicaChi2 out;
+  std::vector<double> c2;
+  for (const std::vector<double>& run : band.replica_ln) {
+    double c = 0.0;
+    for (std::size_t i = 0; i < run.size() && i < sd_ln.size() && i < band.center_ln.size(); ++i) {
+      const double z = (run[i] - band.center_ln[i]) / sd_ln[i];
+      if (std::isfinite(z)) c += z * z;
+    }
+    c2.push_back(c);
+  }
+  out.runs = static_cast<unsigned>(c2.size());
+  if (out.runs < 3U) return out;
+  for (double c : c2) out.mean += c;
+  out.mean /= static_cast<double>(out.runs);
+  for (double c : c2) out.var += (c - out.mean) * (c - out.mean);
+  out.var /= static_cast<double>(out.runs - 1U);
+  return out;
 }
 
 }  // namespace driftwatch::explain

@@ -23,7 +23,19 @@ struct Band {
   std::vector<double> center_ln;  // per point of the measurement, ln rad^2
   std::vector<double> sd_ln;      // per point; NaN where fewer than 3 runs gave the point
   unsigned runs = 0;
+  std::vector<std::vector<double>> replica_ln;  // [run][point] ln D of each replica (NaN: no estimate)
 };
+
+// The chi2 of the band's own replicas against center_ln and per-point sd `sd_ln` (e.g. the band's sd with a
+// floor): its mean and variance over the runs, i.e. what chi2 a correct model gives on these points, with
+// their correlations (the replicas carry them). Points with a non-finite sd or replica value are left out
+// of that replica. In-sample (center and band sd from the same runs), so slightly narrow for few runs.
+struct ReplicaChi2 {
+  double mean = 0.0;
+  double var = 0.0;
+  unsigned runs = 0;
+};
+ReplicaChi2 replica_chi2(const Band& band, const std::vector<double>& sd_ln);
 
 struct BandOptions {
   unsigned runs = 50;

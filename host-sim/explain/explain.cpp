@@ -71,7 +71,45 @@ FitData make_data(const RecordSf& meas, const Band& band, const model::Params& f
     }
   }
   bias_out = d.bias_ln;
+  const ReplicaChi2 rc = replica_chi2(band, d.sd_ln);
+  d.replica_chi2_mean = rc.mean;
+  d.replica_chi2_var = rc.var;
   return d;
+}
+
+// The verdict (fit/verdict.hpp) of a model on its own band: chi2 against the band's replicas' chi2
+// distribution, Satterthwaite-matched (scale = mean / n, edof = 2 mean^2 / var scaled to dof / n); without
+// replicas (no band yet) the points are taken as independent.
+void judge_view(ModelView& v, const FitData& d) {
+  const double n = static_cast<double>(v.fit.points);
+  const double dof = v.fit.points > v.fit.free_params ? n - static_cast<double>(v.fit.free_params) : 0.0;
+  double scale = 1.0;
+  double edof = dof;
+  if (d.replica_chi2_mean > 0.0 && d.replica_chi2_var > 0.0 && n > 0.0) {
+    scale = d.replica_chi2_mean / n;
+    edof = 2.0 * d.replica_chi2_mean * d.replica_chi2_mean / d.replica_chi2_var * dof / n;
+  }
+  v.chi2_edof = edof;
+  v.chi2_dof_limit = fit::misfit_limit(scale, edof);
+  bool unresolved = false;
+  for (model::Component c : v.fit.components) {
+    const auto ci = static_cast<std::size_t>(c);
+    for (std::size_t k = 0; k < model::info(c).param_count; ++k)
+      unresolved = unresolved || std::isinf(v.fit.stderr_si.value[ci][k]);
+  }
+  v.verdict = fit::judge(v.fit.status, dof > 0.0 ? v.chi2_dof : 0.0, v.chi2_dof_limit, unresolved);
+  v.status = fit::to_string(v.verdict);
+  if (v.verdict == fit::Verdict::kUnresolved) {
+    char sep = ':';
+    for (model::Component c : v.fit.components) {
+      const model::ComponentInfo& ci = model::info(c);
+      for (std::size_t k = 0; k < ci.param_count; ++k) {
+        if (!std::isinf(v.fit.stderr_si.value[static_cast<std::size_t>(c)][k])) continue;
+        v.status += sep + std::string(ci.name) + (ci.param_count > 1U ? "." + std::string(ci.params[k].name) : "");
+        sep = ',';
+      }
+    }
+  }
 }
 
 ModelView view_of(const ModelFit& fit, const RecordSf& meas, const FitData& d, double z) {
@@ -88,6 +126,7 @@ ModelView view_of(const ModelFit& fit, const RecordSf& meas, const FitData& d, d
   v.chi2_dof = fit.points > fit.free_params ? c2 / static_cast<double>(fit.points - fit.free_params) : 0.0;
   v.fit.chi2 = c2;
   v.misfit = find_misfit(meas, v.center_ln, v.sd_ln, z);
+  judge_view(v, d);
   return v;
 }
 
@@ -732,6 +771,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     }
     res.extended = view_of(current, meas, de, opt.z_band);
     res.extended.fit.chi2 = chi2_of(current.params, de);
+    judge_view(res.extended, de);
   }
   // Signed bias_step size in the extended params.
   if (res.extended.fit.params.has(Component::kBiasStep)) {

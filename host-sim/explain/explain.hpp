@@ -35,6 +35,7 @@
 #include "explain/periodogram.hpp"
 #include "explain/record_sf.hpp"
 #include "explain/sf_fit.hpp"
+#include "fit/verdict.hpp"
 #include "model/components.hpp"
 #include "sf/estimator.hpp"
 
@@ -85,6 +86,11 @@ struct ModelView {
   std::vector<double> sd_ln;      // sd_total per point
   double chi2_dof = 0.0;          // with this model's own band
   std::vector<Misfit> misfit;
+  // The verdict (fit/verdict.hpp) on this band: chi2/dof against the band replicas' own chi2 distribution.
+  fit::Verdict verdict = fit::Verdict::kOk;
+  std::string status = "ok";      // "misfit", "unresolved:gm_angle.alpha", ...
+  double chi2_dof_limit = 0.0;
+  double chi2_edof = 0.0;
 };
 
 struct Candidate {

@@ -62,7 +62,10 @@ json model_json(const ModelView& v) {
           {"params", params_json(v.fit.params, v.fit.components, false)},
           {"stderr", params_json(v.fit.stderr_si, v.fit.components, false)},
           {"units", params_json(v.fit.params, v.fit.components, true)},
+          {"status", v.status},
           {"chi2_dof", v.chi2_dof},
+          {"chi2_dof_limit", std::isfinite(v.chi2_dof_limit) ? json(v.chi2_dof_limit) : json(nullptr)},
+          {"chi2_effective_dof", v.chi2_edof},
           {"chi2", v.fit.chi2},
           {"points", v.fit.points},
           {"free_params", v.fit.free_params}};

@@ -35,6 +35,9 @@ struct FitData {
   std::vector<double> sd_ln;    // per point
   std::vector<double> bias_ln;  // per point (may be empty: 0)
   RecordShape shape;
+  // chi2 of the band's replicas with these sd (band.hpp, replica_chi2): what a correct model gives here.
+  double replica_chi2_mean = 0.0;
+  double replica_chi2_var = 0.0;
 };
 
 struct ModelFit {
