@@ -57,6 +57,15 @@ ComponentSet all_set() {
   return s;
 }
 
+ComponentSet sensor_set() {
+  ComponentSet s;
+  s.add(Component::kFilteredArw);
+  s.add(Component::kBiasInstability);
+  s.add(Component::kRrw);
+  s.add(Component::kBias);
+  return s;
+}
+
 bool fittable(Component c) { return c != Component::kBiasStep && c != Component::kCount; }
 
 double point_edf(const model::SfPoint& p, double slope) {
@@ -484,7 +493,8 @@ LmOutcome levenberg_marquardt(Workspace& w, Vec& theta, unsigned max_iter, doubl
 }
 
 bool is_rate_param(Component c, std::size_t k) {
-  return k == 1U && (c == Component::kGmAngle || c == Component::kGmRate || c == Component::kSinusoid);
+  return k == 1U && (c == Component::kGmAngle || c == Component::kGmRate || c == Component::kSinusoid ||
+                     c == Component::kFilteredArw);
 }
 
 // Amplitude (parameter 0) start value: half the smallest value over the usable points that makes the

@@ -72,6 +72,9 @@ struct ComponentSet {
 ComponentSet paper_set();
 // "all": the IEEE Std 952 set white_angle + arw + bias_instability + rrw + bias + ramp.
 ComponentSet all_set();
+// "sensor": the IEEE Std 952 rate terms with the sensor's output filter, filtered_arw + bias_instability + rrw +
+// bias: the filter models the first octaves, so they no longer bias the white rate's N (docs/model.md).
+ComponentSet sensor_set();
 // True for components the fit can fit (every component except bias_step).
 bool fittable(model::Component c);
 

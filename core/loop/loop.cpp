@@ -163,7 +163,8 @@ struct Exponents {
 Exponents angle_psd_exponents(model::Component c) {
   using model::Component;
   switch (c) {
-    case Component::kArw: return {2, 2};
+    case Component::kArw:
+    case Component::kFilteredArw: return {2, 2};
     case Component::kBiasInstability: return {3, 3};
     case Component::kRrw: return {4, 4};
     case Component::kGmRate: return {2, 4};

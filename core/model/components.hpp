@@ -23,6 +23,8 @@ enum class Component : std::uint8_t {
   kRrw,              // K [rad/s/sqrt(s)]         rate random walk
   kSinusoid,         // A [rad/s], f [Hz]         sinusoidal rate A sin(2 pi f t)
   kBiasStep,         // size [rad/s], at [s]      a step in the bias (simulator and explain only)
+  kFilteredArw,      // N [rad/sqrt(s)], inv_T [1/s]  white rate through the sensor's output filter, a moving
+                     //                           average of width T = 1 / inv_T (model/structure_function.hpp)
   kCount
 };
 
@@ -54,6 +56,8 @@ inline constexpr ComponentInfo kComponents[kComponentCount] = {
     {Component::kRrw, "rrw", 1, {{"K", "rad/s^1.5"}, {"", ""}}, "rate random walk"},
     {Component::kSinusoid, "sinusoid", 2, {{"A", "rad/s"}, {"f", "Hz"}}, "sinusoidal rate"},
     {Component::kBiasStep, "bias_step", 2, {{"size", "rad/s"}, {"at", "s"}}, "step in the bias at time `at`"},
+    {Component::kFilteredArw, "filtered_arw", 2, {{"N", "rad/s^0.5"}, {"inv_T", "1/s"}},
+     "white rate through the sensor's output filter (moving average of width T = 1/inv_T)"},
 };
 
 constexpr const ComponentInfo& info(Component c) { return kComponents[static_cast<std::size_t>(c)]; }

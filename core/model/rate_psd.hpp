@@ -12,6 +12,7 @@
 //   gm_rate           S = 2 sigma^2 beta / (omega^2 + beta^2)
 //   gm_angle          S = omega^2 * 2 sigma^2 alpha / (omega^2 + alpha^2)   (Eq. 13 is the angle PSD)
 //   white_angle       S = omega^2 q^2 tau0 for |omega| < pi / tau0, else 0  (per-sample variance q^2)
+//   filtered_arw      S = N^2 |H(omega)|^2, H = sinc(omega T / 2) the moving average of width T = 1 / inv_T
 //   sinusoid          a line: power A^2 / 2 at omega = +-2 pi f (see rate_line())
 //   bias              a line at omega = 0 of power a1^2 (deterministic; not a PSD)
 //   ramp, poly, bias_step: not stationary, no PSD (has_rate_psd() false)
@@ -26,7 +27,8 @@ namespace driftwatch::model {
 // True when the component is described by a continuous PSD (rate_psd) or a line (rate_line).
 constexpr bool has_rate_psd(Component c) {
   return c == Component::kArw || c == Component::kBiasInstability || c == Component::kRrw ||
-         c == Component::kGmRate || c == Component::kGmAngle || c == Component::kWhiteAngle;
+         c == Component::kGmRate || c == Component::kGmAngle || c == Component::kWhiteAngle ||
+         c == Component::kFilteredArw;
 }
 constexpr bool has_rate_line(Component c) { return c == Component::kSinusoid || c == Component::kBias; }
 
@@ -43,6 +45,11 @@ inline double rate_psd(Component c, const double* p, double omega_rad_s, double 
     case Component::kGmRate: return 2.0 * p[0] * p[0] * p[1] / (w2 + p[1] * p[1]);
     case Component::kGmAngle: return w2 * 2.0 * p[0] * p[0] * p[1] / (w2 + p[1] * p[1]);
     case Component::kWhiteAngle: return (tau0_s > 0.0 && w < kPi / tau0_s) ? w2 * p[0] * p[0] * tau0_s : 0.0;
+    case Component::kFilteredArw: {
+      const double x = 0.5 * w / p[1];  // omega T / 2
+      const double h = x < 1e-4 ? 1.0 - x * x / 6.0 : std::sin(x) / x;
+      return p[0] * p[0] * h * h;
+    }
     default: return 0.0;
   }
 }

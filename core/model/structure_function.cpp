@@ -25,6 +25,13 @@ double expm1_minus_quadratic(double x) {
   return std::expm1(-x) + x - 0.5 * x * x;
 }
 
+// Variogram of white rate (PSD N^2) through a moving average of width T, per N^2: the angle increment over
+// tau is the white rate weighted by box_tau * box_T / T (a trapezoid), whose squared integral is
+// tau - T/3 for tau >= T and tau^2/T - tau^3/(3 T^2) for tau <= T.
+double box_white_variogram(double tau, double t_window) {
+  return tau >= t_window ? tau - t_window / 3.0 : tau * tau / t_window - tau * tau * tau / (3.0 * t_window * t_window);
+}
+
 // Sum_{d=1..N} r_d f(d), r_d = (-1)^d C(2N, N - d).
 template <typename F>
 double weighted_lag_sum(unsigned order, F f) {
@@ -64,6 +71,7 @@ bool params_valid(Component c, const double* p) {
     case Component::kGmAngle:
     case Component::kGmRate:
     case Component::kSinusoid:
+    case Component::kFilteredArw:
       return p[0] >= 0.0 && p[1] > 0.0;
     case Component::kBiasStep:
       return p[1] >= 0.0;
@@ -169,6 +177,22 @@ SfValue component_sf(Component c, const double* p, unsigned order, double tau_s)
     case Component::kBiasStep:
       v = 0.0;  // size == 0 only (min_order)
       break;
+    case Component::kFilteredArw: {
+      // Eq. 6 variogram form with G = N^2 box_white_variogram. tau >= T: every G(d tau) is on its line
+      // d tau - T/3, and sum_d r_d = -C(2N, N)/2 gives C(2N-2, N-1) N^2 tau - C(2N, N) N^2 T / 6 (no
+      // cancellation). N tau <= T (N >= 2): the tau^2/T term is annihilated (sum r_d d^2 = 0), leaving
+      // N^2 tau^3 / (3 T^2) sum r_d d^3. Between: the direct sum (tau ~ T, terms of one size).
+      const double n2 = p[0] * p[0];
+      const double t_w = 1.0 / p[1];
+      if (tau >= t_w) {
+        v = n2 * (binomial(2 * n - 2, n - 1) * tau - binomial(2 * n, n) * t_w / 6.0);
+      } else if (order >= 2U && static_cast<double>(order) * tau <= t_w) {
+        v = n2 * tau * tau * tau / (3.0 * t_w * t_w) * weighted_lag_sum(order, [](double d) { return d * d * d; });
+      } else {
+        v = -n2 * weighted_lag_sum(order, [&](double d) { return box_white_variogram(d * tau, t_w); });
+      }
+      break;
+    }
     case Component::kCount:
       return {0.0, SfStatus::kBadParam};
   }
@@ -188,6 +212,7 @@ double component_variogram(Component c, const double* p, double tau_s) {
     }
     case Component::kBiasInstability: return -(p[0] * p[0] / kPi) * t * t * std::log(t);
     case Component::kRrw: return -p[0] * p[0] * t * t * t / 6.0;
+    case Component::kFilteredArw: return p[0] * p[0] * box_white_variogram(t, 1.0 / p[1]);
     case Component::kSinusoid: {
       const double w0 = 2.0 * kPi * p[1];
       const double s = std::sin(0.5 * w0 * t);

@@ -20,6 +20,8 @@
 //                    (two-sided S_rate(f) = B^2 / (2 pi f), i.e. S_rate(omega) = B^2 / |omega|; D^2 / (2 tau^2)
 //                    = (2 ln 2 / pi) B^2, the IEEE Std 952 Allan plateau 0.664 B)
 //      sinusoid      (A / w0)^2 2^(2N-1) sin^(2N)(w0 tau / 2), w0 = 2 pi f (random-phase average)
+//      filtered_arw  G = N^2 (tau - T/3), tau >= T; N^2 (tau^2/T - tau^3/(3 T^2)), tau <= T (T = 1 / inv_T: white
+//                    rate through a moving average of width T; tau >= T: N^2 [C(2N-2,N-1) tau - C(2N,N) T / 6])
 //      bias a1       N = 1: a1^2 tau^2; N >= 2: 0
 //      ramp a2       N = 2: a2^2 tau^4; N >= 3: 0; N = 1 time-dependent        (Eq. 8 deterministic term,
 //      poly a3, a4   N = 3: 4 a3^2 tau^6 (a4 = 0); N = 4: 36 a4^2 tau^8          ((N-1)!)^2 a_N^2 tau^(2N),

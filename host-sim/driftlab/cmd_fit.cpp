@@ -31,13 +31,14 @@ constexpr double kDeg = 180.0 / kPi;
 const char* const kUsage =
     "usage: driftlab fit INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) [--unit U]\n"
     "                   [--orders 1,2,3] [--taus octave|decade|all|M1,M2,...] [--overlap full|P]\n"
-    "                   [--binary i32le --lsb VALUE] [--model paper|all|c1,c2,...] [--json]\n"
+    "                   [--binary i32le --lsb VALUE] [--model paper|all|sensor|c1,c2,...] [--json]\n"
     "  INPUT          text recording (as for driftlab sf), '-' for standard input, or --binary i32le counts\n"
     "  --unit U       what the input is in: rad/s, mrad/s, deg/s, deg/h (rate), rad, mrad, deg (angle); required\n"
     "                 unless the column name ends in a unit suffix (_rad_s, _dps, _dph, _deg, ...; io/units.hpp)\n"
     "  --model M      paper (bias + arw + gm_angle, Eq. 14, default), all (white_angle, arw, bias_instability,\n"
-    "                 rrw, bias, ramp) or a comma-separated list of components (bias, ramp, poly, white_angle,\n"
-    "                 arw, gm_angle, gm_rate, bias_instability, rrw, sinusoid)\n"
+    "                 rrw, bias, ramp), sensor (filtered_arw, bias_instability, rrw, bias: the white rate through\n"
+    "                 the sensor's output filter) or a comma-separated list of components (bias, ramp, poly,\n"
+    "                 white_angle, arw, gm_angle, gm_rate, bias_instability, rrw, sinusoid, filtered_arw)\n"
     "  --json         print the model file (SI units; valid input for driftsim and driftlab loop)\n"
     "  other options as for driftlab sf (--orders default 1,2,3; octave taus; full overlap)\n"
     "status: ok | misfit | not_converged | not_separable | unresolved:<param>,... (docs/model.md, Verdict)\n"
@@ -68,6 +69,7 @@ io::Quantity quantity_of(const io::InputOptions& o) { return o.rate_kind ? io::Q
 fit::ComponentSet parse_model(const std::string& m) {
   if (m == "paper") return fit::paper_set();
   if (m == "all") return fit::all_set();
+  if (m == "sensor") return fit::sensor_set();
   fit::ComponentSet s;
   for (const std::string& name : io::split_list(m)) {
     model::Component c{};
@@ -101,6 +103,7 @@ Display ieee_unit(model::Component c, std::size_t k) {
     case Component::kBiasInstability: return {kDeg * 3600.0, "deg/h"};
     case Component::kRrw: return {kDeg * std::pow(3600.0, 1.5), "deg/h/sqrt(h)"};
     case Component::kSinusoid: return k == 0 ? Display{kDeg * 3600.0, "deg/h"} : Display{1.0, "Hz"};
+    case Component::kFilteredArw: return k == 0 ? Display{kDeg * 60.0, "deg/sqrt(h)"} : Display{1.0, "1/s"};
     default: return {1.0, ""};
   }
 }

@@ -91,6 +91,63 @@ class Arw final : public sim::Generator {
   Normal n_;
 };
 
+// White rate (PSD N^2) through a moving average of width T (the sensor's output filter), averaged over each
+// step h. The angle W of the white rate is a Wiener process of intensity N^2; the filtered rate is
+// (W(t) - W(t - T)) / T, and its average over a step is the difference of integrals of W over two intervals
+// T apart, divided by h T. On a grid of L = kSubsteps cells per step (T rounded to a whole number j of cells,
+// |error| <= h / (2 L)) each cell i gets its exact pair: the increment dW_i ~ N(0, N^2 d) and the integral of
+// the Brownian bridge inside it, b_i ~ N(0, N^2 d^3 / 12), independent (d = h / L). Then the integral of
+// W(t) - W(t - T) over cell i is d S_i + d (dW_i - dW_{i-j}) / 2 + b_i - b_{i-j}, S_i = W_i - W_{i-j} the sum
+// of the j increments before cell i (kept as a sliding sum: no growing W enters). The first j cells are
+// drawn before t = 0, so the output is stationary from the first sample. j = 0 (T < h / (2 L)) is plain
+// white rate. Cost: 2 L normal draws per step.
+class FilteredArw final : public sim::Generator {
+ public:
+  static constexpr std::size_t kSubsteps = 32;
+  FilteredArw(double n_rad_sqrt_s, double inv_t, double h, std::uint64_t seed)
+      : d_(h / static_cast<double>(kSubsteps)), n_(seed) {
+    const double t_w = 1.0 / inv_t;
+    j_ = static_cast<std::size_t>(std::llround(t_w / d_));
+    sd_dw_ = n_rad_sqrt_s * std::sqrt(d_);
+    sd_b_ = n_rad_sqrt_s * std::sqrt(d_ * d_ * d_ / 12.0);
+    plain_ = n_rad_sqrt_s / std::sqrt(h);
+    t_ = static_cast<double>(j_) * d_;
+    h_ = h;
+    dw_.assign(j_ + 1U, 0.0);
+    b_.assign(j_ + 1U, 0.0);
+    for (std::size_t i = 0; i < j_; ++i) push_cell();
+  }
+  double step(std::uint64_t) override {
+    if (j_ == 0U) return plain_ * n_.next();
+    double sum = 0.0;
+    for (std::size_t c = 0; c < kSubsteps; ++c) {
+      const double s_before = sliding_;  // W_i - W_{i-j}
+      push_cell();
+      const std::size_t old = (head_ + 1U) % (j_ + 1U);  // cell i - j (the oldest in the ring)
+      sum += d_ * s_before + 0.5 * d_ * (dw_[head_] - dw_[old]) + b_[head_] - b_[old];
+    }
+    return sum / (h_ * t_);
+  }
+
+ private:
+  // Draws cell i's (dW, b) into the ring (j + 1 entries: cells i - j .. i) and advances the sliding sum to
+  // W_{i+1} - W_{i+1-j}.
+  void push_cell() {
+    head_ = (head_ + 1U) % (j_ + 1U);
+    const double leaving = dw_[(head_ + 1U) % (j_ + 1U)];  // dW_{i-j}, overwritten next time round
+    dw_[head_] = sd_dw_ * n_.next();
+    b_[head_] = sd_b_ * n_.next();
+    sliding_ += dw_[head_];
+    if (filled_ >= j_) sliding_ -= leaving;
+    ++filled_;
+  }
+
+  double d_, sd_dw_ = 0.0, sd_b_ = 0.0, plain_ = 0.0, t_ = 0.0, h_ = 0.0, sliding_ = 0.0;
+  std::size_t j_ = 0, head_ = 0, filled_ = 0;
+  std::vector<double> dw_, b_;
+  Normal n_;
+};
+
 // Eq. 13: stationary OU angle, psi_k = a psi_{k-1} + sigma sqrt(1 - a^2) g_k, a = exp(-alpha h), psi_0 ~ N(0, sigma^2).
 class GmAngle final : public sim::Generator {
  public:
@@ -264,6 +321,7 @@ std::unique_ptr<sim::Generator> make_generator(model::Component c, double p0, do
     case Component::kRrw: return std::make_unique<Rrw>(p0, h, seed);
     case Component::kSinusoid: return std::make_unique<Sinusoid>(p0, p1, h);
     case Component::kBiasStep: return std::make_unique<BiasStep>(p0, p1, h);
+    case Component::kFilteredArw: return std::make_unique<FilteredArw>(p0, p1, h, seed);
     case Component::kCount: break;
   }
   return nullptr;

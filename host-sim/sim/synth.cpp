@@ -31,7 +31,8 @@ Sign sign_rule(Component c, std::size_t k) {
     case Component::kBiasStep: return k == 0 ? Sign::kAny : Sign::kNonNegative;
     case Component::kGmAngle:
     case Component::kGmRate:
-    case Component::kSinusoid: return k == 0 ? Sign::kNonNegative : Sign::kPositive;  // alpha, beta, f > 0
+    case Component::kSinusoid:
+    case Component::kFilteredArw: return k == 0 ? Sign::kNonNegative : Sign::kPositive;  // alpha, beta, f, inv_T > 0
     default: return Sign::kNonNegative;
   }
 }

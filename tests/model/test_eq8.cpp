@@ -50,6 +50,25 @@ TEST_CASE("Eq. 8 numerically equals every closed form") {
   }
 }
 
+TEST_CASE("Eq. 8 with |H|^2 of a moving average on white rate equals filtered_arw's closed form") {
+  // The sensor's output filter as a PSD factor: S = N^2 sinc^2(omega T / 2), integrated by Eq. 8.
+  for (const double t_w : {0.0075, 0.025, 0.09}) {
+    const Ctx c{Component::kFilteredArw, {3e-4, 1.0 / t_w}};
+    for (unsigned n = 1; n <= 3; ++n) {
+      for (double tau : {0.005, 0.01, 0.02, 0.04, 0.16, 1.28, 40.0}) {
+        // tau << T: D^N ~ tau^3 / T^2 comes from the oscillating sinc^2 tail, which the integrator's tail
+        // (sin^(2N) replaced by its mean) does not resolve; the closed form's small-tau branch is checked
+        // against the brute-force kernel integral in tests/sim/test_sf_match.cpp.
+        if (tau < t_w / 4.0) continue;
+        CAPTURE(t_w, n, tau);
+        const model::SfValue v = model::component_sf(c.c, c.p, n, tau);
+        REQUIRE(v.ok());
+        CHECK(psd::sf_from_rate_psd(psd_of, &c, n, tau, 4096) == Approx(v.value).epsilon(1e-4));
+      }
+    }
+  }
+}
+
 TEST_CASE("Eq. 11 / Eq. 14: numerical MSDA of psi_1 + psi_2 plus tau^2 a1^2") {
   model::Params p;
   p.set(Component::kBias, 2e-5);

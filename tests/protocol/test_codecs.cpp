@@ -659,7 +659,7 @@ TEST_CASE("protocol.codecs: undefined field values inside a well-sealed frame ar
   REQUIRE(encode(mp, f) == EncodeStatus::kOk);
   ModelParam mp_out;
   g = f;
-  ref_set(g.data, 8, 8, 11);  // component 11
+  ref_set(g.data, 8, 8, static_cast<std::uint32_t>(driftwatch::model::kComponentCount));  // one past the table
   reseal(g);
   CHECK(decode(g, mp_out) == DecodeStatus::kOutOfRange);
   g = f;

@@ -49,6 +49,39 @@ inline double sf_gm_rate(unsigned order, double sigma, double beta, double tau) 
     return 2.0 * sigma * sigma / (beta * beta) * v;
   });
 }
+// White rate N^2 through a moving average of width T, by brute force (not the library's closed form): the N-th
+// angle increment weights the white rate by K = (sum_j c_j 1[s in (0, j tau)]) * box_T / T, so D^N = N^2 int K^2.
+// On a grid of step ds that divides tau and T (both given as whole numbers of cells), the unfiltered kernel is
+// constant per cell and K is linear per cell, so Simpson's rule per cell, ds/3 (Ka^2 + Ka Kb + Kb^2), is exact:
+// agreement to rounding (~1e-12).
+inline double sf_filtered_arw_numeric(unsigned order, double n, std::size_t box_cells, std::size_t tau_cells,
+                                      double ds) {
+  const std::size_t cells = order * tau_cells;
+  std::vector<double> k0(cells, 0.0);
+  // Delta^N Phi(t) = sum_{j=0..N} c_j Phi(t + j tau), c_j = (-1)^(N-j) C(N, j); Phi(t + j tau) - Phi(t) carries
+  // the rate on (t, t + j tau]: weight sum_{j: s < j tau} c_j at offset s (the c_0 term cancels: sum c_j = 0).
+  for (std::size_t i = 0; i < cells; ++i) {
+    double w = 0.0;
+    for (unsigned j = 1; j <= order; ++j) {
+      const double c = ((order - j) % 2U == 0U ? 1.0 : -1.0) * choose(static_cast<int>(order), static_cast<int>(j));
+      if (i < j * tau_cells) w += c;
+    }
+    k0[i] = w;
+  }
+  // K at the grid points p ds - T, p = 0 .. cells + box: (1/T) int_v^{v+T} k0 = (1/box) sum of k0 over cells [p - box, p).
+  double run = 0.0;
+  double prev = 0.0;
+  double total = 0.0;
+  const auto box = static_cast<double>(box_cells);
+  for (std::size_t q = 1; q <= cells + box_cells; ++q) {
+    if (q - 1U < cells) run += k0[q - 1U];
+    if (q > box_cells && q - 1U - box_cells < cells) run -= k0[q - 1U - box_cells];
+    const double kv = run / box;
+    total += ds / 3.0 * (prev * prev + prev * kv + kv * kv);
+    prev = kv;
+  }
+  return n * n * total;
+}
 // rrw, N >= 2: generalised covariance K^2 |s|^3 / 12 (its D^2 = 2 K^2 tau^3 / 3, i.e. AVAR = K^2 tau / 3).
 inline double sf_rrw(unsigned order, double k, double tau) {
   return sf_from_variogram(order, tau, [&](double s) { return -k * k * s * s * s / 6.0; });

@@ -234,6 +234,19 @@ TEST_CASE("gm_angle: the Eq. 13 exponentially correlated angle", "[sim][sf]") {
   check_random_case("gm_angle", p, [](unsigned n, std::uint32_t m) { return t::sf_gm_angle(n, 1e-4, 1.0, tau_of(m)); });
 }
 
+TEST_CASE("filtered_arw: white rate through a moving average of 0.75 and 2.5 samples", "[sim][sf]") {
+  // Windows on the generator's 1/32-sample grid, so the synthesis is exact (no rounding of T).
+  for (const std::size_t t_quarters : {3U, 10U}) {  // T = 0.75 and 2.5 samples
+    const double t_w = static_cast<double>(t_quarters) * 0.25 * kTau0;
+    Params p;
+    p.set(Component::kFilteredArw, 3e-4, 1.0 / t_w);
+    CAPTURE(t_quarters);
+    check_random_case("filtered_arw", p, [t_quarters](unsigned n, std::uint32_t m) {
+      return t::sf_filtered_arw_numeric(n, 3e-4, t_quarters, 4U * m, 0.25 * kTau0);
+    });
+  }
+}
+
 TEST_CASE("gm_rate: exponentially correlated rate", "[sim][sf]") {
   Params p;
   p.set(Component::kGmRate, 1e-3, 0.5);
@@ -453,6 +466,18 @@ TEST_CASE("the test's closed forms agree with core/model's component_sf", "[sim]
       CHECK(m::component_sf(Component::kRrw, prr, n, tau).value == Approx(t::sf_rrw(n, 2e-5, tau)).epsilon(1e-9));
       CHECK(m::component_sf(Component::kBiasInstability, pbi, n, tau).value ==
             Approx(t::sf_flicker_ideal(n, 1e-4, tau)).epsilon(1e-9));
+    }
+  }
+  // filtered_arw: the three branches of the closed form (tau >= T, N tau <= T, between) against the brute-force
+  // kernel integral, windows of 0.75, 2.5 and 9 samples.
+  for (const std::size_t t_quarters : {3U, 10U, 36U}) {  // T = 0.75, 2.5 and 9 samples
+    const double pfa[2] = {3e-4, 1.0 / (static_cast<double>(t_quarters) * 0.25 * kTau0)};
+    for (unsigned n = 1; n <= 3; ++n) {
+      for (std::uint32_t m = 1; m <= 32U; m *= 2U) {
+        CAPTURE(t_quarters, n, m);
+        CHECK(m::component_sf(Component::kFilteredArw, pfa, n, tau_of(m)).value ==
+              Approx(t::sf_filtered_arw_numeric(n, 3e-4, t_quarters, 4U * m, 0.25 * kTau0)).epsilon(1e-9));
+      }
     }
   }
 }
