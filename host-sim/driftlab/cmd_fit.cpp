@@ -12,11 +12,13 @@
 
 #include "command.hpp"
 #include "fit/fit.hpp"
+#include "fit/verdict.hpp"
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/output_file.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
+#include "io/units.hpp"
 #include "model/components.hpp"
 #include "model/poly_order.hpp"
 #include "modelio/model_file.hpp"
@@ -28,17 +30,22 @@ namespace {
 constexpr double kDeg = 180.0 / kPi;
 
 const char* const kUsage =
-    "usage: driftlab fit INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) --unit U\n"
+    "usage: driftlab fit INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) [--unit U]\n"
     "                   [--orders 1,2,3] [--taus octave|decade|all|M1,M2,...] [--overlap full|P]\n"
-    "                   [--binary i32le --lsb VALUE] [--model paper|all|c1,c2,...] [--json]\n"
+    "                   [--binary i32le --lsb VALUE] [--model paper|all|sensor|c1,c2,...] [--json]\n"
     "  INPUT          text recording (as for driftlab sf), '-' for standard input, or --binary i32le counts\n"
-    "  --unit U       what the input is in: deg/s or rad/s (rate), deg or rad (angle); required\n"
+    "  --unit U       what the input is in: rad/s, mrad/s, deg/s, deg/h (rate), rad, mrad, deg (angle); required\n"
+    "                 unless the column name ends in a unit suffix (_rad_s, _dps, _dph, _deg, ...; io/units.hpp)\n"
     "  --model M      paper (bias + arw + gm_angle, Eq. 14, default), all (white_angle, arw, bias_instability,\n"
-    "                 rrw, bias, ramp) or a comma-separated list of components (bias, ramp, poly, white_angle,\n"
-    "                 arw, gm_angle, gm_rate, bias_instability, rrw, sinusoid)\n"
+    "                 rrw, bias, ramp), sensor (filtered_arw, bias_instability, rrw, bias: the white rate through\n"
+    "                 the sensor's output filter) or a comma-separated list of components (bias, ramp, poly,\n"
+    "                 white_angle, arw, gm_angle, gm_rate, bias_instability, rrw, sinusoid, filtered_arw)\n"
     "  --json         print the model file (SI units; valid input for driftsim and driftlab loop)\n"
     "  other options as for driftlab sf (--orders default 1,2,3; octave taus; full overlap)\n"
-    "exit status: 0 fit ok; 4 fit flagged (not converged / parameters not separable); 1 input error; 2 usage\n";
+    "status: ok | misfit | not_converged | not_separable | unresolved:<param>,... (docs/model.md, Verdict)\n"
+    "exit status: 0 ok or unresolved (a parameter the data cannot tell from 0, reported as 0); 3 misfit (the\n"
+    "             model does not describe the data: results printed with a warning); 4 not_converged or\n"
+    "             not_separable; 1 input error; 2 usage\n";
 
 using io::UsageError;
 
@@ -55,22 +62,15 @@ Options parse(int argc, char** argv) {
     if (a == "--model") o.model = v;
     if (a == "--json") o.json = true;
   });
-  if (o.in.unit.empty()) throw UsageError("missing --unit (deg/s, rad/s, deg or rad): the fit reports SI values");
   return o;
 }
 
-// Input unit -> rad (angle) or rad/s (rate) factor.
-double si_factor(const std::string& unit, bool rate) {
-  if (rate && unit == "rad/s") return 1.0;
-  if (rate && unit == "deg/s") return kPi / 180.0;
-  if (!rate && unit == "rad") return 1.0;
-  if (!rate && unit == "deg") return kPi / 180.0;
-  throw UsageError("--unit '" + unit + "' does not fit --kind " + (rate ? "rate (use deg/s or rad/s)" : "angle (use deg or rad)"));
-}
+io::Quantity quantity_of(const io::InputOptions& o) { return o.rate_kind ? io::Quantity::kRate : io::Quantity::kAngle; }
 
 fit::ComponentSet parse_model(const std::string& m) {
   if (m == "paper") return fit::paper_set();
   if (m == "all") return fit::all_set();
+  if (m == "sensor") return fit::sensor_set();
   fit::ComponentSet s;
   for (const std::string& name : io::split_list(m)) {
     model::Component c{};
@@ -104,6 +104,7 @@ Display ieee_unit(model::Component c, std::size_t k) {
     case Component::kBiasInstability: return {kDeg * 3600.0, "deg/h"};
     case Component::kRrw: return {kDeg * std::pow(3600.0, 1.5), "deg/h/sqrt(h)"};
     case Component::kSinusoid: return k == 0 ? Display{kDeg * 3600.0, "deg/h"} : Display{1.0, "Hz"};
+    case Component::kFilteredArw: return k == 0 ? Display{kDeg * 60.0, "deg/sqrt(h)"} : Display{1.0, "1/s"};
     default: return {1.0, ""};
   }
 }
@@ -168,10 +169,59 @@ void poly_order_json(const io::InputOptions& o, const io::Column& col, double fa
   out["chi2_limit"] = pr.chi2_limit;
 }
 
+nlohmann::ordered_json json_number(double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); }
+
+std::string orders_text(unsigned mask) {
+  std::string s;
+  for (unsigned n = 1; n <= 4U; ++n) {
+    if ((mask & (1U << (n - 1U))) != 0U) s += (s.empty() ? "D^" : ",") + std::to_string(n);
+  }
+  return s;
+}
+
+// The verdict (fit/verdict.hpp) with its one-line hint: where the model misses and what to try.
+struct Verdict {
+  fit::Verdict verdict;
+  std::string text;
+  double limit;
+  std::string hint;
+};
+Verdict verdict_of(const fit::FitResult& fr) {
+  Verdict v;
+  v.verdict = fit::judge(fr);
+  char buf[256];
+  fit::status_text(fr, v.verdict, buf, sizeof buf);
+  v.text = buf;
+  v.limit = fit::misfit_limit(fr.chi2_scale, fr.chi2_edof);
+  char h[400] = "";
+  if (v.verdict == fit::Verdict::kMisfit) {
+    if (fr.misfit_points > 0U) {
+      std::snprintf(h, sizeof h,
+                    "misfit: chi2/dof %.4g above %.3g; %zu estimates beyond %.0f sd at tau %.3g-%.3g s (%s), worst %s at "
+                    "tau %.3g s, data %.1f sd %s the model: a component is missing there, try driftlab explain",
+                    fr.chi2_dof, v.limit, fr.misfit_points, fit::kMisfitZ, fr.misfit_tau_lo_s, fr.misfit_tau_hi_s,
+                    orders_text(fr.misfit_orders).c_str(), orders_text(1U << (fr.worst_order - 1U)).c_str(),
+                    fr.worst_tau_s, std::fabs(fr.worst_z), fr.worst_z > 0.0 ? "above" : "below");
+    } else {
+      std::snprintf(h, sizeof h, "misfit: chi2/dof %.4g above %.3g with no single estimate beyond %.0f sd: a "
+                    "systematic bend over many taus, try driftlab explain", fr.chi2_dof, v.limit, fit::kMisfitZ);
+    }
+  } else if (v.verdict == fit::Verdict::kUnresolved) {
+    std::snprintf(h, sizeof h, "unresolved parameters are reported as 0 with an infinite stderr: the data cannot tell "
+                  "them from zero at these taus");
+  }
+  v.hint = h;
+  return v;
+}
+
 int run(int argc, char** argv) {
   const Options opts = parse(argc, argv);
   const io::InputOptions& o = opts.in;
-  const double factor = si_factor(o.unit, o.rate_kind);  // input unit -> SI
+  std::string unit_from;
+  // A wrong --unit, or a named column without one, is reported before the record is read.
+  if (!o.unit.empty() || (!o.column.empty() && o.column.find_first_not_of("0123456789") != std::string::npos)) {
+    (void)io::resolve_unit(o.unit, o.column, quantity_of(o), unit_from);
+  }
   const fit::ComponentSet set = parse_model(opts.model);
   const unsigned max_order = o.orders.back();
   const io::Recording rec = io::read_input(o, max_order);
@@ -182,6 +232,8 @@ int run(int argc, char** argv) {
                          (o.rate_kind ? std::string("every sample is the same rate") : std::string("the angle is a straight line")) +
                          " (the increments have zero variance); there is no noise component to fit");
   }
+  const io::Unit& unit = io::resolve_unit(o.unit, col.name, quantity_of(o), unit_from);
+  const double factor = unit.to_si;  // input unit -> SI
   const io::SfRequest req = io::sf_request(o, col);
   const io::SfResult res = io::run_sf(col.counts, col.status, req);
 
@@ -224,6 +276,7 @@ int run(int argc, char** argv) {
 
   nlohmann::ordered_json poly;
   poly_order_json(o, col, factor, max_order, poly);
+  const Verdict verdict = verdict_of(fr);
 
   modelio::ModelFile mf;
   mf.params = fr.params;
@@ -237,7 +290,12 @@ int run(int argc, char** argv) {
   mf.has_chi2_dof = true;
   mf.chi2_dof = fr.chi2_dof;
   nlohmann::ordered_json extra;
-  extra["fit"] = {{"status", fit::to_string(st)},
+  extra["fit"] = {{"status", verdict.text},
+                  {"fit_status", fit::to_string(st)},
+                  {"chi2_dof_limit", json_number(verdict.limit)},
+                  {"chi2_effective_dof", fr.chi2_edof},
+                  {"chi2_scale", fr.chi2_scale},
+                  {"hint", verdict.hint},
                   {"converged", fr.converged},
                   {"iterations", fr.iterations},
                   {"chi2", fr.chi2},
@@ -259,7 +317,7 @@ int run(int argc, char** argv) {
     extra["fit"]["mean_dof"] = fr.mean_dof;
   }
   extra["input"] = {{"source", rec.source}, {"column", col.name}, {"kind", o.rate_kind ? "rate" : "angle"},
-                    {"unit", o.unit}, {"tau0_s", o.tau0_s}, {"samples", rec.rows}};
+                    {"unit", unit.name}, {"unit_from", unit_from}, {"tau0_s", o.tau0_s}, {"samples", rec.rows}};
   extra["poly_order"] = poly;
   const std::string body = extra.dump();
   mf.extra_json = body.substr(1, body.size() - 2);
@@ -267,10 +325,13 @@ int run(int argc, char** argv) {
   if (opts.json) {
     std::printf("%s\n", modelio::write_model(mf, 1).c_str());
   } else {
-    std::printf("driftlab fit %s (column '%s', %zu samples, tau0 %.6g s, input %s): %s\n", rec.source.c_str(),
-                col.name.c_str(), rec.rows, o.tau0_s, o.unit.c_str(), fit::to_string(st));
-    std::printf("  %zu estimates used, %zu skipped (not stationary for the model), chi2/dof %.4g (dof %u)\n",
-                fr.points_used, fr.points_skipped, fr.chi2_dof, fr.dof);
+    std::printf("driftlab fit %s (column '%s', %zu samples, tau0 %.6g s, input in %s from the %s): status %s\n",
+                rec.source.c_str(), col.name.c_str(), rec.rows, o.tau0_s, unit.name, unit_from.c_str(),
+                verdict.text.c_str());
+    std::printf("  %zu estimates used, %zu skipped (not stationary for the model), chi2/dof %.4g (dof %u; misfit above "
+                "%.3g)\n",
+                fr.points_used, fr.points_skipped, fr.chi2_dof, fr.dof, verdict.limit);
+    if (!verdict.hint.empty()) std::printf("  %s\n", verdict.hint.c_str());
     std::printf("  %-17s %-6s %14s %12s %-10s %14s %12s %s\n", "component", "param", "value", "stderr", "SI unit",
                 "IEEE 952", "stderr", "unit");
     for (std::size_t i = 0; i < model::kComponentCount; ++i) {
@@ -291,7 +352,11 @@ int run(int argc, char** argv) {
     }
   }
   io::finish_stdout();
-  if (st != fit::FitStatus::kOk) {
+  if (verdict.verdict == fit::Verdict::kMisfit) {
+    std::fprintf(stderr, "driftlab fit: warning: %s\n", verdict.hint.c_str());
+    return 3;
+  }
+  if (verdict.verdict == fit::Verdict::kNotConverged || verdict.verdict == fit::Verdict::kNotSeparable) {
     std::fprintf(stderr, "driftlab fit: warning: %s — the values above are flagged, not a converged fit\n", fit::to_string(st));
     return 4;
   }
