@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <limits>
 
 #include "fixed/wide_arith.hpp"
@@ -613,38 +614,50 @@ bool noise_free(const Column& col, bool rate_kind) {
   return have;
 }
 
-Recording read_binary_i32le(const std::string& path, double lsb) {
-  if (!(lsb > 0.0) || !std::isfinite(lsb)) throw InputError("--lsb must be a positive finite number");
+void read_i32le_blocks(const std::string& path, const std::function<void(const std::int32_t*, std::size_t)>& block,
+                       std::string* source) {
   ByteSource in(path);
-  Recording rec;
-  rec.source = in.name();
-  rec.field_count = 1;
-  Column col;
-  col.name = "i32le";
-  col.quant.lsb = lsb;
-  col.quant.exact = true;
+  if (source != nullptr) *source = in.name();
   unsigned char buf[1U << 16];
+  std::int32_t values[sizeof buf / 4U];
   std::size_t total = 0;
-  double sumsq = 0.0;
   for (;;) {
     const std::size_t got = in.read(buf, sizeof buf);
     if (got == 0U) break;
     total += got;
     if (got % 4U != 0U) {
       // read() fills the buffer except at the end, so `total` is the whole size here.
-      throw InputError(rec.source + ": " + std::to_string(total) + " bytes is not a whole number of int32 samples (--binary i32le)");
+      throw InputError(in.name() + ": " + std::to_string(total) + " bytes is not a whole number of int32 samples (--binary i32le)");
     }
     for (std::size_t i = 0; i < got; i += 4U) {
       const std::uint32_t u = static_cast<std::uint32_t>(buf[i]) | (static_cast<std::uint32_t>(buf[i + 1U]) << 8U) |
                               (static_cast<std::uint32_t>(buf[i + 2U]) << 16U) | (static_cast<std::uint32_t>(buf[i + 3U]) << 24U);
-      std::int32_t v = 0;
-      std::memcpy(&v, &u, sizeof v);
-      col.counts.push_back(v);
-      const double x = static_cast<double>(v) * lsb;
-      sumsq += x * x;
+      std::memcpy(&values[i / 4U], &u, sizeof u);
     }
+    block(values, got / 4U);
   }
-  if (col.counts.empty()) throw InputError(rec.source + ": no data (empty file)");
+  if (total == 0U) throw InputError(in.name() + ": no data (empty file)");
+}
+
+Recording read_binary_i32le(const std::string& path, double lsb) {
+  if (!(lsb > 0.0) || !std::isfinite(lsb)) throw InputError("--lsb must be a positive finite number");
+  Recording rec;
+  rec.field_count = 1;
+  Column col;
+  col.name = "i32le";
+  col.quant.lsb = lsb;
+  col.quant.exact = true;
+  double sumsq = 0.0;
+  read_i32le_blocks(
+      path,
+      [&](const std::int32_t* v, std::size_t n) {
+        for (std::size_t i = 0; i < n; ++i) {
+          col.counts.push_back(v[i]);
+          const double x = static_cast<double>(v[i]) * lsb;
+          sumsq += x * x;
+        }
+      },
+      &rec.source);
   col.status.assign(col.counts.size(), sf::SampleStatus::kValid);
   col.quant.rms = std::sqrt(sumsq / static_cast<double>(col.counts.size()));
   rec.rows = col.counts.size();

@@ -33,7 +33,8 @@
 // A selected text column is held while it is read as exact int64 multiples of its finest decimal place,
 // assembled into the counts: 9 bytes per sample and column (8 count + 1 status; the values are appended
 // in 64 MiB chunks, so growth never copies the whole record), or 16 + 1 + 8 bytes for a column spanning
-// more than 18 digits (kept as exact decimals until the LSB is known). Binary input: 9 bytes per sample.
+// more than 18 digits (kept as exact decimals until the LSB is known). Binary input: 9 bytes per sample
+// (read_i32le_blocks reads it without holding it; io/sf_stream.hpp streams it into the estimator).
 // Measured, 10^8 lines of "0" in a 0.87 MB gzip: `/usr/bin/time -v driftlab sf z.gz --rate 100
 // --overlap 16` peaks at 0.95 GB (1.28 GB with full overlap, whose estimator history adds 8 (N m_max + 1)
 // bytes).
@@ -43,6 +44,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -104,5 +106,12 @@ Recording read_text(const std::string& path, const TextOptions& options);
 
 // Raw little-endian int32 counts; `lsb` (> 0) is the input unit per count. Throws InputError.
 Recording read_binary_i32le(const std::string& path, double lsb);
+
+// The same counts handed to `block` in order, up to 16384 at a time, as they are read (memory: one 64 KiB
+// buffer; io/sf_stream.hpp reads a file twice this way instead of holding it). `source` (if given) gets the
+// input's name before the first block. Throws the errors of read_binary_i32le (empty, not a whole number of
+// samples, cannot open or read).
+void read_i32le_blocks(const std::string& path, const std::function<void(const std::int32_t*, std::size_t)>& block,
+                       std::string* source = nullptr);
 
 }  // namespace driftwatch::io

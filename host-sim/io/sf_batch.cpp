@@ -105,36 +105,69 @@ void add_statistics(std::vector<SfEstimate>& all, unsigned order, bool stable32_
   }
 }
 
+// The estimates of one instance, by level then order, appended to res.estimates.
+void read_out(const sf::Estimator& est, const SfRequest& r, std::int64_t bias, const sf::Scale& scale, SfResult& res) {
+  const bool rate = r.kind == sf::InputKind::kRateCounts;
+  for (std::size_t level = 0; level < est.level_count(); ++level) {
+    for (unsigned n : r.orders) {
+      SfEstimate e;
+      sf::RawEstimate raw = est.cumulative(level, n);
+      bool restored = true;
+      if (n == 1U && bias != 0 && raw.count > 0U) restored = restore_bias(raw, bias);
+      e.readout = sf::read(raw, scale);
+      if (!restored) {
+        // The exact sums of the biased increments exceed 128 bits (the reason for de-biasing): restore in
+        // double. The variance is unchanged; the mean gets b m back.
+        sf::Readout& ro = e.readout;
+        ro.mean += static_cast<double>(bias) * static_cast<double>(raw.m) * res.angle_lsb;
+        ro.sf = ro.var + ro.mean * ro.mean;
+        ro.dev = sf::dev_from_sf(1U, ro.sf, ro.tau_s);
+      }
+      e.decimation = raw.decimation;
+      const double inc_err = rate ? std::ldexp(1.0, static_cast<int>(n) - 1) * static_cast<double>(raw.m) *
+                                        r.sample_error_bound * r.tau0_s
+                                  : std::ldexp(1.0, static_cast<int>(n)) * r.sample_error_bound;
+      const double root = std::sqrt(e.readout.sf);
+      e.quant_rel_bound = inc_err == 0.0 ? 0.0 : (root > 0.0 ? inc_err / root : HUGE_VAL);
+      res.estimates.push_back(e);
+    }
+  }
+}
+
 }  // namespace
 
-std::int64_t rate_bias_counts(const std::vector<std::int64_t>& counts, const std::vector<sf::SampleStatus>& status) {
-  wide::I128 total{};  // |total| < n 2^63 <= 2^127: never overflows
-  std::uint64_t n = 0;
-  std::int64_t lo = INT64_MAX;
-  std::int64_t hi = INT64_MIN;
-  for (std::size_t i = 0; i < counts.size(); ++i) {
-    if (!status.empty() && status[i] != sf::SampleStatus::kValid) continue;
-    (void)wide::add(total, counts[i]);
-    lo = std::min(lo, counts[i]);
-    hi = std::max(hi, counts[i]);
-    ++n;
-  }
-  if (n == 0U) return 0;
+void RateBias::add(std::int64_t count) {
+  (void)wide::add(total_, count);  // |total| < n 2^63 <= 2^127: never overflows
+  lo_ = std::min(lo_, count);
+  hi_ = std::max(hi_, count);
+  ++n_;
+}
+
+std::int64_t RateBias::counts() const {
+  if (n_ == 0U) return 0;
   // round(total / n), half away from zero. The mean lies between lo and hi, so it fits int64.
   std::uint64_t rem = 0;
-  wide::U128 q = wide::divmod(wide::magnitude(total), n, rem);
-  if (rem >= n - rem) (void)wide::add(q, wide::U128{1, 0});  // 2 rem >= n
-  const std::int64_t bias = static_cast<std::int64_t>(wide::is_negative(total) ? ~q.lo + 1U : q.lo);  // q <= 2^63
+  wide::U128 q = wide::divmod(wide::magnitude(total_), n_, rem);
+  if (rem >= n_ - rem) (void)wide::add(q, wide::U128{1, 0});  // 2 rem >= n
+  const std::int64_t bias = static_cast<std::int64_t>(wide::is_negative(total_) ? ~q.lo + 1U : q.lo);  // q <= 2^63
   // Only when every de-biased count stays far inside int64 (it lies between lo and hi, so this holds
   // unless the counts span more than 2^62).
-  wide::I128 span_hi = wide::from_int64(hi);
-  wide::I128 span_lo = wide::from_int64(lo);
+  wide::I128 span_hi = wide::from_int64(hi_);
+  wide::I128 span_lo = wide::from_int64(lo_);
   (void)wide::checked_sub(span_hi, wide::from_int64(bias));  // |hi - bias| < 2^64: never overflows
   (void)wide::checked_sub(span_lo, wide::from_int64(bias));
   const wide::I128 lim{std::uint64_t{1} << 62U, 0};
   const wide::I128 minus_lim{~(std::uint64_t{1} << 62U) + 1U, -1};
   if (wide::compare(span_hi, lim) > 0 || wide::compare(span_lo, minus_lim) < 0) return 0;
   return bias;
+}
+
+std::int64_t rate_bias_counts(const std::vector<std::int64_t>& counts, const std::vector<sf::SampleStatus>& status) {
+  RateBias b;
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    if (status.empty() || status[i] == sf::SampleStatus::kValid) b.add(counts[i]);
+  }
+  return b.counts();
 }
 
 
@@ -218,65 +251,62 @@ SfResult run_sf(const std::vector<std::int64_t>& counts, const std::vector<sf::S
 SfResult run_sf(const std::vector<std::int64_t>& counts, const std::vector<sf::SampleStatus>& status,
                 const SfRequest& r, const SfPlan& plan) {
   if (!status.empty() && status.size() != counts.size()) throw InputError("internal: status and counts differ in length");
+  const bool rate = r.kind == sf::InputKind::kRateCounts;
+  const BlockReader held = [&](const BlockSink& sink) {
+    constexpr std::size_t kBlock = 4096;
+    for (std::size_t i = 0; i < counts.size(); i += kBlock) {
+      const std::size_t n = std::min(kBlock, counts.size() - i);
+      sink(counts.data() + i, status.empty() ? nullptr : status.data() + i, n);
+    }
+  };
+  return run_sf_blocks(held, rate ? rate_bias_counts(counts, status) : 0, r, plan, 0U);
+}
+
+SfResult run_sf_blocks(const BlockReader& read, std::int64_t bias, const SfRequest& r, const SfPlan& plan,
+                       std::size_t pass_storage_bytes) {
   SfResult res;
   res.plan = plan;
   const bool rate = r.kind == sf::InputKind::kRateCounts;
   res.angle_lsb = rate ? r.lsb * r.tau0_s : r.lsb;
   const sf::Scale scale{r.tau0_s, res.angle_lsb};
-  std::vector<Block> storage(plan.state_bytes / sizeof(Block) + 1U);  // allocated once, reused per group
-  const std::int64_t bias = rate ? rate_bias_counts(counts, status) : 0;
   res.rate_bias_counts = bias;
-  bool first = true;
-  for (const auto& g : plan.groups) {
-    sf::Estimator est;
-    const sf::Config c = config_for(r, plan.max_order, g);
-    const sf::ConfigStatus st = est.init(c, storage.data(), storage.size() * sizeof(Block));
-    if (st != sf::ConfigStatus::kOk) throw InputError(std::string("estimator configuration: ") + sf::to_string(st));
-    // Runs of valid samples go through push_block (same state as push(), several times faster);
-    // missing or saturated samples one by one.
-    std::vector<std::int64_t> run;
-    run.reserve(4096);
-    auto flush = [&]() {
-      est.push_block(run.data(), run.size());
-      run.clear();
-    };
-    for (std::size_t i = 0; i < counts.size(); ++i) {
-      const bool valid = status.empty() || status[i] == sf::SampleStatus::kValid;
-      if (valid) {
+  const std::size_t blocks = plan.state_bytes / sizeof(Block) + 1U;  // per instance
+  const std::size_t instances = plan.groups.size();
+  const std::size_t per_pass =
+      std::min(instances, std::max<std::size_t>(1U, pass_storage_bytes / (blocks * sizeof(Block))));
+  std::vector<Block> storage(blocks * per_pass);  // allocated once, reused pass after pass
+  std::vector<sf::Estimator> est(per_pass);
+  // Runs of valid samples go through push_block (same state as push(), several times faster);
+  // missing or saturated samples one by one.
+  std::vector<std::int64_t> run;
+  run.reserve(4096);
+  std::size_t live = 0;  // instances of this pass
+  auto flush = [&]() {
+    for (std::size_t k = 0; k < live; ++k) est[k].push_block(run.data(), run.size());
+    run.clear();
+  };
+  const BlockSink sink = [&](const std::int64_t* counts, const sf::SampleStatus* status, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (status == nullptr || status[i] == sf::SampleStatus::kValid) {
         run.push_back(counts[i] - bias);
         if (run.size() == 4096U) flush();
       } else {
         flush();
-        est.push(counts[i] - bias, status[i]);
+        for (std::size_t k = 0; k < live; ++k) est[k].push(counts[i] - bias, status[i]);
       }
     }
     flush();
-    if (first) res.counters = est.counters();
-    first = false;
-    for (std::size_t level = 0; level < est.level_count(); ++level) {
-      for (unsigned n : r.orders) {
-        SfEstimate e;
-        sf::RawEstimate raw = est.cumulative(level, n);
-        bool restored = true;
-        if (n == 1U && bias != 0 && raw.count > 0U) restored = restore_bias(raw, bias);
-        e.readout = sf::read(raw, scale);
-        if (!restored) {
-          // The exact sums of the biased increments exceed 128 bits (the reason for de-biasing): restore in
-          // double. The variance is unchanged; the mean gets b m back.
-          sf::Readout& ro = e.readout;
-          ro.mean += static_cast<double>(bias) * static_cast<double>(raw.m) * res.angle_lsb;
-          ro.sf = ro.var + ro.mean * ro.mean;
-          ro.dev = sf::dev_from_sf(1U, ro.sf, ro.tau_s);
-        }
-        e.decimation = raw.decimation;
-        const double inc_err = rate ? std::ldexp(1.0, static_cast<int>(n) - 1) * static_cast<double>(raw.m) *
-                                          r.sample_error_bound * r.tau0_s
-                                    : std::ldexp(1.0, static_cast<int>(n)) * r.sample_error_bound;
-        const double root = std::sqrt(e.readout.sf);
-        e.quant_rel_bound = inc_err == 0.0 ? 0.0 : (root > 0.0 ? inc_err / root : HUGE_VAL);
-        res.estimates.push_back(e);
-      }
+  };
+  for (std::size_t first = 0; first < instances; first += per_pass) {
+    live = std::min(per_pass, instances - first);
+    for (std::size_t k = 0; k < live; ++k) {
+      const sf::Config c = config_for(r, plan.max_order, plan.groups[first + k]);
+      const sf::ConfigStatus st = est[k].init(c, storage.data() + k * blocks, blocks * sizeof(Block));
+      if (st != sf::ConfigStatus::kOk) throw InputError(std::string("estimator configuration: ") + sf::to_string(st));
     }
+    read(sink);
+    if (first == 0U) res.counters = est[0].counters();
+    for (std::size_t k = 0; k < live; ++k) read_out(est[k], r, bias, scale, res);
   }
   for (unsigned n : r.orders) add_statistics(res.estimates, n, r.stable32_edf);
   return res;

@@ -28,9 +28,11 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <vector>
 
+#include "fixed/wide_arith.hpp"
 #include "sf/estimator.hpp"
 #include "sf/readout.hpp"
 
@@ -98,6 +100,24 @@ struct SfResult {
 // within +-2^62.
 std::int64_t rate_bias_counts(const std::vector<std::int64_t>& counts, const std::vector<sf::SampleStatus>& status);
 
+// The same rule fed one valid count at a time (a pass over a record that is not held). 40 bytes.
+class RateBias {
+ public:
+  void add(std::int64_t count);
+  std::int64_t counts() const;
+
+ private:
+  wide::I128 total_{};
+  std::uint64_t n_ = 0;
+  std::int64_t lo_ = std::numeric_limits<std::int64_t>::max();
+  std::int64_t hi_ = std::numeric_limits<std::int64_t>::min();
+};
+
+// A column handed over in order, in blocks: `status` nullptr means every sample of the block is valid.
+using BlockSink = std::function<void(const std::int64_t* counts, const sf::SampleStatus* status, std::size_t n)>;
+// Hands the whole column to the sink once per call (run_sf_blocks calls it once, or once per instance).
+using BlockReader = std::function<void(const BlockSink& sink)>;
+
 // Chooses the taus and sizes the storage. Throws InputError (record too short, m too large, state too big,
 // bad order).
 SfPlan plan_sf(std::uint64_t samples, const SfRequest& request);
@@ -107,5 +127,14 @@ SfResult run_sf(const std::vector<std::int64_t>& counts, const std::vector<sf::S
                 const SfRequest& request);
 SfResult run_sf(const std::vector<std::int64_t>& counts, const std::vector<sf::SampleStatus>& status,
                 const SfRequest& request, const SfPlan& plan);
+
+// The same over a column that `read` hands over (its length must be plan.samples; `bias` is
+// rate_bias_counts() of it for rate input, else 0). Each call of `read` is one pass feeding as many
+// instances as fit `pass_storage_bytes` (at least one; their storage is allocated once and reused pass after
+// pass): 0 gives one instance per pass (run_sf, over held counts), a few MiB one pass for the usual ladders
+// with bounded overlap. The result depends neither on the passes nor on the block sizes (push_block leaves
+// the state push() leaves).
+SfResult run_sf_blocks(const BlockReader& read, std::int64_t bias, const SfRequest& request, const SfPlan& plan,
+                       std::size_t pass_storage_bytes);
 
 }  // namespace driftwatch::io
