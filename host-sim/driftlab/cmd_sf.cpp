@@ -19,6 +19,7 @@
 #include "io/output_file.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
+#include "io/sf_stream.hpp"
 #include "stats/noise_alpha.hpp"
 
 
@@ -43,7 +44,9 @@ const char* const kUsage =
     "  --binary i32le raw little-endian int32 counts; --lsb VALUE gives the input unit per count\n"
     "  --edf MODEL    point-sampled (default: exact for sampled angle/integrated rate) or stable32\n"
     "                 (GR03 with F = m as Stable32 uses it; for comparisons with Stable32 output)\n"
-    "  --timing       print reading and estimator wall times to stderr\n"
+    "  --timing       print reading and estimator wall times, and whether the record was held, to stderr\n"
+    "  --hold         hold the whole record in memory (otherwise --binary input from a regular file with\n"
+    "                 --overlap P is streamed in two passes, in memory independent of its length; same output)\n"
     "Output: sf = D^N in angle_unit^2, mean = E[d^N] in angle_unit, dev = sqrt(D^1) (N = 1, angle_unit) or\n"
     "sqrt(D^N / (C(2N-2,N-1) tau^2)) (N >= 2, angle_unit/s: N = 2 overlapping Allan, N = 3 overlapping\n"
     "Hadamard deviation); count = increments used.\n";
@@ -89,14 +92,17 @@ struct Options {
   bool csv = false;
   bool timing = false;
   bool stable32_edf = false;
+  bool hold = false;
 };
 
 Options parse(int argc, char** argv) {
   Options o;
-  const std::vector<io::CommandOption> own = {{"--format", true}, {"--edf", true}, {"--timing", false}};
+  const std::vector<io::CommandOption> own = {{"--format", true}, {"--edf", true}, {"--timing", false}, {"--hold", false}};
   o.in = io::parse_input_options(argc, argv, io::InputOptionSet{}, own, [&](const std::string& a, const std::string& v) {
     if (a == "--timing") {
       o.timing = true;
+    } else if (a == "--hold") {
+      o.hold = true;
     } else if (a == "--format") {
       if (v != "json" && v != "csv") throw UsageError("--format expects json or csv, got '" + io::printable(v) + "'");
       o.csv = v == "csv";
@@ -129,28 +135,35 @@ int run(int argc, char** argv) {
   const unsigned max_order = o.orders.back();
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t_start = Clock::now();
-  const io::Recording rec = io::read_input(o, max_order);
+  // The record is streamed (io/sf_stream.hpp) where it can be read twice and the estimator needs only its
+  // state; otherwise held. Both give the same output byte for byte.
+  const bool stream = !opts.hold && o.binary && o.overlap_p != 0U && io::rereadable_file(o.input);
+  std::int64_t bias = 0;
+  const io::Recording rec = stream ? io::scan_binary_i32le(o.input, o.lsb, o.rate_kind, bias) : io::read_input(o, max_order);
   const io::Column& col = rec.columns.front();
   for (const std::string& w : rec.warnings) std::fprintf(stderr, "driftlab sf: warning: %s\n", w.c_str());
 
   io::SfRequest req = io::sf_request(o, col);
   req.stable32_edf = opts.stable32_edf;
-  const io::SfPlan plan = io::plan_sf(col.counts.size(), req);
+  const io::SfPlan plan = io::plan_sf(rec.rows, req);
   if (plan.state_bytes > (std::size_t{1} << 30U)) {
     std::fprintf(stderr, "driftlab sf: note: estimator state %.2f GiB (full overlap to m = %u)\n",
                  static_cast<double>(plan.state_bytes) / 1073741824.0, plan.m_values.back());
   }
   const Clock::time_point t_read = Clock::now();
-  const io::SfResult res = io::run_sf(col.counts, col.status, req, plan);
+  const io::SfResult res =
+      stream ? io::stream_sf_i32le(o.input, bias, req, plan) : io::run_sf(col.counts, col.status, req, plan);
   const Clock::time_point t_done = Clock::now();
   if (opts.timing) {
     const double read_s = std::chrono::duration<double>(t_read - t_start).count();
     const double core_s = std::chrono::duration<double>(t_done - t_read).count();
+    // Streamed: "reading" is the first pass, "estimator" the second (reading and estimating interleaved).
     std::fprintf(stderr,
                  "driftlab sf: timing: reading %.3f s, estimator %.3f s (%.1f ns/sample, %zu taus, %zu instance%s, "
-                 "state %zu bytes)\n",
+                 "state %zu bytes, record %s)\n",
                  read_s, core_s, core_s * 1e9 / static_cast<double>(std::max<std::size_t>(rec.rows, 1U)),
-                 plan.m_values.size(), plan.groups.size(), plan.groups.size() == 1U ? "" : "s", plan.state_bytes);
+                 plan.m_values.size(), plan.groups.size(), plan.groups.size() == 1U ? "" : "s", plan.state_bytes,
+                 stream ? "streamed in 2 passes" : "held");
   }
   const Units u = units_for(opts.unit, o.rate_kind);
   const std::string dev1_unit = u.angle;

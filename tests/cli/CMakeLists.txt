@@ -5,3 +5,6 @@ driftwatch_add_test(test_input_options SOURCES test_input_options.cpp LIBS drift
 driftwatch_add_test(test_cli_errors SOURCES test_cli_errors.cpp LABELS cli)
 target_compile_definitions(test_cli_errors PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
 add_dependencies(test_cli_errors driftlab)
+driftwatch_add_test(test_sf_stream SOURCES test_sf_stream.cpp LIBS driftwatch_io LABELS cli)
+target_compile_definitions(test_sf_stream PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
+add_dependencies(test_sf_stream driftlab)

@@ -1,0 +1,36 @@
+// Structure functions of a recording that is never held: the record is read twice from its file, once to
+// learn what the estimator must know before the first sample (the length, which fixes the taus; the rate
+// bias of sf_batch.hpp, a mean over the whole column), once to feed the core estimator block by block.
+//
+// Taken for `--binary i32le` input from a regular file (plain or gzip) with bounded overlap (--overlap P):
+// there the memory is the estimator state (sf_batch.hpp's plan, kilobytes per instance; every instance is
+// fed in the same pass, or, for ladders of thousands of taus, 8 MiB of instances per pass over the file) plus
+// a 64 KiB read buffer and a 128 KiB block, whatever the record length. The results
+// are those of the held path (run_sf on read_binary_i32le's counts) bit for bit: the same counts in the
+// same order, the same bias rule, and push_block leaves the state push() leaves whatever the block sizes.
+// Not taken (the record is held, recording.hpp): standard input and pipes (they cannot be read twice),
+// full overlap (its estimator history is up to 8 (N m_max + 1) bytes anyway), and text input, whose LSB
+// rule needs every value before the first count is known.
+// Cost: one extra decoding pass over the file (no estimator work in it).
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "io/recording.hpp"
+#include "io/sf_batch.hpp"
+
+namespace driftwatch::io {
+
+// True when `path` names a regular file (it can be read twice and is not "-").
+bool rereadable_file(const std::string& path);
+
+// First pass: the recording without its counts (rows, source, the one column's name, LSB and rms, status
+// empty) and, for rate input, rate_bias_counts() of the counts. Throws read_binary_i32le's errors.
+Recording scan_binary_i32le(const std::string& path, double lsb, bool rate, std::int64_t& bias_counts);
+
+// Second pass: run_sf_blocks over the file's counts (one pass, or one per 8 MiB of estimator state). Throws InputError when the file no longer
+// holds plan.samples counts (changed between the passes).
+SfResult stream_sf_i32le(const std::string& path, std::int64_t bias_counts, const SfRequest& request, const SfPlan& plan);
+
+}  // namespace driftwatch::io
