@@ -33,6 +33,11 @@ if(DRIFTWATCH_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The version every tool prints for --version: one string, from project(VERSION) above.
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/generated/driftwatch_version.hpp @ONLY)
+add_library(driftwatch_version INTERFACE)
+target_include_directories(driftwatch_version INTERFACE ${PROJECT_BINARY_DIR}/generated)
+
 # Before any subdirectory, so that every folder's tests (incl. fuzz/, added from firmware/) reach ctest.
 enable_testing()
 add_subdirectory(core)

@@ -10,7 +10,7 @@ target_link_libraries(driftwatch_daemon_lib PUBLIC driftwatch_health driftwatch_
 target_compile_options(driftwatch_daemon_lib PRIVATE ${DRIFTWATCH_WARNINGS})
 
 add_executable(driftwatch main.cpp)
-target_link_libraries(driftwatch PRIVATE driftwatch_daemon_lib driftwatch_hal_can driftwatch_hal_gpio)
+target_link_libraries(driftwatch PRIVATE driftwatch_daemon_lib driftwatch_hal_can driftwatch_hal_gpio driftwatch_version)
 target_compile_options(driftwatch PRIVATE ${DRIFTWATCH_WARNINGS})
 
 # libFuzzer targets live in fuzz/ (clang, -DDRIFTWATCH_FUZZ=ON); the top level does not add that folder.

@@ -22,6 +22,7 @@
 #include <memory>
 #include <string>
 
+#include "driftwatch_version.hpp"
 #include "can_socket.hpp"
 #include "config.hpp"
 #include "event_loop.hpp"
@@ -389,10 +390,15 @@ int main(int argc, char** argv) {
   app.add_option("--replay", replay_path,
                  "replay a candump -L log (- = stdin) through the monitor without CAN: the frames it would send on "
                  "stdout (candump -L), the final status on stderr");
+  app.set_version_flag("--version", "driftwatch " DRIFTWATCH_VERSION);
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("driftwatch: ") + e.what() + "\n(driftwatch --help for usage)\n";
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version exit 0; every parse error exits 2 like the host tools (CLI11's own codes differ).
+    return app.exit(e) == 0 ? 0 : 2;
   }
   firmware::DaemonConfig config;
   const std::string err = firmware::load_config(config_path, config);

@@ -14,6 +14,8 @@ file(GLOB _driftsim_cmds ${CMAKE_CURRENT_SOURCE_DIR}/driftsim/cmd_*.cpp)
 add_executable(driftsim driftsim/main.cpp ${_driftsim_cmds})
 target_compile_options(driftsim PRIVATE ${DRIFTWATCH_WARNINGS})
 target_include_directories(driftsim PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(driftlab PRIVATE driftwatch_version)
+target_link_libraries(driftsim PRIVATE driftwatch_version)
 
 foreach(lib driftwatch_sf driftwatch_stats driftwatch_model driftwatch_io driftwatch_sim driftwatch_modelio driftwatch_feed driftwatch_protocol driftwatch_fit driftwatch_psd driftwatch_loop
             driftwatch_hal_can driftwatch_explain)

@@ -171,30 +171,8 @@ int run(int argc, char** argv) {
   return 0;
 }
 
-int cmd_explain(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const UsageError& e) {
-    if (e.what()[0] != '\0') {
-      std::fprintf(stderr, "driftlab explain: %s\n%s", e.what(), kUsage);
-      return 2;
-    }
-    std::fprintf(stdout, "%s", kUsage);
-    return 0;
-  } catch (const io::InputError& e) {
-    std::fprintf(stderr, "driftlab explain: %s\n", e.what());
-    return 1;
-  } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "driftlab explain: out of memory\n");
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "driftlab explain: %s\n", e.what());
-    return 1;
-  }
-}
-
 }  // namespace
 
-DRIFTWATCH_COMMAND(explain, "explain a recording: misfit, cause, extended model, gain", cmd_explain);
+DRIFTWATCH_COMMAND(explain, "explain a recording: misfit, cause, extended model, gain", kUsage, run);
 
 }  // namespace driftwatch::host

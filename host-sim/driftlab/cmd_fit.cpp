@@ -298,24 +298,8 @@ int run(int argc, char** argv) {
   return 0;
 }
 
-int fit_main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const UsageError& e) {
-    if (std::string(e.what()).empty()) {
-      std::printf("%s", kUsage);
-      return 0;
-    }
-    std::fprintf(stderr, "driftlab fit: %s\n(driftlab fit --help for usage)\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "driftlab fit: %s\n", e.what());
-    return 1;
-  }
-}
-
 }  // namespace
 
-DRIFTWATCH_COMMAND(fit, "fit drift-model components to the structure functions of a recording", fit_main);
+DRIFTWATCH_COMMAND(fit, "fit drift-model components to the structure functions of a recording", kUsage, run);
 
 }  // namespace driftwatch::host

@@ -14,6 +14,7 @@
 #include "loop/loop.hpp"
 #include "io/input_error.hpp"
 #include "io/output_file.hpp"
+#include "io/usage_error.hpp"
 #include "modelio/model_file.hpp"
 
 namespace driftwatch::host {
@@ -27,9 +28,7 @@ const char* const kUsage =
     "  --tau0 S    sample period (needed only when the model has white_angle: its band edge pi/tau0)\n"
     "  --json      {\"m_yd\":..., \"sigma_yr\":..., \"sigma_y\":...} in rad (null where unbounded, see \"status\")\n";
 
-struct UsageError : std::runtime_error {
-  explicit UsageError(const std::string& m) : std::runtime_error(m) {}
-};
+using driftwatch::io::UsageError;
 
 std::vector<double> coefficients(const std::string& opt, const std::string& s) {
   std::vector<double> out;
@@ -152,24 +151,8 @@ int run(int argc, char** argv) {
   return 0;
 }
 
-int loop_main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const UsageError& e) {
-    if (std::string(e.what()).empty()) {
-      std::printf("%s", kUsage);
-      return 0;
-    }
-    std::fprintf(stderr, "driftlab loop: %s\n(driftlab loop --help for usage)\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "driftlab loop: %s\n", e.what());
-    return 1;
-  }
-}
-
 }  // namespace
 
-DRIFTWATCH_COMMAND(loop, "control-loop effect of a drift model (m_YD, sigma_YR, sigma_Y; paper section III)", loop_main);
+DRIFTWATCH_COMMAND(loop, "control-loop effect of a drift model (m_YD, sigma_YR, sigma_Y; paper section III)", kUsage, run);
 
 }  // namespace driftwatch::host

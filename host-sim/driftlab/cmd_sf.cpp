@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <new>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -272,34 +271,13 @@ int run(int argc, char** argv) {
                  "--lsb or the sample period are out of range); they are null\n",
                  beyond_count, beyond_count == 1U ? " is" : "s are", col.quant.lsb, o.tau0_s);
   }
-  if (overflows > 0U || beyond_count > 0U) return 3;
-  return 0;
-}
-
-int sf_main(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const UsageError& e) {
-    if (e.what()[0] == '\0') {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
-    std::fprintf(stderr, "driftlab sf: %s\n(driftlab sf --help for usage)\n", e.what());
-    return 2;
-  } catch (const io::InputError& e) {
-    std::fprintf(stderr, "driftlab sf: %s\n", e.what());
-    return 1;
-  } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "driftlab sf: out of memory\n");
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "driftlab sf: %s\n", e.what());
-    return 1;
-  }
+  if (overflows > 0U || beyond_count > 0U) return exit_code::kWarnings;
+  return exit_code::kOk;
 }
 
 }  // namespace
-}  // namespace driftwatch::host
 
-DRIFTWATCH_COMMAND(sf, "structure functions D^N(tau), TIE rms, Allan/Hadamard deviations of a recording",
-                   driftwatch::host::sf_main);
+DRIFTWATCH_COMMAND(sf, "structure functions D^N(tau), TIE rms, Allan/Hadamard deviations of a recording", kUsage,
+                   run);
+
+}  // namespace driftwatch::host

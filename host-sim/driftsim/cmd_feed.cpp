@@ -27,6 +27,7 @@
 #include "feed/feeder.hpp"
 #include "frame_sender.hpp"
 #include "io/output_file.hpp"
+#include "io/usage_error.hpp"
 #include "modelio/model_file.hpp"
 #include "sim/synth.hpp"
 
@@ -99,16 +100,14 @@ int feed_main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    throw io::UsageError(e.what());
   }
   if (realtime) speed = 1.0;
-  if (duration_s <= 0.0 && samples == 0) {
-    std::fprintf(stderr, "driftsim feed: give --duration S or --samples N\n");
-    return 2;
-  }
+  if (duration_s <= 0.0 && samples == 0) throw io::UsageError("give --duration S or --samples N");
   if (samples == 0) samples = static_cast<std::uint64_t>(std::llround(duration_s * rate_hz));
 
-  try {
+  {
     const model::Params params = read_model_file(model_path);
     std::vector<Anomaly> anomalies;
     for (const std::string& a : anomaly_specs) anomalies.push_back(parse_anomaly(a));
@@ -262,13 +261,10 @@ int feed_main(int argc, char** argv) {
       std::fprintf(stderr, "driftsim feed: %llu samples x %u axes, %llu frames sent on %s in %llu batches (%llu ENOBUFS retries), %zu faults injected\n",
                    static_cast<unsigned long long>(samples), axes, static_cast<unsigned long long>(sender.counters().sent), iface.c_str(),
                    static_cast<unsigned long long>(sender.counters().batches), static_cast<unsigned long long>(sender.counters().retries), log.size());
-  } catch (const std::exception& ex) {
-    std::fprintf(stderr, "driftsim feed: %s\n", ex.what());
-    return 1;
   }
   return 0;
 }
 
 }  // namespace
 
-DRIFTWATCH_COMMAND(feed, "send synthetic gyro frames over SocketCAN (vcan tests)", feed_main);
+DRIFTWATCH_COMMAND(feed, "send synthetic gyro frames over SocketCAN (vcan tests)", nullptr, feed_main);

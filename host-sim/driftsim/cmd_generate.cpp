@@ -18,6 +18,7 @@
 #include "feed/feeder.hpp"
 #include "io/input_error.hpp"
 #include "io/output_file.hpp"
+#include "io/usage_error.hpp"
 #include "model/components.hpp"
 #include "modelio/model_file.hpp"
 #include "protocol/native.hpp"
@@ -31,14 +32,8 @@ using driftwatch::model::Params;
 namespace sim = driftwatch::sim;
 namespace model = driftwatch::model;
 
-class UsageError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+using driftwatch::io::InputError;
+using driftwatch::io::UsageError;
 
 // The longest record generate writes: 10^10 samples (116 days at 1 kHz; ~170 GB of CSV), above what the lab
 // tools can hold (io/recording.hpp: 9 bytes per sample), so a larger count is a mistake, not a record.
@@ -451,22 +446,6 @@ int run(int argc, char** argv) {
   return 0;
 }
 
-int cmd_generate(int argc, char** argv) {
-  try {
-    return run(argc, argv);
-  } catch (const UsageError& e) {
-    if (e.what()[0] == '\0') {
-      std::fputs(kUsage, stdout);
-      return 0;
-    }
-    std::fprintf(stderr, "driftsim generate: %s\n%s", e.what(), kUsage);
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "driftsim generate: %s\n", e.what());
-    return 1;
-  }
-}
-
 }  // namespace
 
-DRIFTWATCH_COMMAND(generate, "synthetic gyro data from a model (csv, i32le, candump)", cmd_generate);
+DRIFTWATCH_COMMAND(generate, "synthetic gyro data from a model (csv, i32le, candump)", kUsage, run);

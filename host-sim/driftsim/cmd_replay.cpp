@@ -21,6 +21,7 @@
 #include "feed/feeder.hpp"
 #include "frame_sender.hpp"
 #include "io/recording.hpp"
+#include "io/usage_error.hpp"
 #include "protocol/native.hpp"
 
 namespace {
@@ -47,10 +48,11 @@ int replay_main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    throw io::UsageError(e.what());
   }
   if (realtime) speed = 1.0;
-  try {
+  {
     if (columns.size() > 3) throw std::invalid_argument("--column: at most 3 columns (axes)");
     io::TextOptions opt;
     opt.columns = columns;
@@ -125,13 +127,10 @@ int replay_main(int argc, char** argv) {
       if (clipped > 0) std::fprintf(stderr, "driftsim replay: %llu values beyond the int24 range at LSB %g rad/s were clipped (sent saturated)\n", static_cast<unsigned long long>(clipped), lsb);
       if (missing > 0) std::fprintf(stderr, "driftsim replay: %llu missing cells: their frames were not sent (the receiver sees gaps)\n", static_cast<unsigned long long>(missing));
     }
-  } catch (const std::exception& ex) {
-    std::fprintf(stderr, "driftsim replay: %s\n", ex.what());
-    return 1;
   }
   return 0;
 }
 
 }  // namespace
 
-DRIFTWATCH_COMMAND(replay, "send a rate recording as sensor frames over SocketCAN", replay_main);
+DRIFTWATCH_COMMAND(replay, "send a rate recording as sensor frames over SocketCAN", nullptr, replay_main);

@@ -10,7 +10,7 @@
 // "--opt=value" are accepted. INPUT is a file name or '-' (standard input).
 //
 // Errors: UsageError with one message naming the option and the offending text (an empty message means
-// -h / --help: print the usage). The commands turn it into "driftlab CMD: MESSAGE" on stderr and exit 2:
+// -h / --help: print the usage). The runner turns it into "driftlab CMD: MESSAGE" on stderr and exit 2:
 //   unknown option '--bogus'           --rate needs a value          --timing takes no value
 //   --rate given more than once (every option, shared or the command's own, takes one value)
 //   --orders does not apply to this command (a shared option outside the command's InputOptionSet)
@@ -30,13 +30,9 @@
 
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
+#include "io/usage_error.hpp"
 
 namespace driftwatch::io {
-
-// A command-line mistake. what() == "" for -h / --help.
-struct UsageError : std::runtime_error {
-  explicit UsageError(const std::string& m) : std::runtime_error(m) {}
-};
 
 // The optional groups a command takes (INPUT, --column, --rate / --tau0 and --unit are always there).
 struct InputOptionSet {
