@@ -5,3 +5,9 @@ driftwatch_add_test(test_input_options SOURCES test_input_options.cpp LIBS drift
 driftwatch_add_test(test_cli_errors SOURCES test_cli_errors.cpp LABELS cli)
 target_compile_definitions(test_cli_errors PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
 add_dependencies(test_cli_errors driftlab)
+# The exit-code table (docs/exit-codes.md) on every tool and subcommand.
+driftwatch_add_test(test_cli_exit_codes SOURCES test_exit_codes.cpp LABELS cli)
+target_compile_definitions(test_cli_exit_codes PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>"
+                           DRIFTSIM_EXE="$<TARGET_FILE:driftsim>" DRIFTWATCH_EXE="$<TARGET_FILE:driftwatch>"
+                           EXPECTED_VERSION="${PROJECT_VERSION}")
+add_dependencies(test_cli_exit_codes driftlab driftsim driftwatch)
