@@ -11,3 +11,9 @@ add_dependencies(test_units driftlab)
 driftwatch_add_test(test_sf_stream SOURCES test_sf_stream.cpp LIBS driftwatch_io LABELS cli)
 target_compile_definitions(test_sf_stream PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
 add_dependencies(test_sf_stream driftlab)
+# The exit-code table (docs/exit-codes.md) on every tool and subcommand.
+driftwatch_add_test(test_cli_exit_codes SOURCES test_exit_codes.cpp LABELS cli)
+target_compile_definitions(test_cli_exit_codes PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>"
+                           DRIFTSIM_EXE="$<TARGET_FILE:driftsim>" DRIFTWATCH_EXE="$<TARGET_FILE:driftwatch>"
+                           EXPECTED_VERSION="${PROJECT_VERSION}")
+add_dependencies(test_cli_exit_codes driftlab driftsim driftwatch)
