@@ -66,7 +66,30 @@ health::Interval mean_interval(double mean, double var, std::uint64_t count, uns
 
 struct Monitor::Axis {
   unsigned index = 0;
-  sf::Estimator estimator;
+  // Valid samples wait in `pending` and go into the estimator by push_block() (byte-identical to push() per
+  // sample, a fraction of the cost) when it is full and before anything else touches the estimator: every
+  // access goes through est(), so nothing ever sees the estimator without the samples already taken.
+  sf::Estimator estimator_;
+  std::int64_t pending[kPushBatchMax];
+  std::size_t pending_n = 0;
+  std::size_t batch = kPushBatchMax;  // 0: every sample through push() at once
+  void flush() {
+    if (pending_n == 0U) return;
+    estimator_.push_block(pending, pending_n);
+    pending_n = 0;
+  }
+  sf::Estimator& est() {
+    flush();
+    return estimator_;
+  }
+  void take_valid(std::int64_t counts) {
+    if (batch == 0U) {
+      estimator_.push(counts, sf::SampleStatus::kValid);
+      return;
+    }
+    pending[pending_n++] = counts;
+    if (pending_n >= batch) flush();
+  }
   unsigned char* storage = nullptr;
   std::size_t storage_bytes = 0;
   protocol::SequenceTracker sequence;
@@ -217,9 +240,10 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
     a->index = i;
     a->storage_bytes = sf::Estimator::state_bytes(ec);
     a->storage = static_cast<unsigned char*>(::operator new[](a->storage_bytes, std::align_val_t{sf::Estimator::kStorageAlign}));
-    const sf::ConfigStatus st = a->estimator.init(ec, a->storage, a->storage_bytes);
+    const sf::ConfigStatus st = a->est().init(ec, a->storage, a->storage_bytes);
     if (st != sf::ConfigStatus::kOk) return std::string("estimator init: ") + sf::to_string(st);
     a->monitor.configure(config.monitor, ref);
+    a->batch = push_batch_;
     axes_.push_back(std::move(a));
   }
 
@@ -286,7 +310,10 @@ std::string Monitor::init(const DaemonConfig& config, const model::Params& refer
 }
 
 void Monitor::push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns) {
-  a.estimator.push(counts, status);
+  if (status == sf::SampleStatus::kValid)
+    a.take_valid(counts);
+  else
+    a.est().push(counts, status);
   ++a.samples;
   ++counters_.samples;
   if (saturated) ++counters_.saturated;
@@ -335,7 +362,7 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
       const bool sat = ok && (ari.rate_counts[i] <= -protocol::kAriRateOffsetCounts || ari.rate_counts[i] >= 0xFAFF - protocol::kAriRateOffsetCounts);
       if (!ok) {
         ++counters_.invalid;
-        a->estimator.push(0, sf::SampleStatus::kMissing);
+        a->est().push(0, sf::SampleStatus::kMissing);
         continue;
       }
       ++a->next_index;
@@ -449,7 +476,7 @@ void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t n
           for (Axis::Recent& r : a.recent) r.used = false;
           a.have_last = false;
           a.monitor.on_lost(1);
-          for (std::uint32_t k = 0; k < break_samples_; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
+          for (std::uint32_t k = 0; k < break_samples_; ++k) a.est().push(0, sf::SampleStatus::kMissing);
         }
       }
       take_native(a, a.held_sample, a.held_ns, resync);
@@ -514,7 +541,7 @@ void Monitor::take_native(Axis& a, const protocol::NativeSample& s, std::int64_t
           counters_.missing += static_cast<std::uint64_t>(d);
           a.monitor.on_lost(static_cast<std::uint64_t>(d));
           const std::uint64_t push = std::min<std::uint64_t>(static_cast<std::uint64_t>(d), kMaxGapPush);
-          for (std::uint64_t k = 0; k < push; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
+          for (std::uint64_t k = 0; k < push; ++k) a.est().push(0, sf::SampleStatus::kMissing);
         }
       }
       break;
@@ -524,7 +551,7 @@ void Monitor::take_native(Axis& a, const protocol::NativeSample& s, std::int64_t
       ++counters_.gaps;
       counters_.missing += r.missing;
       a.monitor.on_lost(r.missing);
-      for (std::uint32_t k = 0; k < r.missing; ++k) a.estimator.push(0, sf::SampleStatus::kMissing);
+      for (std::uint32_t k = 0; k < r.missing; ++k) a.est().push(0, sf::SampleStatus::kMissing);
       break;
     }
     case protocol::SequenceEvent::kDuplicate: ++counters_.duplicates; return;
@@ -538,7 +565,7 @@ void Monitor::take_native(Axis& a, const protocol::NativeSample& s, std::int64_t
   recent.used = true;
   if (s.invalid || s.initialising) {
     ++counters_.invalid;
-    a.estimator.push(0, sf::SampleStatus::kMissing);
+    a.est().push(0, sf::SampleStatus::kMissing);
     return;
   }
   a.last = s;
@@ -546,8 +573,16 @@ void Monitor::take_native(Axis& a, const protocol::NativeSample& s, std::int64_t
   push_sample(a, s.rate_counts, s.saturated ? sf::SampleStatus::kSaturated : sf::SampleStatus::kValid, s.saturated, now_ns);
 }
 
+void Monitor::set_push_batch(std::size_t samples) {
+  push_batch_ = std::min(samples, kPushBatchMax);
+  for (auto& a : axes_) {
+    a->flush();
+    a->batch = push_batch_;
+  }
+}
+
 void Monitor::reset_estimates() {
-  for (auto& a : axes_) a->estimator.reset();
+  for (auto& a : axes_) a->est().reset();
 }
 
 void Monitor::on_socket_drops(std::uint64_t n) {
@@ -567,7 +602,7 @@ void Monitor::evaluate(Axis& a) {
   const sf::Scale scale = this->scale();
   auto level_of = [](std::uint32_t m) { return static_cast<std::size_t>(log2_u32(m)); };
   auto sf_check = [&](std::uint32_t m, int alpha) {
-    const sf::RawEstimate raw = a.estimator.live(level_of(m), 2);
+    const sf::RawEstimate raw = a.est().live(level_of(m), 2);
     const sf::Readout r = sf::read(raw, scale);
     if (!r.valid) return health::Interval{};
     return sf_interval(r.sf, r.count, 2, m, raw.decimation, alpha, config_.confidence);
@@ -578,7 +613,7 @@ void Monitor::evaluate(Axis& a) {
   obs.rrw_sf = sf_check(config_.rrw_m, check_alpha_[2]);
   {
     // Eq. 8 deterministic term: a rate ramp a2 makes E[d^2 Phi] = a2 tau^2.
-    const sf::Readout r = sf::read(a.estimator.live(level_of(config_.ramp_m), 2), scale);
+    const sf::Readout r = sf::read(a.est().live(level_of(config_.ramp_m), 2), scale);
     if (r.valid) {
       const double tau2 = r.tau_s * r.tau_s;
       health::Interval ci = mean_interval(r.mean, r.var, r.count, 2, config_.ramp_m, config_.confidence);
@@ -587,7 +622,7 @@ void Monitor::evaluate(Axis& a) {
   }
   {
     // E[d^1 Phi] = a1 tau (plus the ramp's a2 t tau, which the ramp check sees).
-    const sf::Readout r = sf::read(a.estimator.live(level_of(config_.bias_m), 1), scale);
+    const sf::Readout r = sf::read(a.est().live(level_of(config_.bias_m), 1), scale);
     if (r.valid) {
       health::Interval ci = mean_interval(r.mean, r.var, r.count, 1, config_.bias_m, config_.confidence);
       obs.bias_rad_s = health::Interval{ci.value / r.tau_s, ci.lo / r.tau_s, ci.hi / r.tau_s, ci.valid};
@@ -599,8 +634,8 @@ void Monitor::evaluate(Axis& a) {
     health::LevelShiftInput* in[2] = {&obs.bias_instability_shift, &obs.rrw_shift};
     const double lsb2 = scale.angle_lsb * scale.angle_lsb;
     for (std::size_t k = 0; k < 2; ++k) {
-      const sf::RawEstimate cum = a.estimator.cumulative(level_of(ms[k]), 2);
-      const sf::RawEstimate live = a.estimator.live(level_of(ms[k]), 2);
+      const sf::RawEstimate cum = a.est().cumulative(level_of(ms[k]), 2);
+      const sf::RawEstimate live = a.est().live(level_of(ms[k]), 2);
       const sf::RawEstimate& prev = a.shift_prev[k];
       if (a.shift_prev_valid && cum.count >= prev.count && !cum.overflowed && !live.overflowed) {
         wide::U128 block = cum.sumsq;
@@ -660,7 +695,7 @@ protocol::MonitorMode Monitor::mode() const {
   for (const auto& a : axes_) {
     const health::AxisFlags f = a->monitor.flags();
     for (std::size_t i = health::kFirstDataFlag; i < health::kFlagCount; ++i) data = health::worse(data, f.level[i]);
-    if (a->estimator.counters().points < config_.live_window_points) warm = false;
+    if (a->est().counters().points < config_.live_window_points) warm = false;
   }
   if (data == health::Level::kFault) return protocol::MonitorMode::kFault;
   if (data == health::Level::kDegraded) return protocol::MonitorMode::kDegradedInput;
@@ -688,9 +723,9 @@ void Monitor::snapshot_report() {
   const sf::Scale sc = scale();
   for (Pending& p : report_) {
     if (p.model) continue;
-    const Axis& a = *axes_[p.sf.axis];
-    const sf::RawEstimate raw = p.sf.window == protocol::SfWindow::kLive ? a.estimator.live(p.sf.tau_index, p.sf.order)
-                                                                         : a.estimator.cumulative(p.sf.tau_index, p.sf.order);
+    Axis& a = *axes_[p.sf.axis];
+    const sf::RawEstimate raw = p.sf.window == protocol::SfWindow::kLive ? a.est().live(p.sf.tau_index, p.sf.order)
+                                                                         : a.est().cumulative(p.sf.tau_index, p.sf.order);
     const sf::Readout r = sf::read(raw, sc);
     p.sf.value_rad2 = 0.0f;
     if (raw.count == 0U) {
@@ -794,8 +829,8 @@ std::vector<AxisState> Monitor::export_state() const {
     s.axis = a->index;
     s.next_index = a->next_index;
     s.samples = a->samples;
-    s.estimator.resize(a->estimator.used_bytes());
-    const std::size_t n = a->estimator.export_state(s.estimator.data(), s.estimator.size());
+    s.estimator.resize(a->est().used_bytes());
+    const std::size_t n = a->est().export_state(s.estimator.data(), s.estimator.size());
     s.estimator.resize(n);
     out.push_back(std::move(s));
   }
@@ -810,14 +845,14 @@ std::string Monitor::import_state(const std::vector<AxisState>& state) {
   // Take all or nothing: keep every axis's current bytes, put them back if any axis refuses its state.
   std::vector<std::vector<unsigned char>> backup(axes_.size());
   for (std::size_t i = 0; i < axes_.size(); ++i) {
-    backup[i].resize(axes_[i]->estimator.used_bytes());
-    backup[i].resize(axes_[i]->estimator.export_state(backup[i].data(), backup[i].size()));
+    backup[i].resize(axes_[i]->est().used_bytes());
+    backup[i].resize(axes_[i]->est().export_state(backup[i].data(), backup[i].size()));
   }
   for (std::size_t i = 0; i < state.size(); ++i) {
     // Checked field by field (sf::Estimator::check_state) before anything is taken.
-    const sf::StateStatus st = axes_[i]->estimator.check_state(state[i].estimator.data(), state[i].estimator.size());
-    if (st != sf::StateStatus::kOk || !axes_[i]->estimator.import_state(state[i].estimator.data(), state[i].estimator.size())) {
-      for (std::size_t k = 0; k < i; ++k) (void)axes_[k]->estimator.import_state(backup[k].data(), backup[k].size());
+    const sf::StateStatus st = axes_[i]->est().check_state(state[i].estimator.data(), state[i].estimator.size());
+    if (st != sf::StateStatus::kOk || !axes_[i]->est().import_state(state[i].estimator.data(), state[i].estimator.size())) {
+      for (std::size_t k = 0; k < i; ++k) (void)axes_[k]->est().import_state(backup[k].data(), backup[k].size());
       return "estimator state of axis " + std::to_string(i) + ": " + sf::to_string(st);
     }
   }
@@ -851,7 +886,7 @@ std::string Monitor::status_text() const {
   for (const auto& a : axes_) {
     std::snprintf(line, sizeof(line), "axis=%u samples=%llu next_index=%lld estimator_samples=%llu", a->index,
                   static_cast<unsigned long long>(a->samples), static_cast<long long>(a->next_index),
-                  static_cast<unsigned long long>(a->estimator.counters().samples));
+                  static_cast<unsigned long long>(a->est().counters().samples));
     s += line;
     const health::AxisFlags f = a->monitor.flags();
     for (std::size_t i = 0; i < health::kFlagCount; ++i) {

@@ -117,6 +117,10 @@ class Monitor {
   // Resuming from a persisted state: the longest gap pushed into the estimator (the rest only counted).
   static constexpr std::uint32_t kMaxGapPush = 1U << 20;
 
+  // Valid samples buffered per axis before one push_block() into its estimator (a full buffer, or any read of
+  // the estimator: evaluation, tick, telemetry, state export, status, gaps, resyncs, other sample states).
+  static constexpr std::size_t kPushBatchMax = 256;
+
   Monitor();
   ~Monitor();
   Monitor(const Monitor&) = delete;
@@ -129,6 +133,9 @@ class Monitor {
                    const ReferenceQuality* quality = nullptr);
 
   void on_frame(const protocol::CanFrame& frame, std::int64_t now_ns);
+  // Samples per push_block(), 1 .. kPushBatchMax (the default); 0 sends each sample through push() at once,
+  // the reference the buffered path is tested against (every output and the state bytes are the same).
+  void set_push_batch(std::size_t samples);
   void on_error_frame(std::uint32_t error_class, std::uint8_t crtl_detail) { bus_.on_error_frame(error_class, crtl_detail); }
   void on_socket_drops(std::uint64_t n);
   // Forgets every axis's estimates (live and cumulative windows; SIGUSR1 in the daemon, [state]
@@ -226,6 +233,7 @@ class Monitor {
   std::int64_t max_step_counts_ = 0;    // [sensor] max_step_rad_s in counts; 0: no check
   std::vector<std::string> log_;
   std::uint64_t log_dropped_ = 0;
+  std::size_t push_batch_ = kPushBatchMax;
 };
 
 // Live estimate -> confidence interval of the true value (used by Monitor; exposed for tests).
