@@ -41,10 +41,10 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
   };
   std::string line;
   std::uint64_t line_no = 0;
+  hal::CandumpRecord r;  // outside the loop: its interface name's buffer is reused line after line
   while (std::getline(log, line)) {
     ++line_no;
     if (line.empty() || line == "\r") continue;
-    hal::CandumpRecord r;
     std::string why;
     if (!hal::parse_candump_line(line, r, why)) {
       err << "driftwatch: " << log_name << ":" << line_no << ": " << why << '\n';

@@ -7,12 +7,31 @@ namespace driftwatch::hal {
 
 namespace {
 
-int hex_value(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
+// A table: replaying a log parses ~60 hex digits a frame, and the branchy form was a third of the parse.
+struct HexTable {
+  signed char v[256];
+};
+constexpr HexTable make_hex_table() {
+  HexTable t{};
+  for (int c = 0; c < 256; ++c) {
+    t.v[c] = -1;
+    if (c >= '0' && c <= '9') t.v[c] = static_cast<signed char>(c - '0');
+    if (c >= 'A' && c <= 'F') t.v[c] = static_cast<signed char>(c - 'A' + 10);
+    if (c >= 'a' && c <= 'f') t.v[c] = static_cast<signed char>(c - 'a' + 10);
+  }
+  return t;
 }
+constexpr HexTable kHexValue = make_hex_table();
+
+int hex_value(char c) { return kHexValue.v[static_cast<unsigned char>(c)]; }
+
+// The fields a line sets besides the interface (kept as a view into the line until the line is accepted).
+struct Parsed {
+  std::uint64_t sec = 0;
+  std::uint32_t usec = 0;
+  protocol::CanFrame frame;
+  bool rtr = false;
+};
 
 bool fail(std::string& error, std::size_t pos, const std::string& what) {
   error = "candump line, column " + std::to_string(pos + 1) + ": " + what;
@@ -65,7 +84,7 @@ bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& 
   const std::size_t n = line.size();
   if (n == 0 || line[0] != '(') return fail(error, 0, "expected '(' (not a frame line)");
   ++p;
-  CandumpRecord r;
+  Parsed r;
   std::size_t digits = 0;
   std::uint64_t sec = 0;
   while (p < n && line[p] >= '0' && line[p] <= '9') {
@@ -96,7 +115,7 @@ bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& 
   const std::size_t iface_start = p;
   while (p < n && line[p] != ' ') ++p;
   if (p == iface_start) return fail(error, p, "missing interface name");
-  r.iface = std::string(line.substr(iface_start, p - iface_start));
+  const std::string_view iface = line.substr(iface_start, p - iface_start);
   if (p >= n) return fail(error, p, "missing frame after interface");
   while (p < n && line[p] == ' ') ++p;
 
@@ -159,7 +178,11 @@ bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& 
     while (p < n && line[p] == ' ') ++p;
   }
   if (p != n) return fail(error, p, "unexpected text after frame");
-  out = r;
+  out.sec = r.sec;
+  out.usec = r.usec;
+  out.iface.assign(iface.data(), iface.size());  // reuses the caller's buffer line after line
+  out.frame = r.frame;
+  out.rtr = r.rtr;
   return true;
 }
 
