@@ -44,7 +44,7 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
   hal::CandumpRecord r;  // outside the loop: its interface name's buffer is reused line after line
   while (std::getline(log, line)) {
     ++line_no;
-    if (line.empty() || line == "\r") continue;
+    if (line.empty() || (line.size() == 1U && line[0] == '\r')) continue;
     std::string why;
     if (!hal::parse_candump_line(line, r, why)) {
       err << "driftwatch: " << log_name << ":" << line_no << ": " << why << '\n';

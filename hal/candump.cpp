@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 
 namespace driftwatch::hal {
 
@@ -36,6 +37,88 @@ struct Parsed {
 bool fail(std::string& error, std::size_t pos, const std::string& what) {
   error = "candump line, column " + std::to_string(pos + 1) + ": " + what;
   return false;
+}
+
+// Eight decimal digits at p (SWAR, little-endian): true and their value, or false (any non-digit).
+bool eight_digits(const char* p, std::uint64_t& value) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  const std::uint64_t d = v - 0x3030303030303030ULL;
+  // Every byte 0x30..0x39: the high nibble is 3 and the low nibble plus 6 does not carry.
+  if ((v & 0xF0F0F0F0F0F0F0F0ULL) != 0x3030303030303030ULL || ((d + 0x0606060606060606ULL) & 0xF0F0F0F0F0F0F0F0ULL) != 0U)
+    return false;
+  std::uint64_t x = (d * 10U + (d >> 8)) & 0x00FF00FF00FF00FFULL;  // pairs (the first byte is the high digit)
+  x = (x * 100U + (x >> 16)) & 0x0000FFFF0000FFFFULL;               // quads
+  value = (x * 10000U + (x >> 32)) & 0xFFFFFFFFULL;
+  return true;
+#else
+  std::uint64_t x = 0;
+  for (int k = 0; k < 8; ++k) {
+    const auto v = static_cast<unsigned>(p[k] - '0');
+    if (v >= 10U) return false;
+    x = x * 10U + v;
+  }
+  value = x;
+  return true;
+#endif
+}
+
+// The common shape of a `candump -L` line, "(SEC.USEC) IFACE XXXXXXXX#HH..HH" (one space each, 29-bit
+// identifier, 0..8 data bytes, nothing after), in one pass without bounds checks per character. Anything
+// else, valid or not, returns false and goes through the general parser below, which also words the errors.
+bool parse_common(std::string_view line, CandumpRecord& out) {
+  const char* c = line.data();
+  const char* const e = c + line.size();
+  if (c == e || *c != '(') return false;
+  ++c;
+  std::uint64_t sec = 0;
+  const char* const d0 = c;
+  if (e - c >= 8 && eight_digits(c, sec)) c += 8;  // candump's 10-digit seconds: 8 of them at once
+  while (c < e && static_cast<unsigned>(*c - '0') < 10U) sec = sec * 10U + static_cast<std::uint64_t>(*c++ - '0');
+  if (c == d0 || c - d0 > 19) return false;
+  if (e - c < 10 || *c != '.' || c[7] != ')' || c[8] != ' ') return false;
+  std::uint32_t usec = 0;
+  for (int k = 1; k <= 6; ++k) {
+    const auto v = static_cast<unsigned>(c[k] - '0');
+    if (v >= 10U) return false;
+    usec = usec * 10U + v;
+  }
+  c += 9;
+  const char* const i0 = c;
+  const auto* sp = static_cast<const char*>(std::memchr(c, ' ', static_cast<std::size_t>(e - c)));
+  if (sp == nullptr || sp == i0) return false;
+  c = sp + 1;
+  if (e - c < 9 || c[8] != '#') return false;
+  std::uint32_t id = 0;
+  int bad = 0;
+  for (int k = 0; k < 8; ++k) {
+    const int v = hex_value(c[k]);
+    bad |= v;
+    id = (id << 4) | static_cast<std::uint32_t>(v & 0xF);
+  }
+  if (bad < 0 || id > protocol::kEffMask) return false;
+  c += 9;
+  protocol::CanFrame f;
+  f.extended = true;
+  f.id = id;
+  unsigned len = 0;
+  while (c < e) {
+    if (e - c < 2 || len >= 8U) return false;
+    const int hi = hex_value(c[0]);
+    const int lo = hex_value(c[1]);
+    if ((hi | lo) < 0) return false;
+    f.data[len++] = static_cast<std::uint8_t>((hi << 4) | lo);
+    c += 2;
+  }
+  f.dlc = static_cast<std::uint8_t>(len);
+  out.sec = sec;
+  out.usec = usec;
+  const std::string_view iface(i0, static_cast<std::size_t>(sp - i0));
+  if (out.iface != iface) out.iface.assign(iface.data(), iface.size());
+  out.frame = f;
+  out.rtr = false;
+  return true;
 }
 
 }  // namespace
@@ -80,6 +163,7 @@ CandumpRecord candump_record(std::uint64_t time_ns, const std::string& iface, co
 
 bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& error) {
   while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.remove_suffix(1);
+  if (parse_common(line, out)) return true;
   std::size_t p = 0;
   const std::size_t n = line.size();
   if (n == 0 || line[0] != '(') return fail(error, 0, "expected '(' (not a frame line)");
