@@ -333,9 +333,9 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
   }
   const protocol::MessageKind kind = protocol::identify(frame);
   if (config_.input == InputFormat::kNativeRate && kind == protocol::MessageKind::kNativeRate) {
-    const std::uint8_t axis = protocol::axis_of(frame);
     protocol::NativeSample s;
     const protocol::DecodeStatus ds = protocol::decode(frame, s);
+    const std::uint8_t axis = ds == protocol::DecodeStatus::kOk ? s.axis : protocol::axis_of(frame);
     if (axis >= axes_.size()) {
       ++counters_.foreign;
       return;

@@ -1,7 +1,10 @@
 #include "replay.hpp"
 
+#include <cstring>
 #include <istream>
 #include <ostream>
+#include <string_view>
+#include <vector>
 
 #include "candump.hpp"
 #include "monitor.hpp"
@@ -18,6 +21,47 @@ InputFilter input_filter(const DaemonConfig& config) {
 bool passes(const InputFilter& f, std::uint32_t id, bool extended, bool rtr) {
   return extended && !rtr && ((id ^ f.id) & f.mask & 0x1FFFFFFFU) == 0U;
 }
+
+namespace {
+// The lines of a stream through one buffer, without the newline (the last one also without): std::getline
+// into a string cost more than parsing the line.
+class LineReader {
+ public:
+  explicit LineReader(std::istream& in) : in_(in), buf_(std::size_t{1} << 16) {}
+  bool next(std::string_view& line) {
+    for (;;) {
+      const char* const start = buf_.data() + pos_;
+      const auto* nl = static_cast<const char*>(std::memchr(start, '\n', end_ - pos_));
+      if (nl != nullptr) {
+        const auto n = static_cast<std::size_t>(nl - start);
+        line = std::string_view(start, n);
+        pos_ += n + 1U;
+        return true;
+      }
+      if (eof_) {
+        if (pos_ == end_) return false;
+        line = std::string_view(start, end_ - pos_);
+        pos_ = end_;
+        return true;
+      }
+      std::memmove(buf_.data(), start, end_ - pos_);
+      end_ -= pos_;
+      pos_ = 0;
+      if (end_ == buf_.size()) buf_.resize(buf_.size() * 2U);  // a line longer than the buffer
+      in_.read(buf_.data() + end_, static_cast<std::streamsize>(buf_.size() - end_));
+      end_ += static_cast<std::size_t>(in_.gcount());
+      if (!in_) eof_ = true;  // end of input (or a read error: the caller checks bad())
+    }
+  }
+
+ private:
+  std::istream& in_;
+  std::vector<char> buf_;
+  std::size_t pos_ = 0;
+  std::size_t end_ = 0;
+  bool eof_ = false;
+};
+}  // namespace
 
 int replay_candump(const DaemonConfig& config, const model::Params& reference, const ReferenceQuality* quality,
                    std::istream& log, const std::string& log_name, std::ostream& out, std::ostream& err) {
@@ -39,10 +83,11 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
     monitor.tick(t);
     for (const std::string& event : monitor.take_log()) err << "driftwatch: [" << t / 1'000'000 << " ms] " << event << '\n';
   };
-  std::string line;
+  LineReader reader(log);
+  std::string_view line;
   std::uint64_t line_no = 0;
   hal::CandumpRecord r;  // outside the loop: its interface name's buffer is reused line after line
-  while (std::getline(log, line)) {
+  while (reader.next(line)) {
     ++line_no;
     if (line.empty() || (line.size() == 1U && line[0] == '\r')) continue;
     std::string why;
