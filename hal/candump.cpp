@@ -97,20 +97,21 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
     bad |= v;
     id = (id << 4) | static_cast<std::uint32_t>(v & 0xF);
   }
-  if (bad < 0 || id > protocol::kEffMask) return false;
+  if (bad < 0 || id > protocol::kEffMask) return false;  // (an error frame's flag, bit 29, is beyond the mask)
   c += 9;
   protocol::CanFrame f;
   f.extended = true;
   f.id = id;
-  unsigned len = 0;
-  while (c < e) {
-    if (e - c < 2 || len >= 8U) return false;
-    const int hi = hex_value(c[0]);
-    const int lo = hex_value(c[1]);
-    if ((hi | lo) < 0) return false;
-    f.data[len++] = static_cast<std::uint8_t>((hi << 4) | lo);
-    c += 2;
+  const auto digits = static_cast<std::size_t>(e - c);
+  if (digits % 2U != 0U || digits > 16U) return false;
+  const std::size_t len = digits / 2U;
+  for (std::size_t k = 0; k < len; ++k) {
+    const int hi = hex_value(c[2 * k]);
+    const int lo = hex_value(c[2 * k + 1]);
+    bad |= hi | lo;
+    f.data[k] = static_cast<std::uint8_t>((static_cast<unsigned>(hi & 0xF) << 4) | static_cast<unsigned>(lo & 0xF));
   }
+  if (bad < 0) return false;
   f.dlc = static_cast<std::uint8_t>(len);
   out.sec = sec;
   out.usec = usec;
