@@ -1,7 +1,7 @@
 // CRC-8 SAE J1850: polynomial 0x1D (x^8 + x^4 + x^3 + x^2 + 1), init 0xFF, no reflection, final XOR 0xFF
 // (AUTOSAR Crc_CalculateCRC8; check value of "123456789" is 0x4B). A nibble at a time through a 16-entry
 // table (16 bytes of flash, not the 256 of a byte table): 2 lookups per byte instead of 8 conditional shifts
-// (bitwise, decoding a native rate frame took ~430 instructions, callgrind).
+// (decoding a native rate frame: ~190 instructions this way, ~430 bitwise; callgrind, x86-64).
 #pragma once
 
 #include <cstddef>
