@@ -21,8 +21,8 @@ namespace exit_code {
 inline constexpr int kOk = 0;
 inline constexpr int kFailure = 1;       // bad input or data, a failed write, out of memory, any other error
 inline constexpr int kUsage = 2;         // bad options
-inline constexpr int kWarnings = 3;      // results printed, some null (driftlab sf: overflow, beyond double)
-inline constexpr int kNotConverged = 4;  // results printed, flagged: the fit did not converge (driftlab fit)
+inline constexpr int kWarnings = 3;      // results printed with a warning: some null (sf), a misfit (fit, explain)
+inline constexpr int kNotConverged = 4;  // results printed, flagged: the fit did not converge (fit, explain)
 }  // namespace exit_code
 
 using CommandFn = int (*)(int argc, char** argv);  // argv[0] is the subcommand name

@@ -4,24 +4,12 @@
 #include <cstdio>
 #include <cstring>
 
-#if defined(DRIFTWATCH_FIT_HAVE_STATS_EDF)
 #include "stats/chi2.hpp"
-#endif
 
 namespace driftwatch::fit {
 namespace {
 
-double chi2_upper_quantile(double dof) {
-#if defined(DRIFTWATCH_FIT_HAVE_STATS_EDF)
-  return stats::chi2_quantile(1.0 - kMisfitP, dof);
-#else
-  // Wilson-Hilferty (A&S 26.4.17) with z = Phi^-1(1 - 1e-3).
-  constexpr double kZ = 3.090232306167814;
-  const double v = 2.0 / (9.0 * dof);
-  const double t = 1.0 - v + kZ * std::sqrt(v);
-  return dof * t * t * t;
-#endif
-}
+double chi2_upper_quantile(double dof) { return stats::chi2_quantile(1.0 - kMisfitP, dof); }
 
 }  // namespace
 

@@ -177,19 +177,19 @@ int run(int argc, char** argv) {
     std::printf("  status %s (extended model: chi2/dof %.3g, misfit above %.3g on its own Monte Carlo band)\n",
                 r.extended.status.c_str(), r.extended.chi2_dof, r.extended.chi2_dof_limit);
   }
+  io::finish_stdout();
   if (r.extended.verdict == fit::Verdict::kMisfit) {
     std::fprintf(stderr,
                  "driftlab explain: warning: misfit: the extended model's chi2/dof %.3g is above %.3g; %zu misfit run(s) "
                  "remain (a component outside the table, e.g. the sensor's output filter, or more causes: --max-causes)\n",
                  r.extended.chi2_dof, r.extended.chi2_dof_limit, r.extended.misfit.size());
-    return 3;
+    return exit_code::kWarnings;
   }
   if (r.extended.verdict == fit::Verdict::kNotConverged || r.extended.verdict == fit::Verdict::kNotSeparable) {
     std::fprintf(stderr, "driftlab explain: warning: the extended model's fit is %s\n", r.extended.status.c_str());
-    return 4;
+    return exit_code::kNotConverged;
   }
-  io::finish_stdout();
-  return 0;
+  return exit_code::kOk;
 }
 
 }  // namespace

@@ -354,11 +354,11 @@ int run(int argc, char** argv) {
   io::finish_stdout();
   if (verdict.verdict == fit::Verdict::kMisfit) {
     std::fprintf(stderr, "driftlab fit: warning: %s\n", verdict.hint.c_str());
-    return 3;
+    return exit_code::kWarnings;
   }
   if (verdict.verdict == fit::Verdict::kNotConverged || verdict.verdict == fit::Verdict::kNotSeparable) {
     std::fprintf(stderr, "driftlab fit: warning: %s — the values above are flagged, not a converged fit\n", fit::to_string(st));
-    return 4;
+    return exit_code::kNotConverged;
   }
   return 0;
 }

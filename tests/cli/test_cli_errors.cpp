@@ -247,7 +247,7 @@ TEST_CASE("explain: a report file that cannot be written is an error, and no par
   const std::string f = s.file("noise.csv", rates);
   const std::string dir = s.dir() + "/report";
   const std::string err = s.dir() + "/stderr";
-  const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " explain '" + f + "' --rate 100 --runs 10 --report '" + dir + "'";
+  const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " explain '" + f + "' --rate 100 --unit rad/s --runs 10 --report '" + dir + "'";
   // A file size limit of one block fails the first data file partway (SIGXFSZ ignored: write returns EFBIG).
   const int st = std::system(("(trap '' XFSZ; ulimit -f 1; exec " + cmd + ") > /dev/null 2> '" + err + "'").c_str());
   REQUIRE(WIFEXITED(st));
