@@ -6,3 +6,7 @@ driftwatch_add_test(test_reference_adis_av SOURCES test_adis_av.cpp LIBS driftwa
 driftwatch_add_test(test_reference_driftlab SOURCES test_driftlab_e2e.cpp LIBS nlohmann_json::nlohmann_json LABELS reference)
 target_compile_definitions(test_reference_driftlab PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
 add_dependencies(test_reference_driftlab driftlab)
+# driftlab fit on every ADIS16405 axis (~50 s a fit on the host): its own target, slow under emulation.
+driftwatch_add_test(test_reference_adis_fit SOURCES test_adis_fit.cpp LIBS nlohmann_json::nlohmann_json LABELS reference)
+target_compile_definitions(test_reference_adis_fit PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
+add_dependencies(test_reference_adis_fit driftlab)
