@@ -586,5 +586,7 @@ TEST_CASE("a column longer than one storage chunk (2^23 values) is rescaled and 
   const std::size_t threes = static_cast<std::size_t>(std::count(c.counts.begin(), c.counts.end(), std::int64_t{3}));
   CHECK(threes == n - 1U);
   CHECK(c.counts.back() == -2);
-  CHECK(c.offset == 0.7);
+  // offset = 7 counts x LSB 0.1: its last bit depends on how the target rounds the product (armhf and x86-64
+  // differ by one ulp), so it is checked to 1e-15; the counts above are exact on every target.
+  CHECK(c.offset == Approx(0.7).epsilon(1e-15));
 }
