@@ -1,5 +1,6 @@
 # firmware/: the `driftwatch` daemon (Linux controller). Its logic is a library so tests and fuzzers link it.
 # (firmware/baremetal/ belongs to the toolchains area and is added from the top level for bare-metal builds.)
+# CLI11 reads the INI configuration (config.cpp); the command line is common/cli's (main.cpp).
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 
@@ -10,7 +11,7 @@ target_link_libraries(driftwatch_daemon_lib PUBLIC driftwatch_health driftwatch_
 target_compile_options(driftwatch_daemon_lib PRIVATE ${DRIFTWATCH_WARNINGS})
 
 add_executable(driftwatch main.cpp)
-target_link_libraries(driftwatch PRIVATE driftwatch_daemon_lib driftwatch_hal_can driftwatch_hal_gpio driftwatch_version)
+target_link_libraries(driftwatch PRIVATE driftwatch_cli driftwatch_daemon_lib driftwatch_hal_can driftwatch_hal_gpio driftwatch_version)
 target_compile_options(driftwatch PRIVATE ${DRIFTWATCH_WARNINGS})
 
 # libFuzzer targets live in fuzz/ (clang, -DDRIFTWATCH_FUZZ=ON); the top level does not add that folder.

@@ -7,8 +7,6 @@
 #include <sys/un.h>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
-
 #include <cerrno>
 #include <csignal>
 #include <cstdarg>
@@ -22,8 +20,9 @@
 #include <memory>
 #include <string>
 
-#include "driftwatch_version.hpp"
 #include "can_socket.hpp"
+#include "cli/argv.hpp"
+#include "driftwatch_version.hpp"
 #include "config.hpp"
 #include "event_loop.hpp"
 #include "health_line.hpp"
@@ -378,27 +377,37 @@ int run_replay(const firmware::DaemonConfig& config, const std::string& path) {
   return firmware::replay_candump(config, reference, &quality, log, path, std::cout, std::cerr);
 }
 
+const char* const kUsage =
+    "usage: driftwatch --config FILE [--check-config | --replay LOG]   (--version)\n"
+    "  -c, --config FILE  configuration file (INI or flat TOML; firmware/driftwatch.ini)\n"
+    "  --check-config     validate the configuration and the model, then exit\n"
+    "  --replay LOG       replay a candump -L log (- = stdin) through the monitor without CAN: the frames it\n"
+    "                     would send on stdout (candump -L), the final status on stderr\n";
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"driftwatch: live gyro drift health on CAN"};
   std::string config_path;
   bool check_only = false;
-  app.add_option("--config,-c", config_path, "configuration file (INI or flat TOML)")->required();
-  app.add_flag("--check-config", check_only, "validate the configuration and the model, then exit");
   std::string replay_path;
-  app.add_option("--replay", replay_path,
-                 "replay a candump -L log (- = stdin) through the monitor without CAN: the frames it would send on "
-                 "stdout (candump -L), the final status on stderr");
-  app.set_version_flag("--version", "driftwatch " DRIFTWATCH_VERSION);
-  app.failure_message([](const CLI::App*, const CLI::Error& e) {
-    return std::string("driftwatch: ") + e.what() + "\n(driftwatch --help for usage)\n";
-  });
+  // The command line through common/cli, with the host tools' messages and codes (docs/exit-codes.md).
   try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // --help and --version exit 0; every parse error exits 2 like the host tools (CLI11's own codes differ).
-    return app.exit(e) == 0 ? 0 : 2;
+    cli::Option config = cli::value_option("--config", [&](const std::string& v) { config_path = v; });
+    config.alias = "-c";
+    cli::parse(argc, argv,
+               {config, cli::flag_option("--check-config", [&] { check_only = true; }),
+                cli::value_option("--replay", [&](const std::string& v) { replay_path = v; })});
+    if (config_path.empty()) throw cli::UsageError("missing --config FILE");
+  } catch (const cli::VersionRequest&) {
+    std::printf("driftwatch %s\n", DRIFTWATCH_VERSION);
+    return std::fflush(stdout) == 0 ? 0 : 1;
+  } catch (const cli::UsageError& e) {
+    if (e.what()[0] == '\0') {
+      std::fputs(kUsage, stdout);
+      return std::fflush(stdout) == 0 ? 0 : 1;
+    }
+    std::fprintf(stderr, "driftwatch: %s\n(driftwatch --help for usage)\n", e.what());
+    return 2;
   }
   firmware::DaemonConfig config;
   const std::string err = firmware::load_config(config_path, config);

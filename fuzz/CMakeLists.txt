@@ -37,7 +37,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_fw}/reference_model.cpp ${_fz_fw}/regular_file.cpp
                 ${PROJECT_SOURCE_DIR}/core/model/structure_function.cpp ${PROJECT_SOURCE_DIR}/host-sim/modelio/model_file.cpp
-                INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/host-sim
+                INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/host-sim ${PROJECT_SOURCE_DIR}/common
                 LIBS CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The monitor itself, with the core it runs on compiled in (fuzz flags on all of it).
 file(GLOB _fz_core_src ${PROJECT_SOURCE_DIR}/core/sf/*.cpp ${PROJECT_SOURCE_DIR}/core/model/*.cpp ${PROJECT_SOURCE_DIR}/core/stats/*.cpp)
@@ -47,4 +47,4 @@ driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_f
 find_package(ZLIB REQUIRED)
 driftwatch_fuzz(fuzz_reader SOURCES fuzz_reader.cpp ${PROJECT_SOURCE_DIR}/host-sim/io/byte_source.cpp
                 ${PROJECT_SOURCE_DIR}/host-sim/io/decimal.cpp ${PROJECT_SOURCE_DIR}/host-sim/io/recording.cpp
-                INCLUDES ${PROJECT_SOURCE_DIR}/host-sim LIBS ZLIB::ZLIB)
+                INCLUDES ${PROJECT_SOURCE_DIR}/host-sim ${PROJECT_SOURCE_DIR}/common LIBS ZLIB::ZLIB)

@@ -1,5 +1,6 @@
 // Subcommand registry and runner shared by driftlab and driftsim: each cmd_*.cpp registers itself with
-// DRIFTWATCH_COMMAND(name, summary, usage, function). The function's body only throws; the runner
+// DRIFTWATCH_COMMAND(name, summary, usage, function). The function parses its arguments with common/cli
+// (argv.hpp, or io/input_options.hpp on top of it) and otherwise only throws; the runner
 // (dispatch(), dispatch.inc) turns every outcome into one message and one exit code (docs/exit-codes.md):
 //
 //   io::UsageError ""       the command's usage on stdout                               kOk (0)
@@ -7,7 +8,8 @@
 //   io::InputError, other std::exception   "TOOL CMD: MSG" on stderr                    kFailure (1)
 //   std::bad_alloc          "TOOL CMD: out of memory" on stderr                         kFailure (1)
 //   anything else           "TOOL CMD: internal error (...)" on stderr                  kFailure (1)
-//   --version anywhere      "TOOL VERSION" on stdout, the command is not run            kOk (0)
+//   cli::VersionRequest     "TOOL VERSION" on stdout (--version anywhere; the command's  kOk (0)
+//                           parser, common/cli/argv.hpp, throws it before anything else)
 //
 // A command returns kOk, or a code of its own results (kWarnings, kNotConverged). Host tools only.
 #pragma once

@@ -14,23 +14,16 @@
 namespace driftwatch::host {
 namespace {
 
-bool asks_version(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--") == 0) return false;
-    if (std::strcmp(argv[i], "--version") == 0) return true;
-  }
-  return false;
-}
-
 int print_version(const char* tool) {
   std::printf("%s %s\n", tool, DRIFTWATCH_VERSION);
   return std::fflush(stdout) == 0 ? exit_code::kOk : exit_code::kFailure;
 }
 
 int run_command(const char* tool, const Command& c, int argc, char** argv) {
-  if (asks_version(argc, argv)) return print_version(tool);
   try {
     return c.run(argc, argv);
+  } catch (const cli::VersionRequest&) {
+    return print_version(tool);
   } catch (const io::UsageError& e) {
     if (e.what()[0] == '\0') {
       std::fputs(c.usage != nullptr ? c.usage : c.summary, stdout);

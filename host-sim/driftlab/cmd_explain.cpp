@@ -26,17 +26,21 @@ namespace {
 
 
 const char* const kUsage =
-    "usage: driftlab explain INPUT [--column NAME|INDEX] (--rate HZ | --tau0 S) [--unit U]\n"
+    "usage: driftlab explain INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) [--unit U]\n"
+    "                        [--binary i32le --lsb VALUE]\n"
     "                        [--baseline paper|MODEL.json] [--report DIR] [--json]\n"
     "                        [--runs N] [--seed S] [--threads T] [--loop-hz F] [--max-causes K]\n"
     "Fits the baseline drift model to the record's structure functions D^1..D^3, shows where the measurement\n"
     "leaves the model's Monte Carlo band, names the component(s) that explain it, refits the extended model and\n"
     "measures the gain (hold-out halves, AIC/BIC, a control loop).\n"
-    "  INPUT          text file of rate samples (comma or whitespace separated, '#' comments, header row), .gz ok\n"
+    "  INPUT          text recording (as for driftlab sf), '-' for standard input, or --binary i32le counts\n"
     "  --column C     column by header name or 0-based index (required when the file has several)\n"
+    "  --kind K       rate (default) or angle samples (angle: differenced to rates; D^1..D^3 unchanged)\n"
     "  --rate HZ      sample rate; or --tau0 S, the sample period (exactly one of the two)\n"
-    "  --unit U       unit of the rate values: rad/s, mrad/s, deg/s, deg/h; required unless the column name\n"
-    "                 ends in a unit suffix (_rad_s, _mrad_s, _dps, _deg_s, _dph, ...; io/units.hpp)\n"
+    "  --unit U       what the input is in: rad/s, mrad/s, deg/s, deg/h (rate), rad, mrad, deg (angle); required\n"
+    "                 unless the column name ends in a unit suffix (_rad_s, _dps, _dph, _deg, ...; io/units.hpp)\n"
+    "  --binary i32le raw little-endian int32 counts, --lsb VALUE input unit per count (as for driftlab sf)\n"
+    "  (--orders, --taus and --overlap do not apply: explain estimates D^1..D^3 at its own taus)\n"
     "  --baseline B   paper (default: bias + arw + gm_angle, Eq. 14) or a JSON file\n"
     "                 {\"components\": [\"bias\", \"arw\", ...]} (or an object keyed by component name)\n"
     "  --report DIR   write DIR/README.md with PNG plots (gnuplot)\n"
@@ -90,16 +94,48 @@ std::vector<model::Component> baseline_from(const std::string& spec) {
   return out;
 }
 
+// --kind angle: the first differences of the angle counts are rate counts of the same LSB per tau0, and their
+// running sum is the angle again less its first sample, so every increment, and with it D^1..D^3, is
+// unchanged. A difference is missing where either of its samples is; the record is one sample shorter.
+void angle_to_rate(io::Column& col, double tau0_s) {
+  const std::size_t n = col.counts.size();
+  if (n < 2U) throw std::runtime_error(col.name + ": an angle record needs at least 2 samples");
+  std::size_t missing = 0;
+  for (std::size_t k = 0; k + 1U < n; ++k) {
+    const bool valid = col.status[k] == sf::SampleStatus::kValid && col.status[k + 1U] == sf::SampleStatus::kValid;
+    col.counts[k] = valid ? col.counts[k + 1U] - col.counts[k] : 0;
+    col.status[k] = valid ? sf::SampleStatus::kValid : sf::SampleStatus::kMissing;
+    missing += valid ? 0U : 1U;
+  }
+  col.counts.pop_back();
+  col.status.pop_back();
+  col.missing = missing;
+  col.offset = 0.0;
+  col.quant.lsb /= tau0_s;                     // angle unit per count -> angle unit per second per count
+  col.quant.error_bound *= 2.0 / tau0_s;       // a difference of two samples, each within the bound
+}
+
+// The rate unit of the input: for rate samples the unit of --unit or the column name; for angle samples
+// (--kind angle, differenced per tau0) the angle unit per second (deg -> deg/s), from the same table.
+const io::Unit& input_rate_unit(const io::InputOptions& o, const std::string& column, std::string& from) {
+  if (o.rate_kind) return io::resolve_unit(o.unit, column, io::Quantity::kRate, from);
+  const io::Unit& angle = io::resolve_unit(o.unit, column, io::Quantity::kAngle, from);
+  const io::Unit* rate = io::find_unit(std::string(angle.name) + "/s");
+  if (rate == nullptr || rate->quantity != io::Quantity::kRate) throw UsageError(std::string("no rate unit for ") + angle.name + "/s");
+  return *rate;
+}
+
 int run(int argc, char** argv) {
   std::string baseline = "paper", report;
   bool json = false;
   explain::ExplainOptions opt;
   std::string cmdline = "driftlab explain";
   for (int i = 1; i < argc; ++i) cmdline += std::string(" ") + argv[i];
-  // INPUT, --column, --rate / --tau0 and --unit as for driftlab sf (rate samples only: no --kind, no binary,
-  // the estimator's orders and taus are explain's own).
+  // The input options as for driftlab sf (INPUT, --column, --kind, --rate / --tau0, --unit, --binary / --lsb),
+  // but not the estimator's: explain fits D^1..D^3 on its own tau ladder, full overlap, in every band.
   io::InputOptionSet accepted;
-  accepted.kind = accepted.orders = accepted.taus = accepted.overlap = accepted.binary = false;
+  accepted.orders = accepted.taus = accepted.overlap = false;
+  accepted.reason = "explain estimates D^1..D^3 at its own taus, with full overlap";
   const std::vector<io::CommandOption> own = {{"--baseline", true}, {"--report", true},   {"--runs", true},
                                               {"--seed", true},     {"--threads", true},  {"--loop-hz", true},
                                               {"--max-causes", true}, {"--json", false}};
@@ -122,7 +158,7 @@ int run(int argc, char** argv) {
   std::string unit_from;
   const std::string& cname = in_opts.column;
   if (!in_opts.unit.empty() || (!cname.empty() && cname.find_first_not_of("0123456789") != std::string::npos)) {
-    (void)io::resolve_unit(in_opts.unit, cname, io::Quantity::kRate, unit_from);
+    (void)io::resolve_unit(in_opts.unit, cname, in_opts.rate_kind ? io::Quantity::kRate : io::Quantity::kAngle, unit_from);
   }
   opt.baseline = baseline_from(baseline);
   std::vector<model::Component> cands;
@@ -133,9 +169,10 @@ int run(int argc, char** argv) {
   }
   opt.candidates = cands;
 
-  io::Recording rec = io::read_input(in_opts, 3);  // rate samples, D^1..D^3
+  io::Recording rec = io::read_input(in_opts, 3);  // D^1..D^3
   io::Column& col = rec.columns.at(0);
-  const io::Unit& rate_unit = io::resolve_unit(in_opts.unit, col.name, io::Quantity::kRate, unit_from);
+  if (!in_opts.rate_kind) angle_to_rate(col, tau0);
+  const io::Unit& rate_unit = input_rate_unit(in_opts, col.name, unit_from);
   const std::string unit = rate_unit.name;
   const double to_si = rate_unit.to_si;
   std::fprintf(stderr, "driftlab explain: column '%s' in %s (from the %s)\n", col.name.c_str(), rate_unit.name,

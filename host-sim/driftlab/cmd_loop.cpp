@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "cli/argv.hpp"
+#include "cli/value.hpp"
 #include "command.hpp"
 #include "loop/loop.hpp"
 #include "io/input_error.hpp"
@@ -62,33 +64,12 @@ int run(int argc, char** argv) {
   std::string den_s;
   double tau0_s = 0.0;
   bool json = false;
-  std::vector<std::string> seen;  // one value per option
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") throw UsageError("");
-    if (a == "--json") {
-      json = true;
-      continue;
-    }
-    if (a == "--model" || a == "--num" || a == "--den" || a == "--tau0") {
-      if (i + 1 >= argc) throw UsageError(a + " needs a value");
-      if (std::find(seen.begin(), seen.end(), a) != seen.end()) throw UsageError(driftwatch::io::printable(a) + " given more than once");
-      seen.push_back(a);
-      const std::string v = argv[++i];
-      if (a == "--model") model_path = v;
-      if (a == "--num") num_s = v;
-      if (a == "--den") den_s = v;
-      if (a == "--tau0") {
-        char* end = nullptr;
-        tau0_s = std::strtod(v.c_str(), &end);
-        if (end != v.c_str() + v.size() || !(tau0_s > 0.0) || !std::isfinite(tau0_s)) {
-          throw UsageError("--tau0 expects a positive number of seconds, got '" + driftwatch::io::printable(v) + "'");
-        }
-      }
-      continue;
-    }
-    throw UsageError("unknown argument '" + driftwatch::io::printable(a) + "'");
-  }
+  cli::parse(argc, argv,
+             {cli::value_option("--model", [&](const std::string& v) { model_path = v; }),
+              cli::value_option("--num", [&](const std::string& v) { num_s = v; }),
+              cli::value_option("--den", [&](const std::string& v) { den_s = v; }),
+              cli::value_option("--tau0", [&](const std::string& v) { tau0_s = cli::parse_positive("--tau0", v); }),
+              cli::flag_option("--json", [&] { json = true; })});
   if (model_path.empty()) throw UsageError("missing --model FILE");
   if (num_s.empty() || den_s.empty()) throw UsageError("missing --num or --den");
   const std::vector<double> num = coefficients("--num", num_s);

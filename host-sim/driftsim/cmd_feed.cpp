@@ -8,9 +8,8 @@
 // --faults-window limits the frame faults of --faults (drop, dup, reorder, corrupt, burst) to that window; the
 // spec's silence and stuck windows apply as given. Without it the faults apply to the whole run.
 // The fault log lists every injected fault that was sent, one per line: kind sample_index axis count.
-#include <CLI/CLI.hpp>
-
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <unistd.h>
 #include <cstdio>
@@ -22,6 +21,8 @@
 #include <vector>
 
 #include "can_socket.hpp"
+#include "cli/argv.hpp"
+#include "cli/value.hpp"
 #include "command.hpp"
 #include "feed/fault_spec.hpp"
 #include "feed/feeder.hpp"
@@ -34,6 +35,25 @@
 namespace {
 
 using namespace driftwatch;
+
+const char* const kUsage =
+    "usage: driftsim feed --model MODEL.json (--duration S | --samples N) [--iface IF] [--rate HZ] [--axes N]\n"
+    "                     [--seed K] [--lsb RAD_S] [--full-scale RAD_S] [--format native|ari]\n"
+    "                     [--speed X | --realtime] [--faults SPEC] [--faults-window START+LENGTH]\n"
+    "                     [--anomaly MODEL2.json@START+LENGTH]... [--fault-log FILE] [--quiet] [--persist]\n"
+    "  --model F        model JSON (plain shape or driftlab fit --json), SI units\n"
+    "  --duration S     seconds of data; or --samples N, samples per axis (exactly one of the two)\n"
+    "  --iface IF       CAN interface (default vcan0)\n"
+    "  --rate HZ        sample rate (default 1000); --axes N 1..3 (default 3); --seed K (default 1)\n"
+    "  --lsb RAD_S      rate LSB, rad/s per count (default 1e-6); --full-scale RAD_S saturation (0, the\n"
+    "                   default: the frame's int24 range)\n"
+    "  --format F       native (default) or ari (J1939 ARI)\n"
+    "  --speed X        times real time (default 1; 0 = as fast as possible); --realtime = --speed 1\n"
+    "  --faults SPEC    frame faults, e.g. drop=0.001,corrupt=0.0005,silence=12+0.5,seed=7\n"
+    "  --faults-window START+LENGTH  the frame faults only in this window (s)\n"
+    "  --anomaly M@START+LENGTH      add model M's output in that window (repeatable)\n"
+    "  --fault-log FILE the injected faults, one per line; --quiet: no summary on stderr\n"
+    "  --persist        survive the interface going down or away (wait, re-create the socket, resend)\n";
 
 model::Params read_model_file(const std::string& path) { return modelio::read_model_file(path).params; }
 
@@ -71,40 +91,39 @@ Anomaly parse_anomaly(const std::string& spec) {
 }
 
 int feed_main(int argc, char** argv) {
-  CLI::App app{"driftsim feed: synthetic gyro frames onto a CAN interface", "driftsim feed"};
   std::string iface = "vcan0", model_path, format = "native", faults, fault_log, faults_window;
   std::vector<std::string> anomaly_specs;
   double rate_hz = 1000.0, duration_s = 0.0, lsb = 1e-6, speed = 1.0, full_scale = 0.0;
   std::uint64_t samples = 0, seed = 1;
   unsigned axes = 3;
-  bool realtime = false, quiet = false, persist = false;
-  app.add_option("--iface", iface, "CAN interface")->capture_default_str();
-  app.add_option("--model", model_path, "model JSON (plain shape or driftlab fit --json)")->required();
-  app.add_option("--rate", rate_hz, "sample rate, Hz")->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--axes", axes, "axes 1..3")->capture_default_str()->check(CLI::Range(1U, 3U));
-  auto* dur = app.add_option("--duration", duration_s, "seconds of data")->check(CLI::PositiveNumber);
-  auto* smp = app.add_option("--samples", samples, "samples per axis")->check(CLI::PositiveNumber);
-  dur->excludes(smp);
-  app.add_option("--seed", seed, "random seed")->capture_default_str();
-  app.add_option("--lsb", lsb, "rate LSB, rad/s per count")->capture_default_str()->check(CLI::PositiveNumber);
-  app.add_option("--full-scale", full_scale, "saturation, rad/s (0: the frame's int24 range)")->check(CLI::NonNegativeNumber);
-  app.add_option("--format", format, "native | ari")->capture_default_str()->check(CLI::IsMember({"native", "ari"}));
-  auto* spd = app.add_option("--speed", speed, "times real time; 0 = as fast as possible")->capture_default_str()->check(CLI::NonNegativeNumber);
-  app.add_flag("--realtime", realtime, "pace at real time (= --speed 1)")->excludes(spd);
-  app.add_option("--faults", faults, "frame faults, e.g. drop=0.001,corrupt=0.0005,silence=12+0.5,seed=7");
-  app.add_option("--faults-window", faults_window, "START+LENGTH: frame faults only in this window (s)");
-  app.add_option("--anomaly", anomaly_specs, "MODEL2.json@START+LENGTH: add MODEL2's output in that window (repeatable)");
-  app.add_option("--fault-log", fault_log, "write the injected faults here (one per line)");
-  app.add_flag("--quiet", quiet, "no summary on stderr");
-  app.add_flag("--persist", persist, "survive the interface going down or away (wait, re-create the socket, resend)");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help
-    throw io::UsageError(e.what());
-  }
+  bool realtime = false, quiet = false, persist = false, have_speed = false;
+  auto opt = [](const char* name, cli::ValueHandler h) { return cli::value_option(name, std::move(h)); };
+  cli::Option anomaly = opt("--anomaly", [&](const std::string& v) { anomaly_specs.push_back(v); });
+  anomaly.repeatable = true;
+  cli::parse(argc, argv, {
+      opt("--iface", [&](const std::string& v) { iface = v; }),
+      opt("--model", [&](const std::string& v) { model_path = v; }),
+      opt("--rate", [&](const std::string& v) { rate_hz = cli::parse_positive("--rate", v); }),
+      opt("--axes", [&](const std::string& v) { axes = static_cast<unsigned>(cli::parse_count("--axes", v, 3U)); }),
+      opt("--duration", [&](const std::string& v) { duration_s = cli::parse_positive("--duration", v); }),
+      opt("--samples", [&](const std::string& v) { samples = cli::parse_count("--samples", v, UINT64_MAX); }),
+      opt("--seed", [&](const std::string& v) { seed = cli::parse_unsigned("--seed", v); }),
+      opt("--lsb", [&](const std::string& v) { lsb = cli::parse_positive("--lsb", v); }),
+      opt("--full-scale", [&](const std::string& v) { full_scale = cli::parse_non_negative("--full-scale", v); }),
+      opt("--format", [&](const std::string& v) { format = cli::parse_choice("--format", v, {"native", "ari"}); }),
+      opt("--speed", [&](const std::string& v) { speed = cli::parse_non_negative("--speed", v); have_speed = true; }),
+      cli::flag_option("--realtime", [&] { realtime = true; }),
+      opt("--faults", [&](const std::string& v) { faults = v; }),
+      opt("--faults-window", [&](const std::string& v) { faults_window = v; }),
+      anomaly,
+      opt("--fault-log", [&](const std::string& v) { fault_log = v; }),
+      cli::flag_option("--quiet", [&] { quiet = true; }),
+      cli::flag_option("--persist", [&] { persist = true; }),
+  });
+  if (model_path.empty()) throw io::UsageError("missing --model MODEL.json");
+  if ((duration_s > 0.0) == (samples > 0)) throw io::UsageError("give exactly one of --duration S and --samples N");
+  if (realtime && have_speed) throw io::UsageError("give either --speed X or --realtime, not both");
   if (realtime) speed = 1.0;
-  if (duration_s <= 0.0 && samples == 0) throw io::UsageError("give --duration S or --samples N");
   if (samples == 0) samples = static_cast<std::uint64_t>(std::llround(duration_s * rate_hz));
 
   {
@@ -267,4 +286,4 @@ int feed_main(int argc, char** argv) {
 
 }  // namespace
 
-DRIFTWATCH_COMMAND(feed, "send synthetic gyro frames over SocketCAN (vcan tests)", nullptr, feed_main);
+DRIFTWATCH_COMMAND(feed, "send synthetic gyro frames over SocketCAN (vcan tests)", kUsage, feed_main);

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "cli/argv.hpp"
+#include "cli/value.hpp"
 #include "command.hpp"
 #include "candump.hpp"
 #include "feed/feeder.hpp"
@@ -143,21 +145,8 @@ std::string exact_decimal(std::int64_t counts, const DecimalLsb& d) {
   return s;
 }
 
-double parse_double(const std::string& opt, const std::string& s) {
-  double v = 0.0;
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v))
-    throw UsageError(opt + " expects a finite number, got '" + driftwatch::io::printable(s) + "'");
-  return v;
-}
-
-std::uint64_t parse_u64(const std::string& opt, const std::string& s) {
-  std::uint64_t v = 0;
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || s.empty())
-    throw UsageError(opt + " expects an unsigned integer, got '" + driftwatch::io::printable(s) + "'");
-  return v;
-}
+double parse_double(const std::string& opt, const std::string& s) { return driftwatch::cli::parse_finite(opt, s); }
+std::uint64_t parse_u64(const std::string& opt, const std::string& s) { return driftwatch::cli::parse_unsigned(opt, s); }
 
 // ---------------------------------------------------------------------------------------------------------------
 // Model file: host-sim/modelio reads both shapes (plain and `driftlab fit --json`) with what-and-where errors.
@@ -243,79 +232,66 @@ struct Options {
 
 Options parse_args(int argc, char** argv) {
   Options o;
-  std::vector<std::string> seen;  // one value per option
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    if (a == "--help" || a == "-h") throw UsageError("");
-    std::string value;
-    const std::size_t eq = a.find('=');
-    if (a.rfind("--", 0) == 0 && eq != std::string::npos) {
-      value = a.substr(eq + 1);
-      a.resize(eq);
-    } else {
-      if (a.rfind("--", 0) != 0) throw UsageError("unexpected argument '" + driftwatch::io::printable(a) + "'");
-      if (i + 1 >= argc) throw UsageError(a + " expects a value");
-      value = argv[++i];
-    }
-    if (std::find(seen.begin(), seen.end(), a) != seen.end()) throw UsageError(driftwatch::io::printable(a) + " given more than once");
-    seen.push_back(a);
-    if (a == "--model") {
-      o.model_path = value;
-    } else if (a == "--rate") {
-      o.rate_hz = parse_double(a, value);
-      if (!(o.rate_hz > 0.0)) throw UsageError("--rate must be > 0 Hz, got " + value);
-      o.have_rate = true;
-    } else if (a == "--duration") {
-      o.duration_s = parse_double(a, value);
-      if (!(o.duration_s > 0.0)) throw UsageError("--duration must be > 0 s, got " + value);
-      o.have_duration = true;
-    } else if (a == "--samples") {
-      o.samples = parse_u64(a, value);
-      if (o.samples == 0U || o.samples > kMaxSamples)
-        throw UsageError("--samples must be 1.." + std::to_string(kMaxSamples) + " (the documented cap), got " + value);
-      o.have_samples = true;
-    } else if (a == "--seed") {
-      o.seed = parse_u64(a, value);
-    } else if (a == "--axes") {
-      const std::uint64_t n = parse_u64(a, value);
-      if (n < 1U || n > 3U) throw UsageError("--axes must be 1, 2 or 3, got " + value);
-      o.axes = static_cast<unsigned>(n);
-    } else if (a == "--lsb") {
-      o.fx.lsb_rad_s = parse_double(a, value);
-      if (!(o.fx.lsb_rad_s > 0.0)) throw UsageError("--lsb must be > 0 rad/s, got " + value);
-      o.have_lsb = true;
-    } else if (a == "--full-scale") {
-      o.fx.full_scale_rad_s = parse_double(a, value);
-      if (!(o.fx.full_scale_rad_s > 0.0)) throw UsageError("--full-scale must be > 0 rad/s, got " + value);
-    } else if (a == "--lowpass") {
-      o.fx.lowpass_hz = parse_double(a, value);
-      if (!(o.fx.lowpass_hz > 0.0)) throw UsageError("--lowpass must be > 0 Hz, got " + value);
-    } else if (a == "--lowpass-order") {
-      const std::uint64_t n = parse_u64(a, value);
-      if (n < 1U || n > 8U) throw UsageError("--lowpass-order must be 1..8, got " + value);
-      o.fx.lowpass_order = static_cast<unsigned>(n);
-    } else if (a == "--decimation") {
-      const std::uint64_t n = parse_u64(a, value);
-      if (n < 1U || n > 1000000U) throw UsageError("--decimation must be 1..1000000, got " + value);
-      o.fx.decimation = static_cast<unsigned>(n);
-    } else if (a == "--temperature") {
-      o.fx.temperature = parse_temperature(value);
-    } else if (a == "--flicker-low") {
-      o.so.flicker_low_hz = parse_double(a, value);
-      if (!(o.so.flicker_low_hz > 0.0)) throw UsageError("--flicker-low must be > 0 Hz, got " + value);
-    } else if (a == "--out") {
-      o.out = value;
-    } else if (a == "--format") {
-      if (value != "csv" && value != "i32le" && value != "candump")
-        throw UsageError("--format expects csv, i32le or candump, got '" + driftwatch::io::printable(value) + "'");
-      o.format = value;
-    } else if (a == "--iface") {
-      if (value.empty()) throw UsageError("--iface expects a name");
-      o.iface = value;
-    } else {
-      throw UsageError("unknown option '" + driftwatch::io::printable(a) + "'");
-    }
-  }
+  auto opt = [](const char* name, driftwatch::cli::ValueHandler h) { return driftwatch::cli::value_option(name, std::move(h)); };
+  driftwatch::cli::parse(argc, argv, {
+      opt("--model", [&](const std::string& v) { o.model_path = v; }),
+      opt("--rate", [&](const std::string& v) {
+        o.rate_hz = parse_double("--rate", v);
+        if (!(o.rate_hz > 0.0)) throw UsageError("--rate must be > 0 Hz, got " + v);
+        o.have_rate = true;
+      }),
+      opt("--duration", [&](const std::string& v) {
+        o.duration_s = parse_double("--duration", v);
+        if (!(o.duration_s > 0.0)) throw UsageError("--duration must be > 0 s, got " + v);
+        o.have_duration = true;
+      }),
+      opt("--samples", [&](const std::string& v) {
+        o.samples = parse_u64("--samples", v);
+        if (o.samples == 0U || o.samples > kMaxSamples)
+          throw UsageError("--samples must be 1.." + std::to_string(kMaxSamples) + " (the documented cap), got " + v);
+        o.have_samples = true;
+      }),
+      opt("--seed", [&](const std::string& v) { o.seed = parse_u64("--seed", v); }),
+      opt("--axes", [&](const std::string& v) {
+        const std::uint64_t n = parse_u64("--axes", v);
+        if (n < 1U || n > 3U) throw UsageError("--axes must be 1, 2 or 3, got " + v);
+        o.axes = static_cast<unsigned>(n);
+      }),
+      opt("--lsb", [&](const std::string& v) {
+        o.fx.lsb_rad_s = parse_double("--lsb", v);
+        if (!(o.fx.lsb_rad_s > 0.0)) throw UsageError("--lsb must be > 0 rad/s, got " + v);
+        o.have_lsb = true;
+      }),
+      opt("--full-scale", [&](const std::string& v) {
+        o.fx.full_scale_rad_s = parse_double("--full-scale", v);
+        if (!(o.fx.full_scale_rad_s > 0.0)) throw UsageError("--full-scale must be > 0 rad/s, got " + v);
+      }),
+      opt("--lowpass", [&](const std::string& v) {
+        o.fx.lowpass_hz = parse_double("--lowpass", v);
+        if (!(o.fx.lowpass_hz > 0.0)) throw UsageError("--lowpass must be > 0 Hz, got " + v);
+      }),
+      opt("--lowpass-order", [&](const std::string& v) {
+        const std::uint64_t n = parse_u64("--lowpass-order", v);
+        if (n < 1U || n > 8U) throw UsageError("--lowpass-order must be 1..8, got " + v);
+        o.fx.lowpass_order = static_cast<unsigned>(n);
+      }),
+      opt("--decimation", [&](const std::string& v) {
+        const std::uint64_t n = parse_u64("--decimation", v);
+        if (n < 1U || n > 1000000U) throw UsageError("--decimation must be 1..1000000, got " + v);
+        o.fx.decimation = static_cast<unsigned>(n);
+      }),
+      opt("--temperature", [&](const std::string& v) { o.fx.temperature = parse_temperature(v); }),
+      opt("--flicker-low", [&](const std::string& v) {
+        o.so.flicker_low_hz = parse_double("--flicker-low", v);
+        if (!(o.so.flicker_low_hz > 0.0)) throw UsageError("--flicker-low must be > 0 Hz, got " + v);
+      }),
+      opt("--out", [&](const std::string& v) { o.out = v; }),
+      opt("--format", [&](const std::string& v) { o.format = driftwatch::cli::parse_choice("--format", v, {"csv", "i32le", "candump"}); }),
+      opt("--iface", [&](const std::string& v) {
+        if (v.empty()) throw UsageError("--iface expects a name");
+        o.iface = v;
+      }),
+  });
   if (o.model_path.empty()) throw UsageError("missing --model MODEL.json");
   if (!o.have_rate) throw UsageError("missing --rate HZ");
   if (o.have_duration == o.have_samples) throw UsageError("give exactly one of --duration S and --samples N");

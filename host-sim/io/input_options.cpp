@@ -1,54 +1,19 @@
 #include "io/input_options.hpp"
 
 #include <algorithm>
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
 
+#include "cli/argv.hpp"
 #include "io/input_error.hpp"
 #include "sf/estimator.hpp"
 
 namespace driftwatch::io {
 
-double parse_positive(const std::string& opt, const std::string& text) {
-  errno = 0;
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
-  if (text.empty() || end == nullptr || *end != '\0' || errno == ERANGE || !std::isfinite(v) || !(v > 0.0)) {
-    throw UsageError(opt + " expects a positive finite number, got '" + printable(text) + "'");
-  }
-  return v;
-}
-
-std::uint64_t parse_count(const std::string& opt, const std::string& text, std::uint64_t max) {
-  if (text.empty() || text.size() > 19U || text.find_first_not_of("0123456789") != std::string::npos) {
-    throw UsageError(opt + " expects a positive integer, got '" + printable(text) + "'");
-  }
-  const std::uint64_t v = std::stoull(text);
-  if (v == 0U || v > max) {
-    throw UsageError(opt + " expects an integer in 1.." + std::to_string(max) + ", got '" + printable(text) + "'");
-  }
-  return v;
-}
-
-std::vector<std::string> split_list(const std::string& text) {
-  std::vector<std::string> out;
-  std::size_t start = 0;
-  for (;;) {
-    const std::size_t c = text.find(',', start);
-    out.push_back(text.substr(start, c == std::string::npos ? std::string::npos : c - start));
-    if (c == std::string::npos) break;
-    start = c + 1U;
-  }
-  return out;
-}
-
 namespace {
 
-// The shared options and whether each takes a value; `group` says which InputOptionSet flag enables it.
+// The shared options; `group` says which InputOptionSet flag enables each (nullptr: always accepted).
 struct Shared {
   const char* name;
-  bool InputOptionSet::*group;  // nullptr: always accepted
+  bool InputOptionSet::*group;
 };
 constexpr Shared kShared[] = {
     {"--column", nullptr},         {"--rate", nullptr},           {"--tau0", nullptr},
@@ -57,19 +22,23 @@ constexpr Shared kShared[] = {
     {"--lsb", &InputOptionSet::binary},
 };
 
-void apply_shared(const std::string& a, const std::string& value, InputOptions& o, bool& have_rate, bool& have_period,
-                  bool& have_lsb) {
+struct Seen {
+  bool rate = false;
+  bool period = false;
+  bool lsb = false;
+};
+
+void apply_shared(const std::string& a, const std::string& value, InputOptions& o, Seen& seen) {
   if (a == "--column") {
     o.column = value;
   } else if (a == "--kind") {
-    if (value != "rate" && value != "angle") throw UsageError("--kind expects rate or angle, got '" + printable(value) + "'");
-    o.rate_kind = value == "rate";
+    o.rate_kind = cli::parse_choice(a, value, {"rate", "angle"}) == "rate";
   } else if (a == "--rate") {
     o.tau0_s = 1.0 / parse_positive(a, value);
-    have_rate = true;
+    seen.rate = true;
   } else if (a == "--tau0") {
     o.tau0_s = parse_positive(a, value);
-    have_period = true;
+    seen.period = true;
   } else if (a == "--unit") {
     if (value.empty()) throw UsageError("--unit expects a unit name");
     o.unit = value;
@@ -104,7 +73,7 @@ void apply_shared(const std::string& a, const std::string& value, InputOptions& 
     o.binary = true;
   } else if (a == "--lsb") {
     o.lsb = parse_positive(a, value);
-    have_lsb = true;
+    seen.lsb = true;
   }
 }
 
@@ -115,68 +84,39 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
                                  const CommandOptionHandler& handler) {
   InputOptions o;
   bool have_input = false;
-  bool have_rate = false;
-  bool have_period = false;
-  bool have_lsb = false;
-  std::vector<std::string> seen;
-  for (int i = 1; i < argc; ++i) {
-    std::string a = argv[i];
-    std::string value;
-    bool inline_value = false;
-    if (a.size() > 2U && a.compare(0, 2U, "--") == 0) {
-      const std::size_t eq = a.find('=');
-      if (eq != std::string::npos) {
-        value = a.substr(eq + 1U);
-        a.resize(eq);
-        inline_value = true;
-      }
-    } else if (a != "-" && !a.empty() && a[0] == '-') {
-      if (a == "-h") throw UsageError("");
-      throw UsageError("unknown option '" + printable(a) + "'");
-    } else {
-      if (have_input) throw UsageError("more than one INPUT ('" + printable(o.input) + "' and '" + printable(a) + "')");
-      o.input = a;
-      have_input = true;
-      continue;
-    }
-    if (a == "--help") throw UsageError("");
-    // One value per option: "--rate 100 --rate 200" is a mistake, not "the last one wins".
-    if (std::find(seen.begin(), seen.end(), a) != seen.end()) throw UsageError(printable(a) + " given more than once");
-    seen.push_back(a);
-    bool shared = false;
-    bool not_here = false;  // a shared option this command does not take
-    for (const Shared& s : kShared) {
-      if (a != s.name) continue;
-      shared = s.group == nullptr || accepted.*(s.group);
-      not_here = !shared;
-    }
-    const CommandOption* own = nullptr;
-    for (const CommandOption& c : command_options) {
-      if (a == c.name) own = &c;
-    }
-    if (not_here && own == nullptr) throw UsageError(a + " does not apply to this command");
-    if (!shared && own == nullptr) throw UsageError("unknown option '" + printable(a) + "'");
-    const bool takes_value = shared || own->takes_value;
-    if (!takes_value) {
-      if (inline_value) throw UsageError(a + " takes no value");
-      if (handler) handler(a, "");
-      continue;
-    }
-    if (!inline_value) {
-      if (i + 1 >= argc) throw UsageError(a + " needs a value");
-      value = argv[++i];
-    }
-    if (shared) {
-      apply_shared(a, value, o, have_rate, have_period, have_lsb);
-    } else if (handler) {
-      handler(a, value);
+  Seen seen;
+  std::vector<cli::Option> table;
+  auto own = [&](const std::string& name) {
+    for (const CommandOption& c : command_options)
+      if (c.name == name) return true;
+    return false;
+  };
+  for (const Shared& s : kShared) {
+    const std::string name = s.name;
+    if (s.group == nullptr || accepted.*(s.group)) {
+      table.push_back(cli::value_option(name, [&o, &seen, name](const std::string& v) { apply_shared(name, v, o, seen); }));
+    } else if (!own(name)) {
+      const std::string why = accepted.reason.empty() ? "" : " (" + accepted.reason + ")";
+      table.push_back(cli::value_option(name, [name, why](const std::string&) {
+        throw UsageError(name + " does not apply to this command" + why);
+      }));
     }
   }
+  for (const CommandOption& c : command_options) {
+    const std::string name = c.name;
+    table.push_back(cli::Option{name, c.takes_value, [&handler, name](const std::string& v) { if (handler) handler(name, v); },
+                                false, {}});
+  }
+  cli::parse(argc, argv, table, [&](const std::string& a) {
+    if (have_input) throw UsageError("more than one INPUT ('" + printable(o.input) + "' and '" + printable(a) + "')");
+    o.input = a;
+    have_input = true;
+  });
   if (!have_input) throw UsageError("missing INPUT (a file name, or - for standard input)");
-  if (have_rate && have_period) throw UsageError("give either --rate HZ or --tau0 S, not both");
-  if (!have_rate && !have_period) throw UsageError("missing --rate HZ or --tau0 S (the sample period)");
-  if (o.binary && !have_lsb) throw UsageError("--binary i32le needs --lsb VALUE (input unit per count)");
-  if (!o.binary && have_lsb) throw UsageError("--lsb applies to --binary input only (text input chooses its LSB)");
+  if (seen.rate && seen.period) throw UsageError("give either --rate HZ or --tau0 S, not both");
+  if (!seen.rate && !seen.period) throw UsageError("missing --rate HZ or --tau0 S (the sample period)");
+  if (o.binary && !seen.lsb) throw UsageError("--binary i32le needs --lsb VALUE (input unit per count)");
+  if (!o.binary && seen.lsb) throw UsageError("--lsb applies to --binary input only (text input chooses its LSB)");
   if (o.binary && !o.column.empty()) throw UsageError("--column does not apply to --binary input (one column)");
   return o;
 }

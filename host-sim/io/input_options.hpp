@@ -6,14 +6,16 @@
 //         [--binary i32le --lsb V] [--orders 1,2,3] [--taus octave|decade|all|M1,M2,...] [--overlap full|P]
 //
 // A command says which of the optional groups it takes (InputOptionSet) and names its own options
-// (CommandOption), which the parser hands to the command's handler with their value. Both "--opt value" and
-// "--opt=value" are accepted. INPUT is a file name or '-' (standard input).
+// (CommandOption), which the parser hands to the command's handler with their value. The parsing is
+// common/cli/argv.hpp's (both "--opt value" and "--opt=value", -h / --help, --version, "--"); INPUT is a
+// file name or '-' (standard input).
 //
 // Errors: UsageError with one message naming the option and the offending text (an empty message means
 // -h / --help: print the usage). The runner turns it into "driftlab CMD: MESSAGE" on stderr and exit 2:
 //   unknown option '--bogus'           --rate needs a value          --timing takes no value
 //   --rate given more than once (every option, shared or the command's own, takes one value)
-//   --orders does not apply to this command (a shared option outside the command's InputOptionSet)
+//   --orders does not apply to this command (a shared option outside the command's InputOptionSet; the set's
+//            `reason`, when given, follows in parentheses)
 //   more than one INPUT ('a' and 'b')  missing INPUT (a file name, or - for standard input)
 //   --rate expects a positive finite number, got 'abc'   --orders expects an integer in 1..4, got '5'
 //   give either --rate HZ or --tau0 S, not both          missing --rate HZ or --tau0 S (the sample period)
@@ -24,10 +26,10 @@
 
 #include <cstdint>
 #include <functional>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cli/value.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
 #include "io/usage_error.hpp"
@@ -41,6 +43,7 @@ struct InputOptionSet {
   bool taus = true;     // --taus
   bool overlap = true;  // --overlap
   bool binary = true;   // --binary i32le --lsb V
+  std::string reason;   // why the groups left out do not apply, for their error ("" : none given)
 };
 
 struct InputOptions {
@@ -79,12 +82,11 @@ Recording read_input(const InputOptions& o, unsigned max_order);
 // LSB and quantisation bound.
 SfRequest sf_request(const InputOptions& o, const Column& col);
 
-// Value parsers for the commands' own options, with the same messages.
-// A finite number > 0: "OPT expects a positive finite number, got 'TEXT'".
-double parse_positive(const std::string& opt, const std::string& text);
-// An integer 1..max: "OPT expects a positive integer, got 'TEXT'" / "OPT expects an integer in 1..MAX, got 'TEXT'".
-std::uint64_t parse_count(const std::string& opt, const std::string& text, std::uint64_t max);
-// "a,b,,c" -> {"a", "b", "", "c"}.
-std::vector<std::string> split_list(const std::string& text);
+// The value parsers for the commands' own options, with the same messages (common/cli/value.hpp):
+// parse_positive "OPT expects a positive finite number, got 'TEXT'", parse_count "OPT expects a positive
+// integer, got 'TEXT'" / "OPT expects an integer in 1..MAX, got 'TEXT'", split_list "a,b,,c" -> {a, b, "", c}.
+using cli::parse_count;
+using cli::parse_positive;
+using cli::split_list;
 
 }  // namespace driftwatch::io

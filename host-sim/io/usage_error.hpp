@@ -1,14 +1,12 @@
-// The one exception type for a command-line mistake in the host tools. The runner (host-sim/command.hpp)
-// prints "TOOL CMD: MESSAGE" and exits 2; an empty message means -h / --help (the usage, exit 0).
+// A command-line mistake in the host tools: common/cli's UsageError (and VersionRequest), named in io:: where
+// the commands and the input options use them. The runner (host-sim/command.hpp) prints "TOOL CMD: MESSAGE"
+// and exits 2; an empty message means -h / --help (the usage, exit 0).
 #pragma once
 
-#include <stdexcept>
-#include <string>
+#include "cli/usage_error.hpp"
 
 namespace driftwatch::io {
 
-struct UsageError : std::runtime_error {
-  explicit UsageError(const std::string& m) : std::runtime_error(m) {}
-};
+using cli::UsageError;
 
 }  // namespace driftwatch::io

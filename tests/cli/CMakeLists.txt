@@ -1,6 +1,8 @@
 # driftlab sf at its edge: the recording reader's rules (decimal parsing, the LSB rule, cells) as unit tests,
 # and the built binary's error messages and exit codes.
 driftwatch_add_test(test_io_reader SOURCES test_reader.cpp LIBS driftwatch_io LABELS cli)
+# The one option parser (common/cli), every error form.
+driftwatch_add_test(test_cli_argv SOURCES test_argv.cpp LIBS driftwatch_cli LABELS cli)
 driftwatch_add_test(test_input_options SOURCES test_input_options.cpp LIBS driftwatch_io LABELS cli)
 driftwatch_add_test(test_cli_errors SOURCES test_cli_errors.cpp LABELS cli)
 target_compile_definitions(test_cli_errors PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
