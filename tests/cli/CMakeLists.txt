@@ -19,3 +19,7 @@ target_compile_definitions(test_cli_exit_codes PRIVATE DRIFTLAB_EXE="$<TARGET_FI
                            DRIFTSIM_EXE="$<TARGET_FILE:driftsim>" DRIFTWATCH_EXE="$<TARGET_FILE:driftwatch>"
                            EXPECTED_VERSION="${PROJECT_VERSION}")
 add_dependencies(test_cli_exit_codes driftlab driftsim driftwatch)
+# The shared input options on every command that reads a recording (explain's --kind and --binary, replay).
+driftwatch_add_test(test_cli_shared_inputs SOURCES test_shared_inputs.cpp LABELS cli)
+target_compile_definitions(test_cli_shared_inputs PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>" DRIFTSIM_EXE="$<TARGET_FILE:driftsim>")
+add_dependencies(test_cli_shared_inputs driftlab driftsim)

@@ -18,49 +18,10 @@
 
 namespace {
 
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-class Scratch {
- public:
-  Scratch() {
-    char tmpl[] = "/tmp/driftlab_cli_XXXXXX";
-    const char* d = mkdtemp(tmpl);
-    REQUIRE(d != nullptr);
-    dir_ = d;
-  }
-  ~Scratch() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
-  std::string file(const std::string& name, const std::string& content) const {
-    const std::string p = dir_ + "/" + name;
-    std::ofstream(p, std::ios::binary) << content;
-    return p;
-  }
-  Outcome run(const std::string& args, const std::string& stdin_file = "") const {
-    const std::string out = dir_ + "/stdout";
-    const std::string err = dir_ + "/stderr";
-    std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + out + "' 2> '" + err + "'";
-    if (!stdin_file.empty()) cmd += " < '" + stdin_file + "'";
-    const int st = std::system(cmd.c_str());
-    Outcome o;
-    o.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    o.out = slurp(out);
-    o.err = slurp(err);
-    return o;
-  }
-  const std::string& dir() const { return dir_; }
-
- private:
-  std::string dir_;
+using driftwatch::testing::Outcome;
+// driftlab in a scratch directory.
+struct Scratch : driftwatch::testing::Scratch {
+  Scratch() : driftwatch::testing::Scratch("driftlab_cli", DRIFTLAB_EXE) {}
 };
 
 bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }

@@ -23,52 +23,11 @@ constexpr int kFailure = 1;
 constexpr int kUsage = 2;
 constexpr int kWarnings = 3;
 
-struct Outcome {
-  int code = -1;  // -1: killed by a signal (an abort)
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-class Scratch {
- public:
-  Scratch() {
-    char tmpl[] = "/tmp/driftwatch_exit_XXXXXX";
-    const char* d = mkdtemp(tmpl);
-    REQUIRE(d != nullptr);
-    dir_ = d;
-  }
-  ~Scratch() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
-  Scratch(const Scratch&) = delete;
-  Scratch& operator=(const Scratch&) = delete;
-
-  std::string file(const std::string& name, const std::string& content) const {
-    const std::string p = dir_ + "/" + name;
-    std::ofstream(p, std::ios::binary) << content;
-    return p;
-  }
-  std::string missing() const { return dir_ + "/does-not-exist"; }
-  Outcome run(const std::string& exe, const std::string& args) const {
-    const std::string out = dir_ + "/stdout";
-    const std::string err = dir_ + "/stderr";
-    const std::string cmd =
-        driftwatch::testing::tool_command(exe) + " " + args + " > '" + out + "' 2> '" + err + "' < /dev/null";
-    const int st = std::system(cmd.c_str());
-    Outcome o;
-    o.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    o.out = slurp(out);
-    o.err = slurp(err);
-    return o;
-  }
-
- private:
-  std::string dir_;
+using driftwatch::testing::Outcome;
+// Any tool, stdin from /dev/null (no command here reads it).
+struct Scratch : driftwatch::testing::Scratch {
+  Scratch() : driftwatch::testing::Scratch("driftwatch_exit") {}
+  Outcome run(const std::string& exe, const std::string& args) const { return run_tool(exe, args, "/dev/null"); }
 };
 
 bool starts_with(const std::string& s, const std::string& prefix) { return s.compare(0, prefix.size(), prefix) == 0; }

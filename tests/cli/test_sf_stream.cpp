@@ -22,43 +22,13 @@
 
 namespace {
 
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-class Scratch {
- public:
-  Scratch() {
-    char tmpl[] = "/tmp/driftlab_stream_XXXXXX";
-    const char* d = mkdtemp(tmpl);
-    REQUIRE(d != nullptr);
-    dir_ = d;
-  }
-  ~Scratch() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
-  // `args` is a shell fragment (it may start with a pipe into driftlab).
+using driftwatch::testing::Outcome;
+// driftlab in a scratch directory; `prefix` may be a pipe into it ("cat F | ").
+struct Scratch : driftwatch::testing::Scratch {
+  Scratch() : driftwatch::testing::Scratch("driftlab_stream") {}
   Outcome run(const std::string& prefix, const std::string& args) const {
-    const std::string cmd = prefix + driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" +
-                            path("stdout") + "' 2> '" + path("stderr") + "'";
-    const int st = std::system(cmd.c_str());
-    Outcome o;
-    o.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    o.out = slurp(path("stdout"));
-    o.err = slurp(path("stderr"));
-    return o;
+    return run_shell(prefix + driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args);
   }
-
- private:
-  std::string dir_;
 };
 
 bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }

@@ -58,34 +58,19 @@ TEST_CASE("resolve_unit: --unit or the column name, of the right quantity, never
 }
 
 namespace {
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
+using driftwatch::testing::Outcome;
 
-Outcome run_tool(const std::string& args) {
-  char dir_t[] = "/tmp/driftlab_units_XXXXXX";
-  const char* d = mkdtemp(dir_t);
-  REQUIRE(d != nullptr);
-  const std::string dir = d;
-  const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + dir + "/out' 2> '" +
-                          dir + "/err'";
-  const int st = std::system(cmd.c_str());
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  Outcome o{WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(dir + "/out"), slurp(dir + "/err")};
-  std::system(("rm -rf '" + dir + "'").c_str());
-  return o;
+// The scratch directory of this file's runs and records, removed at exit.
+const driftwatch::testing::Scratch& scratch() {
+  static const driftwatch::testing::Scratch s("driftlab_units", DRIFTLAB_EXE);
+  return s;
 }
+
+Outcome run_tool(const std::string& args) { return scratch().run(args); }
 
 // A white-noise rate record (deterministic LCG), one column named `name`.
 std::string record(const std::string& name) {
-  const std::string p = "/tmp/driftlab_units_" + name + "_" + std::to_string(::getpid()) + ".csv";
+  const std::string p = scratch().path(name + ".csv");
   std::ofstream f(p);
   f << name << "\n";
   std::uint64_t s = 12345;

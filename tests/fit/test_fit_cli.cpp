@@ -19,7 +19,11 @@ using namespace driftwatch;
 using model::Component;
 
 namespace {
-const std::string kTool = driftwatch::testing::tool_command(std::string(DRIFTWATCH_BINARY_DIR) + "/host-sim/driftlab");
+// The runs' outputs and records, in a directory removed when the test binary exits.
+const driftwatch::testing::Scratch& scratch() {
+  static const driftwatch::testing::Scratch s("driftlab_fit_cli", std::string(DRIFTWATCH_BINARY_DIR) + "/host-sim/driftlab");
+  return s;
+}
 
 struct Run {
   int status;
@@ -27,17 +31,9 @@ struct Run {
   std::string err;
 };
 
-Run run(const std::string& args, const std::string& tag) {
-  const std::string out = std::string(DRIFTWATCH_BINARY_DIR) + "/fit_cli_" + tag + ".out";
-  const std::string err = std::string(DRIFTWATCH_BINARY_DIR) + "/fit_cli_" + tag + ".err";
-  const int rc = std::system((kTool + " " + args + " > " + out + " 2> " + err).c_str());
-  auto slurp = [](const std::string& p) {
-    std::ifstream f(p);
-    std::stringstream s;
-    s << f.rdbuf();
-    return s.str();
-  };
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, slurp(out), slurp(err)};
+Run run(const std::string& args) {
+  const driftwatch::testing::Outcome o = scratch().run(args);
+  return {o.code, o.out, o.err};
 }
 }  // namespace
 
@@ -47,7 +43,7 @@ TEST_CASE("driftlab fit --json is a model file; driftlab loop reads it") {
   truth.set(Component::kArw, 3e-4);
   truth.set(Component::kGmAngle, 1e-3, 0.05);
   const auto rates = sim::generate_rates(truth, 1.0, 20000, 42);
-  const std::string csv = std::string(DRIFTWATCH_BINARY_DIR) + "/fit_cli_record.csv";
+  const std::string csv = scratch().path("fit_cli_record.csv");
   {
     std::ofstream f(csv);
     f << "rate_deg_s\n";
@@ -57,7 +53,7 @@ TEST_CASE("driftlab fit --json is a model file; driftlab loop reads it") {
       f << b;
     }
   }
-  const Run fit = run("fit " + csv + " --rate 1 --unit deg/s --orders 1 --model paper --json", "fit");
+  const Run fit = run("fit " + csv + " --rate 1 --unit deg/s --orders 1 --model paper --json");
   CAPTURE(fit.err, "seed 42");
   REQUIRE(fit.status == 0);
   const modelio::ModelFile m = modelio::parse_model(fit.out, "driftlab fit output");
@@ -73,19 +69,19 @@ TEST_CASE("driftlab fit --json is a model file; driftlab loop reads it") {
   CHECK(m.params.get(Component::kBias) == Approx(2e-5).epsilon(0.3));
   CHECK(m.params.get(Component::kArw) == Approx(3e-4).epsilon(0.5));
   CHECK(m.params.get(Component::kGmAngle, 1) == Approx(0.05).epsilon(0.5));
-  const std::string model_path = std::string(DRIFTWATCH_BINARY_DIR) + "/fit_cli_model.json";
+  const std::string model_path = scratch().path("fit_cli_model.json");
   {
     std::ofstream f(model_path);
     f << fit.out;
   }
-  const Run lp = run("loop --model " + model_path + " --num '1 0' --den '1 2' --json", "loop");
+  const Run lp = run("loop --model " + model_path + " --num '1 0' --den '1 2' --json");
   CAPTURE(lp.err);
   REQUIRE(lp.status == 0);
   const auto j = nlohmann::json::parse(lp.out);
   CHECK(j["m_yd"].get<double>() == Approx(m.params.get(Component::kBias) / 2.0).epsilon(1e-9));
   CHECK(j["sigma_y"].get<double>() >= j["sigma_yr"].get<double>());
   // The human table names IEEE 952 units.
-  const Run table = run("fit " + csv + " --rate 1 --unit deg/s --orders 1", "table");
+  const Run table = run("fit " + csv + " --rate 1 --unit deg/s --orders 1");
   CHECK(table.status == 0);
   CHECK_THAT(table.out, Catch::Contains("status ok"));
   CHECK_THAT(table.out, Catch::Contains("deg/sqrt(h)") && Catch::Contains("deg/h"));
@@ -97,7 +93,7 @@ TEST_CASE("driftlab fit: a model lacking the record's component is a misfit, exi
   truth.set(Component::kArw, 3e-4);
   truth.set(Component::kRrw, 3e-6);
   const auto rates = sim::generate_rates(truth, 1.0, 40000, 7);
-  const std::string csv = std::string(DRIFTWATCH_BINARY_DIR) + "/fit_cli_misfit.csv";
+  const std::string csv = scratch().path("fit_cli_misfit.csv");
   {
     std::ofstream f(csv);
     f << "rate\n";
@@ -107,42 +103,42 @@ TEST_CASE("driftlab fit: a model lacking the record's component is a misfit, exi
       f << b;
     }
   }
-  const Run miss = run("fit " + csv + " --rate 1 --unit rad/s --orders 2,3 --model arw --json", "misfit");
+  const Run miss = run("fit " + csv + " --rate 1 --unit rad/s --orders 2,3 --model arw --json");
   CAPTURE(miss.err, "seed 7");
   CHECK(miss.status == 3);
   const auto j = nlohmann::json::parse(miss.out);
   CHECK(j["fit"]["status"] == "misfit");
   CHECK(j["chi2_dof"].get<double>() > j["fit"]["chi2_dof_limit"].get<double>());
   CHECK_THAT(miss.err, Catch::Contains("try driftlab explain") && Catch::Contains("above the model"));
-  const Run full = run("fit " + csv + " --rate 1 --unit rad/s --orders 2,3 --model arw,rrw --json", "misfit_full");
+  const Run full = run("fit " + csv + " --rate 1 --unit rad/s --orders 2,3 --model arw,rrw --json");
   CAPTURE(full.err);
   CHECK(full.status == 0);
   CHECK(nlohmann::json::parse(full.out)["fit"]["status"] == "ok");
 }
 
 TEST_CASE("driftlab fit / loop: bad arguments are clear errors") {
-  const Run a = run("fit /nonexistent.csv --rate 1 --unit deg/s --model arw,nosuch", "bad1");
+  const Run a = run("fit /nonexistent.csv --rate 1 --unit deg/s --model arw,nosuch");
   CHECK(a.status == 2);
   CHECK_THAT(a.err, Catch::Contains("unknown component 'nosuch'"));
   // A column named without a unit and no --unit: a usage error before the file is opened.
-  const Run b = run("fit /nonexistent.csv --column rate --rate 1", "bad2");
+  const Run b = run("fit /nonexistent.csv --column rate --rate 1");
   CHECK(b.status == 2);
   CHECK_THAT(b.err, Catch::Contains("--unit"));
-  const std::string model_path = std::string(DRIFTWATCH_BINARY_DIR) + "/fit_cli_plain.json";
+  const std::string model_path = scratch().path("fit_cli_plain.json");
   {
     std::ofstream f(model_path);
     f << R"({"bias":{"a1":1e-5},"arw":{"N":1e-4}})";
   }
-  const Run c = run("loop --model " + model_path + " --num '1 0 0' --den '1 2'", "bad3");
+  const Run c = run("loop --model " + model_path + " --num '1 0 0' --den '1 2'");
   CHECK(c.status == 2);
   CHECK_THAT(c.err, Catch::Contains("not proper"));
-  const Run d = run("loop --model " + model_path + " --num '1' --den '1 2' --json", "unb");
+  const Run d = run("loop --model " + model_path + " --num '1' --den '1 2' --json");
   REQUIRE(d.status == 0);
   const auto j = nlohmann::json::parse(d.out);
   CHECK(j["m_yd"].is_null());
   CHECK(j["status"]["m_yd"] == "unbounded");
   std::ofstream(model_path) << R"({"arw":{"N":-1}})";
-  const Run e = run("loop --model " + model_path + " --num '1 0' --den '1 2'", "bad4");
+  const Run e = run("loop --model " + model_path + " --num '1 0' --den '1 2'");
   CHECK(e.status == 1);
   CHECK_THAT(e.err, Catch::Contains("arw.N: must be >= 0"));
 }

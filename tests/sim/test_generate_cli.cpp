@@ -22,47 +22,22 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Run {
-  int rc = -1;
-  std::string out;  // stdout
-  std::string err;  // stderr
-};
+using driftwatch::testing::slurp;
 
-fs::path temp_dir() {
-  static const fs::path d = [] {
-    fs::path p = fs::temp_directory_path() / ("driftsim_cli_test_" + std::to_string(::getpid()));
-    fs::create_directories(p);
-    return p;
-  }();
-  return d;
+// This file's scratch directory, removed (with every file the runs wrote) when the test binary exits.
+const driftwatch::testing::Scratch& scratch() {
+  static const driftwatch::testing::Scratch s("driftsim_cli_test");
+  return s;
 }
+fs::path temp_dir() { return scratch().dir(); }
 
-std::string write_file(const std::string& name, const std::string& text) {
-  const fs::path p = temp_dir() / name;
-  std::ofstream(p, std::ios::binary) << text;
-  return p.string();
-}
+std::string write_file(const std::string& name, const std::string& text) { return scratch().file(name, text); }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string read_file(const fs::path& p) { return slurp(p.string()); }
 
-Run run(const std::string& args) {
-  static int n = 0;
-  const fs::path out = temp_dir() / ("out" + std::to_string(n) + ".bin");
-  const fs::path err = temp_dir() / ("err" + std::to_string(n) + ".txt");
-  ++n;
-  const std::string cmd = driftwatch::testing::tool_command(DRIFTSIM_EXE) + " generate " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  Run r;
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_file(out);
-  r.err = read_file(err);
-  return r;
-}
+using Run = driftwatch::testing::Outcome;
+
+Run run(const std::string& args) { return scratch().run_tool(DRIFTSIM_EXE, "generate " + args); }
 
 std::uint64_t fnv1a(const std::string& s) {
   std::uint64_t h = 0xCBF29CE484222325ULL;
@@ -94,7 +69,7 @@ TEST_CASE("generate: same seed, same bytes; the golden hash of 2000 x 3 counts",
   const std::string args = "--model '" + m + "' --rate 100 --samples 2000 --seed 42 --axes 3 --lsb 1e-7 --format i32le";
   const Run a = run(args);
   const Run b = run(args);
-  REQUIRE(a.rc == 0);
+  REQUIRE(a.code == 0);
   REQUIRE(a.out.size() == 2000U * 3U * 4U);
   CHECK(a.out == b.out);
   // Golden: FNV-1a 64 of the 24000 bytes above, computed once on x86-64 when the CLI was written. It pins
@@ -109,8 +84,8 @@ TEST_CASE("generate: axis i does not depend on --axes", "[sim][cli][determinism]
   const std::string m = write_file("model.json", kModel);
   const Run one = run("--model '" + m + "' --rate 100 --samples 500 --seed 9 --axes 1 --lsb 1e-7 --format i32le");
   const Run three = run("--model '" + m + "' --rate 100 --samples 500 --seed 9 --axes 3 --lsb 1e-7 --format i32le");
-  REQUIRE(one.rc == 0);
-  REQUIRE(three.rc == 0);
+  REQUIRE(one.code == 0);
+  REQUIRE(three.code == 0);
   const auto v1 = i32(one.out);
   const auto v3 = i32(three.out);
   REQUIRE(v1.size() == 500U);
@@ -124,7 +99,7 @@ TEST_CASE("generate: axis i does not depend on --axes", "[sim][cli][determinism]
 TEST_CASE("generate: the CSV names rate, unit, seed and model, and its values are the library's", "[sim][cli]") {
   const std::string m = write_file("model_csv.json", R"({"arw":{"N":1e-4},"bias":{"a1":2e-3}})");
   const Run r = run("--model '" + m + "' --rate 200 --samples 300 --seed 5 --lsb 1e-6");
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   CHECK(r.out.find("rate_hz 200") != std::string::npos);
   CHECK(r.out.find("unit rad/s") != std::string::npos);
   CHECK(r.out.find("seed 5") != std::string::npos);
@@ -159,7 +134,7 @@ TEST_CASE("generate: the CSV names rate, unit, seed and model, and its values ar
 TEST_CASE("generate: --duration rounds to whole samples; candump writes one frame per axis per sample", "[sim][cli]") {
   const std::string m = write_file("model_dur.json", R"({"arw":{"N":1e-4}})");
   const Run r = run("--model '" + m + "' --rate 50 --duration 2 --axes 2 --format candump");
-  REQUIRE(r.rc == 0);
+  REQUIRE(r.code == 0);
   std::istringstream in(r.out);
   std::string line;
   std::size_t samples = 0;
@@ -202,7 +177,7 @@ TEST_CASE("generate: bad model files and options give one clear message and a no
     const std::string m = write_file("bad" + std::to_string(i++) + ".json", b.json);
     const Run r = run("--model '" + m + "' --rate 100 --samples 10");
     CAPTURE(b.json, r.err);
-    CHECK(r.rc == 1);
+    CHECK(r.code == 1);
     CHECK(r.err.find(b.expect) != std::string::npos);
     CHECK(r.err.find(b.expect2) != std::string::npos);
     CHECK(r.err.find(m) != std::string::npos);  // names the file
@@ -225,11 +200,11 @@ TEST_CASE("generate: bad model files and options give one clear message and a no
   for (const auto& o : opts) {
     const Run r = run(o.args);
     CAPTURE(o.args, r.err);
-    CHECK(r.rc == 2);
+    CHECK(r.code == 2);
     CHECK(r.err.find(o.expect) != std::string::npos);
   }
   const Run missing = run("--model /nonexistent/model.json --rate 100 --samples 10");
-  CHECK(missing.rc == 1);
+  CHECK(missing.code == 1);
   CHECK(missing.err.find("/nonexistent/model.json") != std::string::npos);
 }
 
@@ -239,8 +214,8 @@ TEST_CASE("generate: a fit --json shaped model (params with value) reads like th
       "fit.json", R"({"params":{"arw":{"N":{"value":1e-4,"unit":"rad/s^0.5"}},"rrw":{"K":{"value":2e-6}}},"fit":{"ok":true}})");
   const Run a = run("--model '" + plain + "' --rate 100 --samples 200 --lsb 1e-8 --format i32le");
   const Run b = run("--model '" + fit + "' --rate 100 --samples 200 --lsb 1e-8 --format i32le");
-  REQUIRE(a.rc == 0);
-  REQUIRE(b.rc == 0);
+  REQUIRE(a.code == 0);
+  REQUIRE(b.code == 0);
   CHECK(a.out == b.out);
 }
 
@@ -251,7 +226,7 @@ TEST_CASE("generate: driftlab sf reads the CSV as it is, exactly", "[sim][cli]")
   const std::string csv = (temp_dir() / "sf.csv").string();
   const Run g = run("--model '" + m + "' --rate 100 --samples 4000 --seed 12 --axes 3 --lsb 1e-7 "
                     "--temperature coeff=1e-6,start=20 --out '" + csv + "'");
-  REQUIRE(g.rc == 0);
+  REQUIRE(g.code == 0);
   const std::string out_path = (temp_dir() / "sf.json").string();
   const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " sf '" + csv + "' --column rate_y --rate 100 --orders 2 --taus 1 >'" +
                           out_path + "' 2>&1";
@@ -287,16 +262,8 @@ TEST_CASE("generate: driftlab sf reads the CSV as it is, exactly", "[sim][cli]")
   CHECK(sf == Approx(expect).epsilon(1e-12));
 }
 namespace {
-// Runs a shell command line; returns the exit status and stderr.
-Run shell(const std::string& cmd) {
-  static int n = 0;
-  const fs::path err = temp_dir() / ("sh_err" + std::to_string(n++) + ".txt");
-  const int status = std::system((cmd + " 2>'" + err.string() + "'").c_str());
-  Run r;
-  r.rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = read_file(err);
-  return r;
-}
+// Runs a shell command line; returns the exit status, stdout and stderr.
+Run shell(const std::string& cmd) { return scratch().run_shell(cmd); }
 
 // Files in the test directory whose name starts with `prefix` (the output and any temporary beside it).
 std::vector<std::string> files_starting(const std::string& prefix) {
@@ -317,20 +284,20 @@ TEST_CASE("generate: a failed write leaves no file, not a CSV cut mid-number, an
   const std::string out = (temp_dir() / "cut.csv").string();
   const Run big = shell("(trap '' XFSZ; ulimit -f 8; exec " + gen + "--samples 100000 --out '" + out + "')");
   CAPTURE(big.err);
-  CHECK(big.rc == 1);
+  CHECK(big.code == 1);
   CHECK(big.err.find(out + ": write failed: File too large") != std::string::npos);
   CHECK(files_starting("cut.csv").empty());  // neither the file nor its temporary
   // Under the limit the same command writes the whole file under its name, and nothing else.
   const Run small = shell("(trap '' XFSZ; ulimit -f 8; exec " + gen + "--samples 100 --out '" + out + "')");
-  CHECK(small.rc == 0);
+  CHECK(small.code == 0);
   CHECK(files_starting("cut.csv") == std::vector<std::string>{"cut.csv"});
   CHECK(read_file(out).find("rate\n") != std::string::npos);
   // A device that fails and a full standard output.
   const Run dev = shell(gen + "--samples 10 --out /dev/full");
-  CHECK(dev.rc == 1);
+  CHECK(dev.code == 1);
   CHECK(dev.err.find("/dev/full: write failed: No space left on device") != std::string::npos);
   const Run so = shell(gen + "--samples 10 > /dev/full");
-  CHECK(so.rc == 1);
+  CHECK(so.code == 1);
   CHECK(so.err.find("<stdout>: write failed: No space left on device") != std::string::npos);
 }
 
@@ -339,28 +306,28 @@ TEST_CASE("generate: the sample cap, out-of-range parameters, duplicate keys and
   // --out /dev/full: were a count above the cap accepted, the run would stop at the first write (exit 1)
   // instead of filling the disk.
   const Run over = run("--model '" + good + "' --rate 100 --samples 10000000001 --out /dev/full");
-  CHECK(over.rc == 2);
+  CHECK(over.code == 2);
   CHECK(over.err.find("--samples must be 1..10000000000") != std::string::npos);
   const Run wrap = run("--model '" + good + "' --rate 100 --samples 18446744073709551615 --out /dev/full");
-  CHECK(wrap.rc == 2);
+  CHECK(wrap.code == 2);
   const Run dur = run("--model '" + good + "' --rate 1000 --duration 1e8 --out /dev/full");
-  CHECK(dur.rc == 2);
+  CHECK(dur.code == 2);
   CHECK(dur.err.find("is not 1..10000000000 samples") != std::string::npos);
   const Run at_cap = run("--model '" + good + "' --rate 100 --samples 10000000000 --out /dev/full");
-  CHECK(at_cap.rc == 1);  // accepted, then stopped by the failing device at once
+  CHECK(at_cap.code == 1);  // accepted, then stopped by the failing device at once
   const Run huge = run("--model '" + write_file("huge.json", R"({"arw":{"N":1e308}})") + "' --rate 100 --samples 10");
-  CHECK(huge.rc == 1);
+  CHECK(huge.code == 1);
   CHECK(huge.err.find("arw.N = 1e+308 is out of range") != std::string::npos);
   CHECK(huge.out.empty());
   const Run dup = run("--model '" + write_file("dup.json", R"({"arw":{"N":1e-4},"arw":{"N":2e-4}})") + "' --rate 100 --samples 10");
-  CHECK(dup.rc == 1);
+  CHECK(dup.code == 1);
   CHECK(dup.err.find("key \"arw\" appears twice in the top level") != std::string::npos);
   const Run dupp = run("--model '" + write_file("dupp.json", R"({"gm_angle":{"sigma":1e-4,"alpha":1,"sigma":2e-4}})") +
                        "' --rate 100 --samples 10");
-  CHECK(dupp.rc == 1);
+  CHECK(dupp.code == 1);
   CHECK(dupp.err.find("key \"sigma\" appears twice in \"gm_angle\"") != std::string::npos);
   const Run rep = run("--model '" + good + "' --rate 100 --rate 200 --samples 10");
-  CHECK(rep.rc == 2);
+  CHECK(rep.code == 2);
   CHECK(rep.err.find("--rate given more than once") != std::string::npos);
 }
 
@@ -368,25 +335,25 @@ TEST_CASE("loop and fit: an overflowing model and a noise-free record are errors
   const std::string lab = driftwatch::testing::tool_command(DRIFTLAB_EXE);
   const std::string huge = write_file("loop_huge.json", R"({"arw":{"N":1e308}})");
   const Run inf = shell(lab + " loop --model '" + huge + "' --num '1 0' --den '1 1' --json > /dev/null");
-  CHECK(inf.rc == 1);
+  CHECK(inf.code == 1);
   CHECK(inf.err.find("not a finite number") != std::string::npos);
   const std::string fine = write_file("loop_ok.json", R"({"arw":{"N":1e-4}})");
-  CHECK(shell(lab + " loop --model '" + fine + "' --num '1 0' --den '1 1' --json > /dev/null").rc == 0);
+  CHECK(shell(lab + " loop --model '" + fine + "' --num '1 0' --den '1 1' --json > /dev/null").code == 0);
   const Run full = shell(lab + " loop --model '" + fine + "' --num '1 0' --den '1 1' > /dev/full");
-  CHECK(full.rc == 1);
+  CHECK(full.code == 1);
   CHECK(full.err.find("<stdout>: write failed") != std::string::npos);
   // A constant rate (a stuck sensor): zero-variance increments, nothing to fit.
   std::string flat;
   for (int k = 0; k < 4000; ++k) flat += "0.25\n";
   const std::string c = write_file("flat.csv", flat);
   const Run nf = shell(lab + " fit '" + c + "' --rate 100 --unit rad/s > /dev/null");
-  CHECK(nf.rc == 1);
+  CHECK(nf.code == 1);
   CHECK(nf.err.find("no noise: every sample is the same rate") != std::string::npos);
   // The same record with noise fits (the check is not refusing everything): generate, then fit --json.
   const std::string noisy = (temp_dir() / "noisy.csv").string();
   REQUIRE(shell(driftwatch::testing::tool_command(DRIFTSIM_EXE) + " generate --model '" + fine +
-                "' --rate 100 --samples 4000 --out '" + noisy + "'").rc == 0);
+                "' --rate 100 --samples 4000 --out '" + noisy + "'").code == 0);
   const Run fj = shell(lab + " fit '" + noisy + "' --rate 100 --unit rad/s --json > /dev/full");
-  CHECK(fj.rc == 1);
+  CHECK(fj.code == 1);
   CHECK(fj.err.find("<stdout>: write failed") != std::string::npos);
 }
