@@ -474,7 +474,7 @@ TEST_CASE("protocol.health: round trip at the limits", "[protocol][health]") {
   check_rejected(bad);
 }
 
-TEST_CASE("protocol.health: integrity in the formerly reserved bits 22-23; an older sender reads as not available", "[protocol][health]") {
+TEST_CASE("protocol.health: integrity in bits 22-23; a sender without the check (11b) reads as not available", "[protocol][health]") {
   HealthFlags m;
   m[HealthCheck::kIntegrity] = Level::kFault;
   CanFrame f;
@@ -482,8 +482,8 @@ TEST_CASE("protocol.health: integrity in the formerly reserved bits 22-23; an ol
   CHECK(((f.data[2] >> 6) & 0x3U) == 2U);  // bits 22-23 (byte 2, bits 6-7)
   CHECK((f.data[2] & 0x3FU) == 0U);         // the other checks and overall untouched
   // A frame of a sender without the check: bits 22-23 are 11b (reserved, sent 1), the CRC over them valid.
-  HealthFlags old_sender;
-  REQUIRE(encode(old_sender, f) == EncodeStatus::kOk);
+  HealthFlags without_check;
+  REQUIRE(encode(without_check, f) == EncodeStatus::kOk);
   f.data[2] = static_cast<std::uint8_t>(f.data[2] | 0xC0U);
   f.data[7] = ref_e2e(0xFF20u, f.data);
   HealthFlags out;
