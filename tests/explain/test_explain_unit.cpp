@@ -1,7 +1,7 @@
 // explain's building blocks against independent references: the batch SF of the Monte Carlo replicas equals
 // the core estimator; the finite-record expectations (expected_sf.hpp) agree with Monte Carlo means; the
-// Ci function against tabulated values; bad input gives a clear message and no cause; the JSON has issue
-// 6's shape.
+// Ci function against tabulated values; bad input gives a clear message and no cause; the JSON has the
+// documented shape (explain/report.hpp).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
