@@ -151,4 +151,40 @@ TEST_CASE("exit codes: driftwatch", "[cli][exit]") {
   CHECK_FALSE(data.err.empty());
   check_help(s.run(DRIFTWATCH_EXE, "--help"));
   check_version(s.run(DRIFTWATCH_EXE, "--version"), "driftwatch");
+  check_version(s.run(DRIFTWATCH_EXE, "--bogus-option --version"), "driftwatch");
+}
+
+TEST_CASE("driftwatch and driftsim feed/replay: the one parser's messages, in the host tools' format", "[cli][exit]") {
+  // The daemon and the CAN senders parse with common/cli as driftlab does: the same message for the same
+  // mistake, and "(TOOL --help for usage)" after it.
+  Scratch s;
+  const struct {
+    const char* exe;
+    std::string args;
+    std::string who;
+    std::string message;
+  } cases[] = {
+      {DRIFTWATCH_EXE, "--bogus", "driftwatch", "unknown option '--bogus'"},
+      {DRIFTWATCH_EXE, "-c", "driftwatch", "--config needs a value"},
+      {DRIFTWATCH_EXE, "-c a.ini --config=b.ini", "driftwatch", "--config given more than once"},
+      {DRIFTWATCH_EXE, "--check-config=yes -c a.ini", "driftwatch", "--check-config takes no value"},
+      {DRIFTWATCH_EXE, "a.ini", "driftwatch", "unexpected argument 'a.ini'"},
+      {DRIFTWATCH_EXE, "--check-config", "driftwatch", "missing --config FILE"},
+      {DRIFTSIM_EXE, "feed --model m.json --samples 10 --rate 5 --rate=6", "driftsim feed", "--rate given more than once"},
+      {DRIFTSIM_EXE, "feed --model m.json --samples 0", "driftsim feed", "--samples expects an integer in 1.."},
+      {DRIFTSIM_EXE, "feed --model m.json --samples 9 --axes 4", "driftsim feed", "--axes expects an integer in 1..3, got '4'"},
+      {DRIFTSIM_EXE, "feed --model m.json --samples 9 --format xml", "driftsim feed", "--format expects native or ari, got 'xml'"},
+      {DRIFTSIM_EXE, "feed --model m.json --samples 9 --speed 2 --realtime", "driftsim feed", "give either --speed X or --realtime"},
+      {DRIFTSIM_EXE, "replay r.csv --rate abc", "driftsim replay", "--rate expects a positive finite number, got 'abc'"},
+      {DRIFTSIM_EXE, "replay r.csv --quiet=1", "driftsim replay", "--quiet takes no value"},
+      {DRIFTSIM_EXE, "replay a.csv b.csv", "driftsim replay", "more than one FILE ('a.csv' and 'b.csv')"},
+      {DRIFTSIM_EXE, "replay r.csv --rate 1 --tau0 1", "driftsim replay", "give either --rate HZ or --tau0 S, not both"},
+  };
+  for (const auto& c : cases) {
+    CAPTURE(c.args);
+    const Outcome o = s.run(c.exe, c.args);
+    check_error(o, kUsage, c.who);
+    CHECK(o.err.find(c.who + ": " + c.message) == 0U);
+    CHECK(o.err.find("(" + c.who + " --help for usage)") != std::string::npos);
+  }
 }
