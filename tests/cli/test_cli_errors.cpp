@@ -4,8 +4,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -19,6 +17,7 @@
 namespace {
 
 using driftwatch::testing::Outcome;
+using driftwatch::testing::slurp;
 // driftlab in a scratch directory.
 struct Scratch : driftwatch::testing::Scratch {
   Scratch() : driftwatch::testing::Scratch("driftlab_cli", DRIFTLAB_EXE) {}

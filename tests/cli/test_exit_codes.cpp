@@ -2,12 +2,7 @@
 // with a usage error, a data error, --help and --version, each against the code the table documents.
 // A runner (or a command) that returned another code, printed to the wrong stream or aborted fails here.
 #include <catch2/catch.hpp>
-#include <cstdlib>
-#include <fstream>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "tool_command.hpp"
 

@@ -262,8 +262,9 @@ TEST_CASE("generate: driftlab sf reads the CSV as it is, exactly", "[sim][cli]")
   CHECK(sf == Approx(expect).epsilon(1e-12));
 }
 namespace {
-// Runs a shell command line; returns the exit status, stdout and stderr.
-Run shell(const std::string& cmd) { return scratch().run_shell(cmd); }
+// Runs a shell command line; returns the exit status, stdout and stderr. The command's own redirections
+// (e.g. "> /dev/full") win over the capture, as it runs in a subshell.
+Run shell(const std::string& cmd) { return scratch().run_shell("(" + cmd + ")"); }
 
 // Files in the test directory whose name starts with `prefix` (the output and any temporary beside it).
 std::vector<std::string> files_starting(const std::string& prefix) {
