@@ -84,6 +84,7 @@ Band monte_carlo_band(const model::Params& params, const RecordSf& meas, const B
   fx.lsb_rad_s = lsb;
   sim::SynthOptions so;
   so.flicker_low_hz = 1.0 / (static_cast<double>(meas.samples) * meas.tau0_s);
+  so.normal_method = sim::NormalMethod::kZiggurat;
 
   const model::Params sim_params = to_sim_params(params, static_cast<double>(meas.samples) * meas.tau0_s);
   auto work = [&](unsigned first, unsigned stride) {

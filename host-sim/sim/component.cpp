@@ -67,7 +67,7 @@ class Poly final : public sim::Generator {
 // Angle w_k iid N(0, q^2) at the points t_k (k >= 0); rate = (w_k - w_{k-1}) / h.
 class WhiteAngle final : public sim::Generator {
  public:
-  WhiteAngle(double q, double h, std::uint64_t seed) : q_(q), h_(h), n_(seed) { prev_ = q_ * n_.next(); }
+  WhiteAngle(double q, double h, Normal n) : q_(q), h_(h), n_(n) { prev_ = q_ * n_.next(); }
   double step(std::uint64_t) override {
     const double w = q_ * n_.next();
     const double y = (w - prev_) / h_;
@@ -83,7 +83,7 @@ class WhiteAngle final : public sim::Generator {
 // White rate, two-sided PSD N^2: the interval average of N dW/dt is N (W(kh) - W((k-1)h)) / h.
 class Arw final : public sim::Generator {
  public:
-  Arw(double n_rad_sqrt_s, double h, std::uint64_t seed) : scale_(n_rad_sqrt_s / std::sqrt(h)), n_(seed) {}
+  Arw(double n_rad_sqrt_s, double h, Normal n) : scale_(n_rad_sqrt_s / std::sqrt(h)), n_(n) {}
   double step(std::uint64_t) override { return scale_ * n_.next(); }
 
  private:
@@ -104,8 +104,8 @@ class Arw final : public sim::Generator {
 class FilteredArw final : public sim::Generator {
  public:
   static constexpr std::size_t kSubsteps = 32;
-  FilteredArw(double n_rad_sqrt_s, double inv_t, double h, std::uint64_t seed)
-      : d_(h / static_cast<double>(kSubsteps)), n_(seed) {
+  FilteredArw(double n_rad_sqrt_s, double inv_t, double h, Normal n)
+      : d_(h / static_cast<double>(kSubsteps)), n_(n) {
     const double t_w = 1.0 / inv_t;
     j_ = static_cast<std::size_t>(std::llround(t_w / d_));
     sd_dw_ = n_rad_sqrt_s * std::sqrt(d_);
@@ -151,7 +151,7 @@ class FilteredArw final : public sim::Generator {
 // Eq. 13: stationary OU angle, psi_k = a psi_{k-1} + sigma sqrt(1 - a^2) g_k, a = exp(-alpha h), psi_0 ~ N(0, sigma^2).
 class GmAngle final : public sim::Generator {
  public:
-  GmAngle(double sigma, double alpha, double h, std::uint64_t seed) : h_(h), n_(seed) {
+  GmAngle(double sigma, double alpha, double h, Normal n) : h_(h), n_(n) {
     const double e1 = -det::expm1(-alpha * h);  // 1 - a
     a_ = 1.0 - e1;
     innov_ = sigma * std::sqrt(e1 * (2.0 - e1));
@@ -183,8 +183,8 @@ struct OuState {
 
 class GmRate final : public sim::Generator {
  public:
-  GmRate(double sigma, double beta, double h, std::uint64_t seed)
-      : k_(OuRateKernel::make(sigma, beta, h)), inv_h_(1.0 / h), n_(seed) {
+  GmRate(double sigma, double beta, double h, Normal n)
+      : k_(OuRateKernel::make(sigma, beta, h)), inv_h_(1.0 / h), n_(n) {
     s_.rate = k_.sigma * n_.next();
   }
   double step(std::uint64_t) override { return s_.step(k_, n_, inv_h_); }
@@ -199,8 +199,8 @@ class GmRate final : public sim::Generator {
 // Flicker rate as a sum of OU rates on a log-spaced pole grid (docs/driftsim.md for the accuracy).
 class Flicker final : public sim::Generator {
  public:
-  Flicker(double b, double h, std::uint64_t seed, double f_low, double f_high, unsigned ppd)
-      : inv_h_(1.0 / h), n_(seed) {
+  Flicker(double b, double h, Normal n, double f_low, double f_high, unsigned ppd)
+      : inv_h_(1.0 / h), n_(n) {
     const double sigma = std::sqrt(flicker_pole_variance(b, ppd));
     for (double beta : flicker_pole_rates(f_low, f_high, ppd)) kernels_.push_back(OuRateKernel::make(sigma, beta, h));
     states_.resize(kernels_.size());
@@ -223,8 +223,8 @@ class Flicker final : public sim::Generator {
 // the step = h/2 dW + sqrt(h^3 / 12) g2 (exact joint Gaussian: var h^3/3, cov with dW h^2/2).
 class Rrw final : public sim::Generator {
  public:
-  Rrw(double k, double h, std::uint64_t seed)
-      : k_(k), sqrt_h_(std::sqrt(h)), c2_(std::sqrt(h / 12.0)), n_(seed) {}
+  Rrw(double k, double h, Normal n)
+      : k_(k), sqrt_h_(std::sqrt(h)), c2_(std::sqrt(h / 12.0)), n_(n) {}
   double step(std::uint64_t) override {
     const double g1 = n_.next();
     const double g2 = n_.next();
@@ -307,21 +307,22 @@ double flicker_pole_variance(double b_rad_s, unsigned poles_per_decade) {
 
 std::unique_ptr<sim::Generator> make_generator(model::Component c, double p0, double p1, double h,
                                                std::uint64_t seed, double flicker_low_hz, double flicker_high_hz,
-                                               unsigned flicker_ppd) {
+                                               unsigned flicker_ppd, NormalMethod normal_method) {
+  const Normal n(seed, normal_method);
   switch (c) {
     case Component::kBias: return std::make_unique<Bias>(p0);
     case Component::kRamp: return std::make_unique<Ramp>(p0, h);
     case Component::kPoly: return std::make_unique<Poly>(p0, p1, h);
-    case Component::kWhiteAngle: return std::make_unique<WhiteAngle>(p0, h, seed);
-    case Component::kArw: return std::make_unique<Arw>(p0, h, seed);
-    case Component::kGmAngle: return std::make_unique<GmAngle>(p0, p1, h, seed);
-    case Component::kGmRate: return std::make_unique<GmRate>(p0, p1, h, seed);
+    case Component::kWhiteAngle: return std::make_unique<WhiteAngle>(p0, h, n);
+    case Component::kArw: return std::make_unique<Arw>(p0, h, n);
+    case Component::kGmAngle: return std::make_unique<GmAngle>(p0, p1, h, n);
+    case Component::kGmRate: return std::make_unique<GmRate>(p0, p1, h, n);
     case Component::kBiasInstability:
-      return std::make_unique<Flicker>(p0, h, seed, flicker_low_hz, flicker_high_hz, flicker_ppd);
-    case Component::kRrw: return std::make_unique<Rrw>(p0, h, seed);
+      return std::make_unique<Flicker>(p0, h, n, flicker_low_hz, flicker_high_hz, flicker_ppd);
+    case Component::kRrw: return std::make_unique<Rrw>(p0, h, n);
     case Component::kSinusoid: return std::make_unique<Sinusoid>(p0, p1, h);
     case Component::kBiasStep: return std::make_unique<BiasStep>(p0, p1, h);
-    case Component::kFilteredArw: return std::make_unique<FilteredArw>(p0, p1, h, seed);
+    case Component::kFilteredArw: return std::make_unique<FilteredArw>(p0, p1, h, n);
     case Component::kCount: break;
   }
   return nullptr;

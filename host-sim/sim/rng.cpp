@@ -1,4 +1,4 @@
-// Marsaglia's polar method (rng.hpp). Compiled with -ffp-contract=off (CMakeLists.txt).
+// The normal generators of rng.hpp. Compiled with -ffp-contract=off (CMakeLists.txt).
 #include "sim/rng.hpp"
 
 #include <cmath>
@@ -6,8 +6,42 @@
 #include "sim/det_math.hpp"
 
 namespace driftwatch::sim {
+namespace {
 
-double Normal::next() {
+// Ziggurat of f(x) = exp(-x^2 / 2) (unnormalised) with 256 layers of area kV each. kR is the right edge of
+// the base layer's rectangle part; kV = R f(R) + integral_R^inf f. Both solved with mpmath at 50 digits so
+// that the top layer closes at x = 0 (the recursion below ends at f(x[255]) + kV / x[255] = 1).
+constexpr double kZigR = 3.654152885361009;
+constexpr double kZigV = 0.004928673233974655;
+constexpr unsigned kZigLayers = 256;
+
+struct ZigguratTable {
+  double x[kZigLayers + 1];  // x[0] = V / f(R) (base layer's width), x[1] = R, decreasing, x[256] = 0
+  double f[kZigLayers + 1];  // f(x[i]); f[256] = 1
+  ZigguratTable() {
+    const double fr = det::exp(-0.5 * kZigR * kZigR);
+    x[0] = kZigV / fr;
+    x[1] = kZigR;
+    f[0] = fr;  // unused (the base layer is a rectangle of height f(R) plus the tail)
+    f[1] = fr;
+    for (unsigned i = 1; i + 1 < kZigLayers; ++i) {
+      // Layer i spans heights f(x[i]) .. f(x[i+1]) with area x[i] (f(x[i+1]) - f(x[i])) = V.
+      f[i + 1] = f[i] + kZigV / x[i];
+      x[i + 1] = std::sqrt(-2.0 * det::log(f[i + 1]));
+    }
+    x[kZigLayers] = 0.0;
+    f[kZigLayers] = 1.0;
+  }
+};
+
+const ZigguratTable& ziggurat_table() {
+  static const ZigguratTable t;  // thread-safe one-time initialisation
+  return t;
+}
+
+}  // namespace
+
+double Normal::next_polar() {
   if (has_spare_) {
     has_spare_ = false;
     return spare_;
@@ -24,6 +58,30 @@ double Normal::next() {
   spare_ = v * f;
   has_spare_ = true;
   return u * f;
+}
+
+double Normal::next_ziggurat() {
+  const ZigguratTable& t = ziggurat_table();
+  for (;;) {
+    const std::uint64_t u = rng_.next_u64();
+    const unsigned i = static_cast<unsigned>(u & 0xFFU);
+    const bool negative = ((u >> 8) & 1U) != 0U;
+    const double x = static_cast<double>(u >> 11) * 0x1.0p-53 * t.x[i];
+    if (x < t.x[i + 1]) return negative ? -x : x;  // inside the next layer's width: under the curve
+    if (i == 0U) {
+      // The tail beyond R (Marsaglia 1964): a = -ln(U1) / R, accepted when -2 ln(U2) > a^2; exact.
+      double a = 0.0;
+      double b = 0.0;
+      do {
+        a = -det::log(1.0 - rng_.uniform01()) / kZigR;  // 1 - U in (0, 1]
+        b = -det::log(1.0 - rng_.uniform01());
+      } while (b + b < a * a);
+      return negative ? -(kZigR + a) : kZigR + a;
+    }
+    // The wedge of layer i: a uniform height in the layer, accepted under the curve.
+    const double y = t.f[i] + rng_.uniform01() * (t.f[i + 1] - t.f[i]);
+    if (y < det::exp(-0.5 * x * x)) return negative ? -x : x;
+  }
 }
 
 }  // namespace driftwatch::sim

@@ -2,8 +2,17 @@
 //  - splitmix64 (Steele, Lea, Flood 2014; Vigna's reference splitmix64.c) for seeding,
 //  - xoshiro256** 1.0 (Blackman & Vigna 2018, reference xoshiro256starstar.c) as the generator,
 //  - uniform01: the top 53 bits times 2^-53, in [0, 1),
-//  - Normal: Marsaglia's polar method (1964) with det::log and IEEE sqrt; it returns the pair's first
-//    deviate, then the second. std::normal_distribution is never used (implementation-defined).
+//  - Normal, two exact methods chosen at construction (NormalMethod):
+//    kPolar: Marsaglia's polar method (1964) with det::log and IEEE sqrt; it returns the pair's first
+//    deviate, then the second. The default: driftsim's output and every golden pin use it.
+//    kZiggurat: Marsaglia & Tsang's ziggurat (J. Stat. Softw. 5(8), 2000) with 256 layers of equal area,
+//    one 64-bit draw per deviate on the fast path (bits 0-7 the layer, bit 8 the sign, bits 11-63 the
+//    uniform: disjoint bits, so the layer and the abscissa are independent, unlike the 32-bit original
+//    that Leong et al. 2005 criticised); the base layer's tail by Marsaglia's exact tail method (1964).
+//    The layer table is computed once from R (solved to 50 digits for 256 layers) with det::exp, det::log
+//    and IEEE sqrt, so it too is bit-identical everywhere. About 6x faster than kPolar (no log on 99 % of
+//    the draws); tests/sim/test_rng.cpp checks it against the normal CDF (KS, moments, tails).
+//    std::normal_distribution is never used (implementation-defined).
 #pragma once
 
 #include <cstdint>
@@ -47,15 +56,22 @@ class Xoshiro256ss {
   std::uint64_t s_[4] = {};
 };
 
+enum class NormalMethod : unsigned char { kPolar, kZiggurat };
+
 // Standard normal deviates N(0, 1).
 class Normal {
  public:
-  explicit Normal(std::uint64_t seed) : rng_(seed) {}
-  // Defined in rng.cpp (compiled with -ffp-contract=off, so u * u + v * v is never fused).
-  double next();
+  explicit Normal(std::uint64_t seed, NormalMethod method = NormalMethod::kPolar) : rng_(seed), method_(method) {}
+  double next() { return method_ == NormalMethod::kZiggurat ? next_ziggurat() : next_polar(); }
+  NormalMethod method() const { return method_; }
 
  private:
+  // Defined in rng.cpp (compiled with -ffp-contract=off, so u * u + v * v is never fused).
+  double next_polar();
+  double next_ziggurat();
+
   Xoshiro256ss rng_;
+  NormalMethod method_ = NormalMethod::kPolar;
   double spare_ = 0.0;
   bool has_spare_ = false;
 };

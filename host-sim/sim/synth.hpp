@@ -53,6 +53,7 @@
 #include <vector>
 
 #include "model/components.hpp"
+#include "sim/rng.hpp"
 
 namespace driftwatch::sim {
 
@@ -88,6 +89,9 @@ struct SynthOptions {
   double flicker_low_hz = 1e-7;         // > 0; the default keeps 0.5% up to tau = 2e4 s
   double flicker_high_hz = 0.0;         // 0: 100 x the internal sample rate
   unsigned flicker_poles_per_decade = 2;  // 1..8
+  // The normal generator of every stream (rng.hpp). kPolar is the one the golden pins and driftsim use;
+  // kZiggurat gives other, equally exact deviates about 6x faster (explain's Monte Carlo bands use it).
+  NormalMethod normal_method = NormalMethod::kPolar;
 };
 
 // One output sample of one axis.

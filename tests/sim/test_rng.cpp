@@ -2,6 +2,7 @@
 // re-implementation, distribution checks, and a golden hash that pins the Gaussian bit for bit.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -117,6 +118,92 @@ TEST_CASE("Normal: the first 100000 deviates of seed 1 are pinned bit for bit", 
   Fnv f;
   for (int i = 0; i < 100000; ++i) f.f64(g.next());
   CHECK(f.h == 0xCEE41038483C4EECULL);
+}
+
+namespace {
+// Kolmogorov-Smirnov distance of a sample from the standard normal CDF, Phi(x) = erfc(-x / sqrt 2) / 2 from
+// the C library: a reference independent of both generators.
+double ks_distance_from_normal(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const double n = static_cast<double>(v.size());
+  double d = 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const double cdf = 0.5 * std::erfc(-v[i] / std::sqrt(2.0));
+    d = std::max({d, std::fabs(cdf - static_cast<double>(i) / n), std::fabs(static_cast<double>(i + 1U) / n - cdf)});
+  }
+  return d;
+}
+}  // namespace
+
+TEST_CASE("Normal, both methods: the KS distance from the normal CDF is within the 0.1 % critical value",
+          "[sim][rng]") {
+  // KS at n = 10^6: P(sqrt(n) D > 1.949) = 0.001. A ziggurat with a wrong layer table or tail fails by far
+  // (a 1e-3 error in one layer's area moves the CDF by ~4e-6 per layer; the test sees shifts of ~2e-3).
+  const std::size_t n = 1000000;
+  for (auto method : {driftwatch::sim::NormalMethod::kPolar, driftwatch::sim::NormalMethod::kZiggurat}) {
+    for (std::uint64_t seed : {3ULL, 1234567ULL}) {
+      CAPTURE(static_cast<int>(method), seed);
+      Normal g(seed, method);
+      std::vector<double> v(n);
+      for (double& x : v) x = g.next();
+      CHECK(std::sqrt(static_cast<double>(n)) * ks_distance_from_normal(v) < 1.949);
+    }
+  }
+}
+
+TEST_CASE("Normal, ziggurat: moments and the mass beyond 1.96, the base layer's edge R and 4.5 sigma",
+          "[sim][rng]") {
+  // Reference probabilities from erfc (C library). R = 3.6541528853610088 is where the ziggurat's tail
+  // method takes over, so the mass beyond it checks the tail against the layers.
+  const std::uint64_t seed = 99;
+  CAPTURE(seed);
+  Normal g(seed, driftwatch::sim::NormalMethod::kZiggurat);
+  const int n = 20000000;
+  const double cuts[3] = {1.959964, 3.6541528853610088, 4.5};
+  std::vector<double> tail;
+  int beyond[3] = {0, 0, 0};
+  double s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double v = g.next();
+    s1 += v;
+    s2 += v * v;
+    s3 += v * v * v;
+    s4 += v * v * v * v;
+    for (int k = 0; k < 3; ++k) beyond[k] += std::fabs(v) > cuts[k] ? 1 : 0;
+    if (std::fabs(v) > cuts[1]) tail.push_back(std::fabs(v));
+  }
+  const double dn = n;
+  CHECK(std::fabs(s1 / dn) < 5.0 * std::sqrt(1.0 / dn));
+  CHECK(std::fabs(s2 / dn - 1.0) < 5.0 * std::sqrt(2.0 / dn));
+  CHECK(std::fabs(s3 / dn) < 5.0 * std::sqrt(15.0 / dn));
+  CHECK(std::fabs(s4 / dn - 3.0) < 5.0 * std::sqrt(96.0 / dn));
+  // The tail alone: |x| beyond R has the CDF 1 - erfc(x / sqrt 2) / erfc(R / sqrt 2). KS on the ~5000 of
+  // 2e7 draws that land there (an exponential tail without the rejection step gives sqrt(n) D = 2.9).
+  std::sort(tail.begin(), tail.end());
+  const double tail_mass = std::erfc(cuts[1] / std::sqrt(2.0));
+  double d = 0.0;
+  const double nt = static_cast<double>(tail.size());
+  for (std::size_t i = 0; i < tail.size(); ++i) {
+    const double cdf = 1.0 - std::erfc(tail[i] / std::sqrt(2.0)) / tail_mass;
+    d = std::max({d, std::fabs(cdf - static_cast<double>(i) / nt), std::fabs(static_cast<double>(i + 1U) / nt - cdf)});
+  }
+  CAPTURE(tail.size());
+  CHECK(tail.size() > 4000U);
+  CHECK(std::sqrt(nt) * d < 1.949);
+  for (int k = 0; k < 3; ++k) {
+    const double p = std::erfc(cuts[k] / std::sqrt(2.0));
+    CAPTURE(k, beyond[k], p * dn);
+    CHECK(std::fabs(beyond[k] / dn - p) < 5.0 * std::sqrt(p * (1.0 - p) / dn));
+  }
+}
+
+TEST_CASE("Normal, ziggurat: the first 100000 deviates of seed 1 are pinned bit for bit", "[sim][rng][golden]") {
+  // As the polar pin: FNV-1a 64 of the deviates' bits, x86-64, GCC, -ffp-contract=off. The table is built
+  // with det::exp/det::log, so the value is expected on every IEEE-754 target.
+  Normal g(1, driftwatch::sim::NormalMethod::kZiggurat);
+  Fnv f;
+  for (int i = 0; i < 100000; ++i) f.f64(g.next());
+  CHECK(f.h == 0x32763A280BAC205AULL);
 }
 
 TEST_CASE("det::log, exp, expm1 agree with the C library to a few ulp", "[sim][det]") {
