@@ -17,6 +17,7 @@
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/output_file.hpp"
+#include "io/progress.hpp"
 #include "io/recording.hpp"
 #include "io/units.hpp"
 #include "math_constants.hpp"
@@ -28,7 +29,8 @@ namespace {
 const char* const kUsage =
     "usage: driftlab explain INPUT [--column NAME|INDEX] (--rate HZ | --tau0 S) [--unit U]\n"
     "                        [--baseline paper|MODEL.json] [--report DIR] [--json]\n"
-    "                        [--runs N] [--seed S] [--threads T] [--loop-hz F] [--max-causes K]\n"
+    "                        [--runs N] [--seed S] [--threads T] [--loop-hz F] [--max-causes K] [--quiet]\n"
+    "                        [--band-draws reference|fast]\n"
     "Fits the baseline drift model to the record's structure functions D^1..D^3, shows where the measurement\n"
     "leaves the model's Monte Carlo band, names the component(s) that explain it, refits the extended model and\n"
     "measures the gain (hold-out halves, AIC/BIC, a control loop).\n"
@@ -44,6 +46,10 @@ const char* const kUsage =
     "  --runs N       Monte Carlo runs per band (default 50); --seed S (default 1); --threads T (default 2)\n"
     "  --loop-hz F    natural frequency of the example loop (default 0.05 Hz, zeta 0.7071)\n"
     "  --max-causes K at most K added components (default 3)\n"
+    "  --band-draws D reference (default) or fast: how the bands' replicas are drawn (both exact; fast is ~2.6x\n"
+    "                 quicker but other replicas than the reference bits, so borderline decisions can differ)\n"
+    "  --quiet        no progress on stderr (shown only when stderr is a terminal; DRIFTWATCH_PROGRESS=always|never\n"
+    "                 overrides the terminal test)\n"
     "status (of the extended model): ok | misfit | not_converged | not_separable | unresolved:<param>,...\n"
     "exit status: 0 ok or unresolved; 3 misfit (results printed, warning on stderr); 4 not_converged or\n"
     "             not_separable; 1 input error; 2 usage\n";
@@ -93,6 +99,7 @@ std::vector<model::Component> baseline_from(const std::string& spec) {
 int run(int argc, char** argv) {
   std::string baseline = "paper", report;
   bool json = false;
+  bool quiet = false;
   explain::ExplainOptions opt;
   std::string cmdline = "driftlab explain";
   for (int i = 1; i < argc; ++i) cmdline += std::string(" ") + argv[i];
@@ -102,10 +109,17 @@ int run(int argc, char** argv) {
   accepted.kind = accepted.orders = accepted.taus = accepted.overlap = accepted.binary = false;
   const std::vector<io::CommandOption> own = {{"--baseline", true}, {"--report", true},   {"--runs", true},
                                               {"--seed", true},     {"--threads", true},  {"--loop-hz", true},
-                                              {"--max-causes", true}, {"--json", false}};
+                                              {"--max-causes", true}, {"--json", false},    {"--quiet", false},
+                                              {"--band-draws", true}};
   const io::InputOptions in_opts =
       io::parse_input_options(argc, argv, accepted, own, [&](const std::string& a, const std::string& value) {
         if (a == "--json") json = true;
+        else if (a == "--quiet") quiet = true;
+        else if (a == "--band-draws") {
+          if (value == "fast") opt.band_draws = sim::DrawMode::kFast;
+          else if (value == "reference") opt.band_draws = sim::DrawMode::kReference;
+          else throw UsageError("--band-draws: '" + value + "' is neither 'reference' nor 'fast'");
+        }
         else if (a == "--baseline") baseline = value;
         else if (a == "--report") report = value;
         else if (a == "--runs") opt.mc_runs = positive_unsigned(a, value, 10000);
@@ -153,7 +167,13 @@ int run(int argc, char** argv) {
   in.status = col.status;
   in.lsb_rad_s = col.quant.lsb * static_cast<double>(gcd) * to_si;
   in.tau0_s = tau0;
-  const explain::ExplainResult r = explain::explain(in, opt);
+  explain::ExplainResult r;
+  {
+    io::Progress progress("driftlab explain", quiet);
+    if (progress.enabled())
+      opt.progress = [&progress](const std::string& stage, double fraction) { progress.update(stage, fraction); };
+    r = explain::explain(in, opt);
+  }  // the progress line is cleared before anything else is written
   explain::ReportContext ctx{input, col.name, unit, to_si, cmdline};
   if (!report.empty()) {
     const std::string err = explain::write_report(r, opt, ctx, report);

@@ -3,8 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <thread>
+#include <atomic>
 
+#include "explain/parallel.hpp"
 #include "sf/estimator.hpp"
 #include "sf/readout.hpp"
 #include "sim/synth.hpp"
@@ -84,26 +85,22 @@ Band monte_carlo_band(const model::Params& params, const RecordSf& meas, const B
   fx.lsb_rad_s = lsb;
   sim::SynthOptions so;
   so.flicker_low_hz = 1.0 / (static_cast<double>(meas.samples) * meas.tau0_s);
-  so.normal_method = sim::NormalMethod::kZiggurat;
+  so.draws = options.draws;
 
   const model::Params sim_params = to_sim_params(params, static_cast<double>(meas.samples) * meas.tau0_s);
-  auto work = [&](unsigned first, unsigned stride) {
+  std::atomic<unsigned> finished{0};
+  parallel_for(runs, options.threads, [&](std::size_t r) {
     std::vector<std::int64_t> counts(static_cast<std::size_t>(meas.samples));
-    for (unsigned r = first; r < runs; r += stride) {
-      sim::Synth s(sim_params, rate_hz, options.seed + r, fx, so);
-      for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = s.next().counts;
-      const RecordSf x = batch_sf(counts, m_list, lsb, meas.tau0_s);
-      for (const SfPoint& p : x.points) {
-        auto it = where.find({p.order, p.m});
-        if (it != where.end()) ln[r][it->second] = std::log(p.sf);
-      }
+    sim::Synth s(sim_params, rate_hz, options.seed + r, fx, so);
+    for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = s.next().counts;
+    const RecordSf x = batch_sf(counts, m_list, lsb, meas.tau0_s);
+    for (const SfPoint& p : x.points) {
+      auto it = where.find({p.order, p.m});
+      if (it != where.end()) ln[r][it->second] = std::log(p.sf);
     }
-  };
-  const unsigned nt = std::max(1U, std::min(options.threads, runs));
-  std::vector<std::thread> pool;
-  for (unsigned t = 1; t < nt; ++t) pool.emplace_back(work, t, nt);
-  work(0, nt);
-  for (std::thread& t : pool) t.join();
+    const unsigned done = ++finished;
+    if (options.on_run) options.on_run(done, runs);
+  });
 
   Band b;
   b.runs = runs;

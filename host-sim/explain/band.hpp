@@ -3,19 +3,21 @@
 // LSB like the sensor), each put through the same estimator (record_sf.hpp). Per point (N, m):
 // center = mean of ln D over the runs, sd = their standard deviation; the band is center +- z sd (ln D of an
 // overlapping structure-function estimate is close to normal for EDF >~ 5; for the top taus, where it is
-// skewed, the normal band is a little narrow on the low side). Runs are spread over `threads` threads;
-// run r uses seed `seed + r`, so a band is reproducible.
+// skewed, the normal band is a little narrow on the low side). Runs are spread over `threads` threads
+// (parallel.hpp); run r uses seed `seed + r`, so a band is reproducible whatever the thread count. The
+// replicas are drawn as BandOptions::draws says.
 // Simulation conventions matching expected_sf.hpp: flicker poles from 1/T (flicker_low_hz = 1 / T); rrw
 // starts at rate 0.
-// Cost: runs * (synthesis + batch_sf) / threads: ~0.07 s + ~0.1 s per run of 10^6 samples (paper model),
-// so 50 runs on 2 threads ~ 5 s.
+// Cost: runs * (synthesis + batch_sf) / threads; docs/benchmarks.md has the measured figures.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "explain/record_sf.hpp"
 #include "model/components.hpp"
+#include "sim/synth.hpp"
 
 namespace driftwatch::explain {
 
@@ -42,6 +44,11 @@ struct BandOptions {
   unsigned threads = 2;
   std::uint64_t seed = 1;
   double lsb_rad_s = 0.0;  // quantisation of the simulated rate (0: none)
+  // How the replicas are drawn (sim/synth.hpp): kFast is exact and ~3x faster; kReference gives the bits of
+  // driftsim's generators.
+  sim::DrawMode draws = sim::DrawMode::kFast;
+  // Called after each finished run with (runs finished, runs), from the worker that ran it (progress).
+  std::function<void(unsigned, unsigned)> on_run;
 };
 
 // The same statistic as record_sf (Eq. 3-5, full overlap, all samples valid) straight from the core

@@ -5,9 +5,10 @@
 #include <cstdio>
 #include <map>
 #include <stdexcept>
-#include <thread>
+#include <atomic>
 
 #include "explain/expected_sf.hpp"
+#include "explain/parallel.hpp"
 #include "explain/periodogram.hpp"
 #include "explain/window_means.hpp"
 #include "math_constants.hpp"
@@ -313,10 +314,9 @@ double mean_rate(const std::vector<double>& r) {
 // Hold-out error of a model fitted on half `a`, predicting half `b` (see explain.hpp).
 // A bias step is a one-off event. When the full record's change point lies in half a, the step (at that
 // time, which the extended model states like its components; size from half a's means before and after it)
-// is subtracted from half a's counts and the rest of the
-// model is fitted to the corrected half's structure functions: fitted together with the step, the random
-// part traded against it (on a half whose long taus the step dominates, arw went to 0 for a short-tau
-// gm_angle and under-predicted the other half). When it lies in half b, half a holds no step to fit (one
+// is subtracted from half a's counts and the rest of the model is fitted to the corrected half's structure
+// functions: fitted together with the step on half a record, the random part trades against it
+// (docs/explain.md, step 8). When it lies in half b, half a holds no step to fit (one
 // fitted anyway sits at a spurious change point and absorbs part of the random drift) and neither model can
 // predict it in half b: the step is left out.
 double holdout_error(std::vector<Component> cs, const Halves& h, int a, int b, const RecordSf& full,
@@ -421,158 +421,407 @@ StepEstimate change_point(const std::vector<double>& rate, double tau0_s) {
   return st;
 }
 
-ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
-  ExplainResult res;
+namespace {
+
+// Seeds of the Monte Carlo bands. A band of `runs` replicas uses seeds base + r, r < runs (band.hpp), and
+// --runs is at most 10000, so bases 10^6 apart never share a replica. Every band's base is derived from
+// --seed, so a run is reproducible and a different --seed redraws every band.
+// The bands that decide gm_rate vs rrw: base seed + kOwnBandSeedOffset + kOwnBandIterationStep * iteration
+// + component, so the two candidates and the two iterations each get their own replicas, independent of
+// the baseline band's (seed + r for r < 7777).
+constexpr std::uint64_t kOwnBandSeedOffset = 7777;
+constexpr std::uint64_t kOwnBandIterationStep = 101;
+// The band of the model after cause k (k = 1, 2, ...): base seed + k * kCauseBandSeedStep (a prime above
+// any --runs); the extended model's band, when the last round did not make one, uses k = 1.
+constexpr std::uint64_t kCauseBandSeedStep = 1000003;
+// Window counts of the window-mean likelihoods (window_means.hpp): 32 for a single step against a random
+// walk, 64 for a Gauss-Markov rate against a random walk.
+constexpr std::size_t kStepWindows = 32;
+constexpr std::size_t kGmWindows = 64;
+// Records shorter than this are refused: too few structure-function points to tell a misfit from noise.
+constexpr std::size_t kMinSamples = 512;
+
+// What every stage reads: the record, its structure functions, the options and the band settings.
+struct Context {
+  const ExplainInput& in;
+  const ExplainOptions& opt;
+  const RecordSf& meas;
+  const std::vector<double>& rate;  // rad/s, missing samples hold the last valid rate
+  RecordShape shape;
+  std::size_t n = 0;                // samples
+  BandOptions bands;                // runs, threads, LSB and --seed of the bands
+  SpectralPeak sinusoid_peak;       // the named sinusoid's periodogram line (found = false: none yet)
+  StepEstimate change_point;
+
+  void progress(const std::string& stage, double fraction) const {
+    if (opt.progress) opt.progress(stage, fraction);
+  }
+  // Band of `params` with base seed `seed` and `runs` replicas, reporting progress as `stage`.
+  Band band(const model::Params& params, std::uint64_t seed, unsigned runs, unsigned threads,
+            const std::string& stage) const {
+    BandOptions b = bands;
+    b.seed = seed;
+    b.runs = runs;
+    b.threads = threads;
+    if (opt.progress) b.on_run = [this, stage](unsigned done, unsigned total) { progress(stage, double(done) / total); };
+    return monte_carlo_band(params, meas, b);
+  }
+  // Parameters held in the fits: bias_step's time (the change point), a named sinusoid's f (periodogram).
+  model::Params held_for(const std::vector<Component>& cs) const {
+    model::Params h;
+    if (has(cs, Component::kBiasStep)) h.set(Component::kBiasStep, 0.0, change_point.at_s);
+    if (has(cs, Component::kSinusoid) && sinusoid_peak.found) h.set(Component::kSinusoid, 0.0, sinusoid_peak.f_hz);
+    return h;
+  }
+};
+
+// Input checks (explain.hpp, "Errors"); returns nothing, throws one clear message.
+void check_input(const ExplainInput& in) {
   if (!(in.tau0_s > 0.0) || !(in.lsb_rad_s > 0.0)) throw std::runtime_error("explain: tau0 and LSB must be positive");
-  const std::size_t n = in.counts.size();
   std::size_t valid = 0;
   std::int64_t first = 0;
   bool constant = true;
-  bool seen = false;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < in.counts.size(); ++i) {
     if (!in.status.empty() && in.status[i] != sf::SampleStatus::kValid) continue;
-    ++valid;
-    if (!seen) {
-      first = in.counts[i];
-      seen = true;
-    } else if (in.counts[i] != first) {
-      constant = false;
-    }
+    if (valid++ == 0U) first = in.counts[i];
+    else if (in.counts[i] != first) constant = false;
   }
   if (valid == 0U) throw std::runtime_error(in.name + ": no valid samples (the column is empty or all missing)");
   if (constant)
     throw std::runtime_error(in.name + ": constant data (every valid sample is " +
                              fmt("%.9g", static_cast<double>(first) * in.lsb_rad_s) +
                              " rad/s): the structure functions are a pure bias, there is no noise to explain");
-  const std::size_t min_samples = 512;
-  if (valid < min_samples)
+  if (valid < kMinSamples)
     throw std::runtime_error(in.name + ": " + std::to_string(valid) + " valid samples is too short to test a misfit (explain needs >= " +
-                             std::to_string(min_samples) + ")");
+                             std::to_string(kMinSamples) + ")");
+}
 
+// The rate in rad/s with missing samples holding the last valid rate; `valid` marks the measured ones.
+std::vector<double> rate_of(const ExplainInput& in, std::vector<bool>& valid) {
+  const std::size_t n = in.counts.size();
   std::vector<double> rate(n);
-  std::vector<bool> okv(n, true);
-  {
-    double last = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      const bool v = in.status.empty() || in.status[i] == sf::SampleStatus::kValid;
-      okv[i] = v;
-      rate[i] = v ? static_cast<double>(in.counts[i]) * in.lsb_rad_s : last;
-      last = rate[i];
-    }
+  valid.assign(n, true);
+  double last = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool v = in.status.empty() || in.status[i] == sf::SampleStatus::kValid;
+    valid[i] = v;
+    rate[i] = v ? static_cast<double>(in.counts[i]) * in.lsb_rad_s : last;
+    last = rate[i];
   }
-  res.rate_mean_rad_s = mean_rate(rate);
-  res.meas = record_sf(in.counts, in.status, in.lsb_rad_s, in.tau0_s);
-  const RecordSf& meas = res.meas;
-  if (meas.points.size() < 12U) throw std::runtime_error(in.name + ": too few structure-function points to test a misfit");
-  const RecordShape shape{in.tau0_s, static_cast<double>(n) * in.tau0_s};
+  return rate;
+}
 
-  // 2. Baseline: rough fit, band, refit with the band's weights.
+// Stage 2, the baseline: a rough fit (approximate sd), its Monte Carlo band, a refit with the band's sd and
+// bias; the better of the two on the band's weights. Fills res.baseline and the measurement's interval.
+struct BaselineStage {
+  ModelFit fit;
+  FitData data;  // the baseline band's weights
+};
+BaselineStage fit_baseline(const Context& cx, ExplainResult& res) {
+  const ExplainOptions& opt = cx.opt;
   FitData d0;
-  d0.points = &meas.points;
-  d0.shape = shape;
-  d0.sd_ln = rough_sd(meas, opt.sd_floor);
-  model::Params fixed;
+  d0.points = &cx.meas.points;
+  d0.shape = cx.shape;
+  d0.sd_ln = rough_sd(cx.meas, opt.sd_floor);
+  const model::Params fixed;
+  cx.progress("baseline fit", 0.0);
   ModelFit f0 = fit_model(opt.baseline, d0, fixed);
-  if (!f0.ok) throw std::runtime_error(in.name + ": the baseline fit failed (no finite model matches the data)");
-  BandOptions bo;
-  bo.runs = opt.mc_runs;
-  bo.threads = opt.threads;
-  bo.seed = opt.seed;
-  bo.lsb_rad_s = in.lsb_rad_s;
-  const Band band0 = monte_carlo_band(f0.params, meas, bo);
+  if (!f0.ok) throw std::runtime_error(cx.in.name + ": the baseline fit failed (no finite model matches the data)");
+  const Band band0 = cx.band(f0.params, opt.seed, opt.mc_runs, opt.threads, "baseline band");
   std::vector<double> bias;
-  FitData d1 = make_data(meas, band0, f0.params, opt.sd_floor, bias);
-  ModelFit f1 = fit_model(opt.baseline, d1, fixed, &f0.params);
-  // Keep the better of the two fits on the band's weights (chi2 of f0 was on the rough weights).
-  f0.chi2 = chi2_of(f0.params, d1);
+  BaselineStage out;
+  out.data = make_data(cx.meas, band0, f0.params, opt.sd_floor, bias);
+  cx.progress("baseline refit", 0.0);
+  ModelFit f1 = fit_model(opt.baseline, out.data, fixed, &f0.params);
+  // chi2 of f0 was on the rough weights: compare both on the band's.
+  f0.chi2 = chi2_of(f0.params, out.data);
   if (!f1.ok || f1.chi2 > f0.chi2) f1 = f0;
-  res.baseline = view_of(f1, meas, d1, opt.z_band);
+  out.fit = f1;
+  res.baseline = view_of(f1, cx.meas, out.data, opt.z_band);
   res.notes.push_back("baseline " + component_list(opt.baseline) + ": chi2/dof " + g3(res.baseline.chi2_dof) + ", " +
                       std::to_string(res.baseline.misfit.size()) + " misfit run(s)");
-  for (std::size_t i = 0; i < meas.points.size(); ++i) {
-    const double c = std::log(meas.points[i].sf);
-    const double s = std::isfinite(band0.sd_ln[i]) ? band0.sd_ln[i] : d1.sd_ln[i];
+  for (std::size_t i = 0; i < cx.meas.points.size(); ++i) {
+    const double c = std::log(cx.meas.points[i].sf);
+    const double s = std::isfinite(band0.sd_ln[i]) ? band0.sd_ln[i] : out.data.sd_ln[i];
     res.meas_ci_lo_ln.push_back(c - s);
     res.meas_ci_hi_ln.push_back(c + s);
   }
-  res.change_point = change_point(rate, in.tau0_s);
+  return out;
+}
 
-  // 4. Causes, greedy.
-  // Parameters held in the fits: bias_step's time (the change point), a named sinusoid's f (periodogram).
-  SpectralPeak sinusoid_peak;
-  auto held_for = [&](const std::vector<Component>& cs) {
-    model::Params h;
-    if (has(cs, Component::kBiasStep)) h.set(Component::kBiasStep, 0.0, res.change_point.at_s);
-    if (has(cs, Component::kSinusoid) && sinusoid_peak.found) h.set(Component::kSinusoid, 0.0, sinusoid_peak.f_hz);
-    return h;
+// One candidate added to the current model and fitted. A sinusoid's f is also tried from the rate's
+// periodogram with f held (sinusoid_from_periodogram).
+Candidate fit_candidate(const Context& cx, Component c, const std::vector<Component>& model_cs,
+                        const ModelFit& current, const FitData& dc) {
+  std::vector<Component> cs = model_cs;
+  cs.push_back(c);
+  model::Params fx = cx.held_for(cs);
+  Candidate cd;
+  cd.component = c;
+  ModelFit fr = fit_model(cs, dc, fx, &current.params);
+  // The sinusoid's f: the strongest periodogram line within a factor 3 of the structure functions' f, else
+  // the strongest of the whole band (the structure functions place a sinusoid only to about a half-octave).
+  // The line's f is held when it is the structure functions' line (within 10 %: their f resolution) or when
+  // holding it fits the structure functions better (their f sat at a wrong grid start); otherwise the
+  // structure functions' sinusoid stands for something other than the strongest line and keeps its own f
+  // (docs/explain.md, step 6).
+  if (c == Component::kSinusoid && fr.ok) {
+    const double f_sf = fr.params.get(Component::kSinusoid, 1);
+    SpectralPeak pk = spectral_peak(cx.rate, cx.in.tau0_s, f_sf / 3.0, f_sf * 3.0);
+    if (!pk.found || pk.peak_to_background < kMinPeakToBackground)
+      pk = spectral_peak(cx.rate, cx.in.tau0_s, 2.0 / cx.shape.duration_s, 0.5 / cx.in.tau0_s);
+    if (pk.found && pk.peak_to_background >= kMinPeakToBackground) {
+      fx.set(Component::kSinusoid, 0.0, pk.f_hz);
+      const ModelFit fp = fit_model(cs, dc, fx, &current.params);
+      cd.f_sf_hz = f_sf;
+      if (fp.ok && (std::fabs(pk.f_hz / f_sf - 1.0) <= 0.1 || fp.chi2 < fr.chi2)) {
+        fr = fp;
+        cd.peak = pk;
+      }
+    }
+  }
+  cd.ok = fr.ok;
+  if (fr.ok) {
+    cd.chi2 = fr.chi2;
+    cd.bic = fr.bic();
+    cd.delta_bic = current.bic() - cd.bic;
+    cd.params = fr.params;
+  }
+  return cd;
+}
+
+// Stage 4a, a candidate round: every component not yet in the model, added on its own and fitted, on
+// opt.threads (the same results in the same order whatever the thread count).
+std::vector<Candidate> candidate_round(const Context& cx, unsigned round, const std::vector<Component>& model_cs,
+                                       const ModelFit& current, const FitData& dc) {
+  std::vector<Component> todo;
+  for (Component c : cx.opt.candidates)
+    if (!has(model_cs, c)) todo.push_back(c);
+  std::vector<Candidate> cands(todo.size());
+  const std::string stage = "candidates, round " + std::to_string(round + 1U);
+  std::atomic<unsigned> finished{0};
+  cx.progress(stage, 0.0);
+  parallel_for(todo.size(), cx.opt.threads, [&](std::size_t q) {
+    cands[q] = fit_candidate(cx, todo[q], model_cs, current, dc);
+    cx.progress(stage, double(++finished) / double(todo.size()));
+  });
+  return cands;
+}
+
+// A candidate that passed the BIC threshold this round, or nullptr.
+const Candidate* passing(const std::vector<Candidate>& cands, Component k, double min_delta_bic) {
+  for (const Candidate& cd : cands)
+    if (cd.component == k && cd.ok && cd.delta_bic >= min_delta_bic) return &cd;
+  return nullptr;
+}
+
+// The evidence a pairwise decision leaves for the cause's sentence and the notes.
+struct DecisionEvidence {
+  StepVsRrw step_rrw;          // window means: single step vs random walk (valid = false: not tested)
+  GmVsRrw gm_rrw;              // window means: Gauss-Markov rate vs random walk
+  double own_chi2_gm = NAN;    // chi2 of gm_rate and rrw each refitted with its own band (NaN: not run)
+  double own_chi2_rrw = NAN;
+};
+
+// Decision rule 1, bias_step vs rrw (bias_step the best): both add tau^3/T-like rises to D^2 and D^3, which
+// the structure functions alone cannot separate. A best bias step whose window means do not jump like a
+// single step (the random walk's likelihood is at least as high) is out, and the best other candidate is
+// taken.
+Candidate decide_step_vs_rrw(const Context& cx, const std::vector<Candidate>& cands, const Candidate& chosen,
+                             double step_noise, DecisionEvidence& ev, ExplainResult& res) {
+  if (chosen.component != Component::kBiasStep || passing(cands, Component::kRrw, cx.opt.min_delta_bic) == nullptr)
+    return chosen;
+  Candidate out = chosen;
+  ev.step_rrw = step_vs_rrw(cx.rate, cx.in.tau0_s, step_noise, cx.change_point.at_s);
+  if (ev.step_rrw.valid && !(ev.step_rrw.lnl_step > ev.step_rrw.lnl_rrw)) {
+    const Candidate* next = nullptr;
+    for (const Candidate& cd : cands)
+      if (cd.ok && cd.component != Component::kBiasStep && (next == nullptr || cd.delta_bic > next->delta_bic)) next = &cd;
+    out = *next;
+  }
+  res.notes.push_back(std::string("bias_step vs rrw: window-mean lnL step ") + fmt("%.1f", ev.step_rrw.lnl_step) +
+                      ", rrw " + fmt("%.1f", ev.step_rrw.lnl_rrw) + " -> " + model::info(out.component).name);
+  return out;
+}
+
+// Decision rule 2, gm_rate vs rrw (either the best, both passing): both add tau^3 in D^2 and D^3 up to
+// 1/beta. The first-round chi2 uses the baseline's band, whose sd is far too small at the long taus where
+// either dominates, so a random walk's realised long-tau dip can read as a Gauss-Markov bend. Each is
+// refitted with its own Monte Carlo band (twice: a band built from a first-round fit far off is itself off),
+// and gm_rate is named only when that chi2 is opt.gm_over_rrw_chi2 below rrw's and the record holds
+// opt.gm_min_correlation_times of its 1/beta (beta T). The window means' likelihoods (exact covariances,
+// window_means.hpp) are evidence but do not decide: they separate the two less well (docs/validation.md).
+Candidate decide_gm_vs_rrw(const Context& cx, const std::vector<Candidate>& cands, const Candidate& chosen,
+                           const std::vector<Component>& model_cs, DecisionEvidence& ev, ExplainResult& res) {
+  const ExplainOptions& opt = cx.opt;
+  if (chosen.component != Component::kGmRate && chosen.component != Component::kRrw) return chosen;
+  const Candidate* gm = passing(cands, Component::kGmRate, opt.min_delta_bic);
+  const Candidate* rw = passing(cands, Component::kRrw, opt.min_delta_bic);
+  if (gm == nullptr || rw == nullptr) return chosen;
+  model::Params rest_gm = random_part_of(gm->params), rest_rw = random_part_of(rw->params);
+  rest_gm.present[idx(Component::kGmRate)] = false;
+  rest_rw.present[idx(Component::kRrw)] = false;
+  ev.gm_rrw = gm_vs_rrw(cx.rate, cx.in.tau0_s, window_noise(rest_gm, cx.in.tau0_s, cx.n, kGmWindows),
+                        window_noise(rest_rw, cx.in.tau0_s, cx.n, kGmWindows));
+  struct OwnFit {
+    double chi2 = 0.0;
+    model::Params params;
   };
+  // The two fits are independent (a band's replicas have fixed seeds whatever the thread count): side by
+  // side, each on half the threads, so their serial fits overlap too.
+  const Candidate* both[2] = {gm, rw};
+  OwnFit own[2];
+  const unsigned half = opt.threads / 2U;
+  const unsigned threads_of[2] = {opt.threads > 1U ? opt.threads - half : 1U, opt.threads > 1U ? half : 1U};
+  std::atomic<unsigned> bands_done{0};
+  parallel_for(2, opt.threads > 1U ? 2U : 1U, [&](std::size_t w) {
+    const Candidate& cd = *both[w];
+    std::vector<Component> cs = model_cs;
+    cs.push_back(cd.component);
+    OwnFit& out = own[w];
+    out.params = cd.params;
+    for (unsigned it = 0; it < 2U; ++it) {
+      const std::uint64_t seed = opt.seed + kOwnBandSeedOffset + kOwnBandIterationStep * it +
+                                 static_cast<std::uint64_t>(cd.component);
+      const Band bd = cx.band(out.params, seed, std::min(opt.mc_runs, kDecisionBandRuns), threads_of[w],
+                              "gm_rate vs rrw, own bands");
+      std::vector<double> bb;
+      const FitData dd = make_data(cx.meas, bd, out.params, opt.sd_floor, bb);
+      const ModelFit f = fit_model(cs, dd, cx.held_for(cs), &out.params);
+      out.chi2 = chi2_of(out.params, dd);
+      if (f.ok && f.chi2 < out.chi2) {
+        out.chi2 = f.chi2;
+        out.params = f.params;
+      }
+      cx.progress("gm_rate vs rrw, own bands", double(++bands_done) / 4.0);
+    }
+  });
+  const double c2_gm = own[0].chi2, c2_rw = own[1].chi2;
+  const double beta = own[0].params.get(Component::kGmRate, 1);
+  const bool resolved = beta * cx.shape.duration_s >= opt.gm_min_correlation_times;
+  const Candidate& out = resolved && c2_rw - c2_gm >= opt.gm_over_rrw_chi2 ? *gm : *rw;
+  const GmVsRrw& gr = ev.gm_rrw;
+  res.notes.push_back("gm_rate vs rrw: chi2 with each one's own band gm_rate " + g3(c2_gm) + ", rrw " + g3(c2_rw) +
+                      " (gm_rate needs " + g3(opt.gm_over_rrw_chi2) + " less); window-mean lnL gm_rate " +
+                      fmt("%.1f", gr.lnl_gm) + " (1/beta " + g3(gr.beta > 0.0 ? 1.0 / gr.beta : 0.0) + " s), rrw " +
+                      fmt("%.1f", gr.lnl_rrw) + "; gm_rate's beta T " + g3(beta * cx.shape.duration_s) + " (needs " +
+                      g3(opt.gm_min_correlation_times) + "); own-band fits: gm_rate sigma " +
+                      g3(own[0].params.get(Component::kGmRate, 0)) + " rad/s, beta " +
+                      g3(own[0].params.get(Component::kGmRate, 1)) + " 1/s; rrw K " +
+                      g3(own[1].params.get(Component::kRrw, 0)) + " rad/s^1.5 -> " + model::info(out.component).name);
+  ev.own_chi2_gm = c2_gm;
+  ev.own_chi2_rrw = c2_rw;
+  return out;
+}
+
+// Decision rule 3, rrw vs bias_step (rrw chosen, or kept over gm_rate, while a bias step also passes): the
+// window means decide between a single jump and a random walk.
+Candidate decide_rrw_vs_step(const Context& cx, const std::vector<Candidate>& cands, const Candidate& chosen,
+                             double step_noise, DecisionEvidence& ev, ExplainResult& res) {
+  if (chosen.component != Component::kRrw) return chosen;
+  const Candidate* sc = passing(cands, Component::kBiasStep, cx.opt.min_delta_bic);
+  if (sc == nullptr) return chosen;
+  if (!ev.step_rrw.valid) ev.step_rrw = step_vs_rrw(cx.rate, cx.in.tau0_s, step_noise, cx.change_point.at_s);
+  const Candidate out = ev.step_rrw.valid && ev.step_rrw.lnl_step > ev.step_rrw.lnl_rrw ? *sc : chosen;
+  res.notes.push_back(std::string("rrw vs bias_step: window-mean lnL step ") + fmt("%.1f", ev.step_rrw.lnl_step) +
+                      ", rrw " + fmt("%.1f", ev.step_rrw.lnl_rrw) + " -> " + model::info(out.component).name);
+  return out;
+}
+
+// The named cause's parameters and standard errors from the current fit: bias_step signed by the change
+// point (D^N sees only its square) with its time held, a held sinusoid f with the periodogram's Cramer-Rao sd.
+void cause_params_from(Cause& cause, const ModelFit& fit, const Context& cx) {
+  for (std::size_t k = 0; k < model::kMaxParams; ++k) {
+    cause.params[k] = fit.params.get(cause.component, k);
+    cause.stderr_si[k] = fit.stderr_si.get(cause.component, k);
+  }
+  if (cause.component == Component::kBiasStep) {
+    cause.params[0] = std::copysign(cause.params[0], cx.change_point.size_rad_s);
+    cause.stderr_si[1] = 0.0;
+  }
+  if (cause.component == Component::kSinusoid && cx.sinusoid_peak.found) cause.stderr_si[1] = cx.sinusoid_peak.f_stderr_hz;
+}
+
+// Stage 6, hold-out: two-fold, the geometric mean of the folds' errors (a one-off event in the predicted
+// half is unpredictable by any model and must not swamp the other fold), and the first-to-second fold.
+void holdout_gain(const Context& cx, const std::vector<Component>& model_cs, const FitData& d1, ExplainResult& res) {
+  Halves h;
+  const std::size_t half = cx.n / 2;
+  const ExplainInput& in = cx.in;
+  for (int k = 0; k < 2; ++k) {
+    const std::size_t b = k == 0 ? 0 : half;
+    const std::size_t e = k == 0 ? half : cx.n;
+    std::vector<std::int64_t> c(in.counts.begin() + static_cast<std::ptrdiff_t>(b),
+                                in.counts.begin() + static_cast<std::ptrdiff_t>(e));
+    std::vector<sf::SampleStatus> st;
+    if (!in.status.empty())
+      st.assign(in.status.begin() + static_cast<std::ptrdiff_t>(b), in.status.begin() + static_cast<std::ptrdiff_t>(e));
+    h.sf[k] = record_sf(c, st, in.lsb_rad_s, in.tau0_s);
+    h.counts[k] = std::move(c);
+    h.status[k] = std::move(st);
+    h.lsb_rad_s = in.lsb_rad_s;
+    h.rate[k].assign(cx.rate.begin() + static_cast<std::ptrdiff_t>(b), cx.rate.begin() + static_cast<std::ptrdiff_t>(e));
+    h.offset_s[k] = static_cast<double>(b) * in.tau0_s;
+  }
+  const bool extended = !res.causes.empty();
+  // err[fold][model]: fold 0 trains on the first half, fold 1 on the second; model 0 baseline, 1 extended.
+  double err[2][2] = {{NAN, NAN}, {NAN, NAN}};
+  std::atomic<unsigned> finished{0};
+  cx.progress("hold-out fits", 0.0);
+  parallel_for(2, cx.opt.threads, [&](std::size_t fold) {
+    const int a = static_cast<int>(fold), b = 1 - a;
+    err[fold][0] = holdout_error(cx.opt.baseline, h, a, b, cx.meas, d1, cx.change_point.at_s);
+    if (extended) err[fold][1] = holdout_error(model_cs, h, a, b, cx.meas, d1, cx.change_point.at_s);
+    cx.progress("hold-out fits", double(++finished) / 2.0);
+  });
+  Gain& g = res.gain;
+  const int e = extended ? 1 : 0;
+  g.holdout_first_to_second_baseline = err[0][0];
+  g.holdout_first_to_second_extended = err[0][e];
+  g.holdout_baseline = std::sqrt(err[0][0] * err[1][0]);
+  g.holdout_extended = std::sqrt(err[0][e] * err[1][e]);
+}
+
+}  // namespace
+
+ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
+  ExplainResult res;
+  check_input(in);
+  std::vector<bool> okv;
+  const std::vector<double> rate = rate_of(in, okv);
+  res.rate_mean_rad_s = mean_rate(rate);
+
+  // 1. Structure functions.
+  if (opt.progress) opt.progress("structure functions", 0.0);
+  res.meas = record_sf(in.counts, in.status, in.lsb_rad_s, in.tau0_s);
+  const RecordSf& meas = res.meas;
+  if (meas.points.size() < 12U) throw std::runtime_error(in.name + ": too few structure-function points to test a misfit");
+  Context cx{in, opt, meas, rate, RecordShape{in.tau0_s, static_cast<double>(in.counts.size()) * in.tau0_s},
+             in.counts.size(), BandOptions{}, SpectralPeak{}, StepEstimate{}};
+  cx.bands.runs = opt.mc_runs;
+  cx.bands.threads = opt.threads;
+  cx.bands.seed = opt.seed;
+  cx.bands.lsb_rad_s = in.lsb_rad_s;
+  cx.bands.draws = opt.band_draws;
+
+  // 2. Baseline.
+  const BaselineStage base = fit_baseline(cx, res);
+  const FitData& d1 = base.data;
+  res.change_point = change_point(rate, in.tau0_s);
+  cx.change_point = res.change_point;
+
+  // 3-4. Misfit and causes, greedy: each round names the best candidate (BIC), the decision rules may
+  // replace it, the model is extended and refitted with its own band, and the search stops when no misfit
+  // remains.
   std::vector<Component> model_cs = opt.baseline;
-  ModelFit current = f1;
-  FitData dc = d1;           // band data (sd, bias) of the current model
+  ModelFit current = base.fit;
+  FitData dc = d1;             // band data (sd, bias) of the current model
   bool dc_is_current = false;  // dc comes from a band of `current` (not of the baseline)
   const bool misfits = !res.baseline.misfit.empty();
   if (!misfits) res.notes.push_back("the measurement stays inside the baseline band: the baseline suffices");
   for (unsigned round = 0; misfits && round < opt.max_causes; ++round) {
-    std::vector<Candidate> cands;
-    // The candidates' fits are independent: spread them over opt.threads threads (same results in the
-    // same order whatever the thread count).
-    std::vector<Component> todo;
-    for (Component c : opt.candidates)
-      if (!has(model_cs, c)) todo.push_back(c);
-    cands.assign(todo.size(), Candidate{});
-    auto fit_candidates = [&](std::size_t start, std::size_t stride) {
-      for (std::size_t q = start; q < todo.size(); q += stride) {
-        const Component c = todo[q];
-        std::vector<Component> cs = model_cs;
-        cs.push_back(c);
-        model::Params fx = held_for(cs);
-        Candidate cd;
-        cd.component = c;
-        ModelFit fr = fit_model(cs, dc, fx, &current.params);
-        // A sinusoid's f from the rate's periodogram, tried in a refit with f held: the strongest line within a
-        // factor 3 of the structure functions' estimate, else the strongest line of the whole band (the
-        // structure functions' f can be far off: a z = 1000 line at 1.71 Hz was fitted at the 50 Hz bound).
-        if (c == Component::kSinusoid && fr.ok) {
-          const double f_sf = fr.params.get(Component::kSinusoid, 1);
-          SpectralPeak pk = spectral_peak(rate, in.tau0_s, f_sf / 3.0, f_sf * 3.0);
-          if (!pk.found || pk.peak_to_background < kMinPeakToBackground)
-            pk = spectral_peak(rate, in.tau0_s, 2.0 / shape.duration_s, 0.5 / in.tau0_s);
-          if (pk.found && pk.peak_to_background >= kMinPeakToBackground) {
-            fx.set(Component::kSinusoid, 0.0, pk.f_hz);
-            const ModelFit fp = fit_model(cs, dc, fx, &current.params);
-            cd.f_sf_hz = f_sf;
-            // The line's f is held when it is the structure functions' line (within 10 %: their f resolution)
-            // or when holding it fits the structure functions better (a grid start far off: in the suite, chi2
-            // 10^5-10^6 with f free against ~10 with the line). Otherwise the structure functions' "sinusoid"
-            // stands for something else than the strongest line (ADIS16405 imu1 z: chi2 5817 with its own f,
-            // 12660 at the line) and keeps its own f.
-            if (fp.ok) {
-              if (std::fabs(pk.f_hz / f_sf - 1.0) <= 0.1 || fp.chi2 < fr.chi2) {
-                fr = fp;
-                cd.peak = pk;
-              }
-            }
-          }
-        }
-        cd.ok = fr.ok;
-        if (fr.ok) {
-          cd.chi2 = fr.chi2;
-          cd.bic = fr.bic();
-          cd.delta_bic = current.bic() - cd.bic;
-          cd.params = fr.params;
-        }
-        cands[q] = cd;
-      }
-    };
-    {
-      const std::size_t nt = std::max<std::size_t>(1U, std::min<std::size_t>(opt.threads, todo.size()));
-      std::vector<std::thread> pool;
-      for (std::size_t t = 1; t < nt; ++t) pool.emplace_back(fit_candidates, t, nt);
-      fit_candidates(0, nt);
-      for (std::thread& t : pool) t.join();
-    }
+    const std::vector<Candidate> cands = candidate_round(cx, round, model_cs, current, dc);
     if (round == 0U) res.candidates = cands;
-    // Best by BIC.
     const Candidate* best = nullptr;
     for (const Candidate& cd : cands)
       if (cd.ok && (best == nullptr || cd.delta_bic > best->delta_bic)) best = &cd;
@@ -583,152 +832,41 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
                             "): the misfit is not explained by one added component");
       break;
     }
-    Candidate chosen = *best;
-    StepVsRrw wt;
-    GmVsRrw gr;
-    double own_chi2_gm = NAN, own_chi2_rrw = NAN;
-    // A candidate that passed the BIC threshold this round, or nullptr.
-    auto find_ok = [&](Component k) -> const Candidate* {
-      for (const Candidate& cd : cands)
-        if (cd.component == k && cd.ok && cd.delta_bic >= opt.min_delta_bic) return &cd;
-      return nullptr;
-    };
-    const double step_noise = window_noise(random_part_of(current.params), in.tau0_s, n, 32);
-    // bias_step vs rrw: both add tau^3 / T-like rises to D^2 and D^3 (a step: tau^3 / T), which the structure
-    // functions alone cannot separate. A best bias step whose window means do not jump like a single step
-    // (the random walk's likelihood is higher) is out, and the best of the other candidates is taken.
-    if (chosen.component == Component::kBiasStep && find_ok(Component::kRrw) != nullptr) {
-      wt = step_vs_rrw(rate, in.tau0_s, step_noise, res.change_point.at_s);
-      if (wt.valid && !(wt.lnl_step > wt.lnl_rrw)) {
-        const Candidate* next = nullptr;
-        for (const Candidate& cd : cands)
-          if (cd.ok && cd.component != Component::kBiasStep && (next == nullptr || cd.delta_bic > next->delta_bic)) next = &cd;
-        chosen = *next;
-      }
-      res.notes.push_back(std::string("bias_step vs rrw: window-mean lnL step ") + fmt("%.1f", wt.lnl_step) + ", rrw " +
-                          fmt("%.1f", wt.lnl_rrw) + " -> " + model::info(chosen.component).name);
-    }
-    // gm_rate vs rrw: both add tau^3 in D^2 and D^3 up to 1/beta and both beat the baseline by far; the
-    // first-round chi2 uses the baseline's band, whose sd is far too small at the long taus where either
-    // dominates (a rrw record's realised long-tau dip then reads as a gm_rate bend). So each is refitted with
-    // its own Monte Carlo band, and gm_rate is named only when it lowers that chi2 below rrw's by
-    // opt.gm_over_rrw_chi2 and the record holds opt.gm_min_correlation_times of its 1/beta (beta T; with
-    // fewer, a random walk's realisation that dips at long tau fits a Gauss-Markov bend as well; calibrated
-    // in docs/explain.md). The
-    // window means' likelihoods (window_means.hpp, exact covariances) are reported as evidence; they separate
-    // the two less well than the own-band chi2 on the calibration records, so they do not decide.
-    if (chosen.component == Component::kGmRate || chosen.component == Component::kRrw) {
-      const Candidate* gm = find_ok(Component::kGmRate);
-      const Candidate* rw = find_ok(Component::kRrw);
-      if (gm != nullptr && rw != nullptr) {
-        model::Params rest_gm = random_part_of(gm->params), rest_rw = random_part_of(rw->params);
-        rest_gm.present[idx(Component::kGmRate)] = false;
-        rest_rw.present[idx(Component::kRrw)] = false;
-        gr = gm_vs_rrw(rate, in.tau0_s, window_noise(rest_gm, in.tau0_s, n, 64), window_noise(rest_rw, in.tau0_s, n, 64));
-        // chi2 of a candidate refitted with its own band (sd and bias), twice: the first-round fit under the
-        // baseline's band can be far off (a rrw K 4x low), and so is a band built from it.
-        struct OwnFit {
-          double chi2 = 0.0;
-          model::Params params;
-        };
-        auto own_band_fit = [&](const Candidate& cd, unsigned threads) {
-          std::vector<Component> cs = model_cs;
-          cs.push_back(cd.component);
-          OwnFit out;
-          out.params = cd.params;
-          for (unsigned it = 0; it < 2U; ++it) {
-            BandOptions bx = bo;
-            bx.seed = opt.seed + 7777U + 101U * it + static_cast<std::uint64_t>(cd.component);
-            bx.runs = std::min(bo.runs, kDecisionBandRuns);
-            bx.threads = threads;
-            const Band bd = monte_carlo_band(out.params, meas, bx);
-            std::vector<double> bb;
-            const FitData dd = make_data(meas, bd, out.params, opt.sd_floor, bb);
-            const ModelFit f = fit_model(cs, dd, held_for(cs), &out.params);
-            out.chi2 = chi2_of(out.params, dd);
-            if (f.ok && f.chi2 < out.chi2) {
-              out.chi2 = f.chi2;
-              out.params = f.params;
-            }
-          }
-          return out;
-        };
-        // The two are independent (a band's runs have fixed seeds, whatever the thread count): side by side
-        // when there are threads to spare, so their serial fits overlap too.
-        OwnFit own_gm, own_rw;
-        if (opt.threads > 1U) {
-          const unsigned half = opt.threads / 2U;
-          std::thread t([&]() { own_rw = own_band_fit(*rw, half); });
-          own_gm = own_band_fit(*gm, opt.threads - half);
-          t.join();
-        } else {
-          own_gm = own_band_fit(*gm, 1U);
-          own_rw = own_band_fit(*rw, 1U);
-        }
-        const double c2_gm = own_gm.chi2, c2_rw = own_rw.chi2;
-        const double beta = own_gm.params.get(Component::kGmRate, 1);
-        const bool resolved = beta * shape.duration_s >= opt.gm_min_correlation_times;
-        const bool gm_wins = resolved && c2_rw - c2_gm >= opt.gm_over_rrw_chi2;
-        chosen = gm_wins ? *gm : *rw;
-        res.notes.push_back("gm_rate vs rrw: chi2 with each one's own band gm_rate " + g3(c2_gm) + ", rrw " + g3(c2_rw) +
-                            " (gm_rate needs " + g3(opt.gm_over_rrw_chi2) + " less); window-mean lnL gm_rate " +
-                            fmt("%.1f", gr.lnl_gm) + " (1/beta " + g3(gr.beta > 0.0 ? 1.0 / gr.beta : 0.0) + " s), rrw " +
-                            fmt("%.1f", gr.lnl_rrw) + "; gm_rate's beta T " + g3(beta * shape.duration_s) + " (needs " +
-                            g3(opt.gm_min_correlation_times) + "); own-band fits: gm_rate sigma " +
-                            g3(own_gm.params.get(Component::kGmRate, 0)) + " rad/s, beta " +
-                            g3(own_gm.params.get(Component::kGmRate, 1)) + " 1/s; rrw K " +
-                            g3(own_rw.params.get(Component::kRrw, 0)) + " rad/s^1.5 -> " + model::info(chosen.component).name);
-        own_chi2_gm = c2_gm;
-        own_chi2_rrw = c2_rw;
-      }
-    }
-    // rrw chosen over gm_rate (or named first) while a bias step also explains the structure functions: the
-    // window means decide between a single jump and a random walk.
-    if (chosen.component == Component::kRrw) {
-      const Candidate* sc = find_ok(Component::kBiasStep);
-      if (sc != nullptr) {
-        if (!wt.valid) wt = step_vs_rrw(rate, in.tau0_s, step_noise, res.change_point.at_s);
-        if (wt.valid && wt.lnl_step > wt.lnl_rrw) chosen = *sc;
-        res.notes.push_back(std::string("rrw vs bias_step: window-mean lnL step ") + fmt("%.1f", wt.lnl_step) + ", rrw " +
-                            fmt("%.1f", wt.lnl_rrw) + " -> " + model::info(chosen.component).name);
-      }
-    }
+    DecisionEvidence ev;
+    const double step_noise = window_noise(random_part_of(current.params), in.tau0_s, cx.n, kStepWindows);
+    Candidate chosen = decide_step_vs_rrw(cx, cands, *best, step_noise, ev, res);
+    chosen = decide_gm_vs_rrw(cx, cands, chosen, model_cs, ev, res);
+    chosen = decide_rrw_vs_step(cx, cands, chosen, step_noise, ev, res);
+
     Cause cause;
     cause.component = chosen.component;
     cause.delta_bic = chosen.delta_bic;
     model_cs.push_back(chosen.component);
     if (chosen.component == Component::kSinusoid && chosen.peak.found) {
-      sinusoid_peak = chosen.peak;
-      res.notes.push_back("sinusoid f from the rate's periodogram: " + fmt("%.6g", sinusoid_peak.f_hz) + " +- " +
-                          g3(sinusoid_peak.f_stderr_hz) + " Hz (peak " + g3(sinusoid_peak.peak_to_background) +
+      cx.sinusoid_peak = chosen.peak;
+      res.notes.push_back("sinusoid f from the rate's periodogram: " + fmt("%.6g", cx.sinusoid_peak.f_hz) + " +- " +
+                          g3(cx.sinusoid_peak.f_stderr_hz) + " Hz (peak " + g3(cx.sinusoid_peak.peak_to_background) +
                           " x the local background; the structure functions gave " +
                           g3(chosen.f_sf_hz) + " Hz), held in the fits");
     }
-    const model::Params fx = held_for(model_cs);
+    const model::Params fx = cx.held_for(model_cs);
+    cx.progress("fit with cause " + std::to_string(round + 1U), 0.0);
     current = fit_model(model_cs, dc, fx, &current.params);
-    for (std::size_t k = 0; k < model::kMaxParams; ++k) {
-      cause.params[k] = current.params.get(chosen.component, k);
-      cause.stderr_si[k] = current.stderr_si.get(chosen.component, k);
-    }
-    if (chosen.component == Component::kBiasStep) {
-      cause.params[0] = std::copysign(cause.params[0], res.change_point.size_rad_s);
-      cause.stderr_si[1] = 0.0;
-    }
-    if (chosen.component == Component::kSinusoid && sinusoid_peak.found) cause.stderr_si[1] = sinusoid_peak.f_stderr_hz;
-    cause.evidence = evidence_for(chosen.component, cause.params, meas, res.baseline, cands, opt.z_band, wt, gr);
-    if (std::isfinite(own_chi2_gm) && (chosen.component == Component::kGmRate || chosen.component == Component::kRrw))
-      cause.evidence += "; refitted with each one's own Monte Carlo band, chi2 gm_rate " + g3(own_chi2_gm) + " vs rrw " +
-                        g3(own_chi2_rrw) + (chosen.component == Component::kGmRate ? " (the bend is needed)"
-                                                                                   : " (the bend is not needed)");
+    cause_params_from(cause, current, cx);
+    cause.evidence = evidence_for(chosen.component, cause.params, meas, res.baseline, cands, opt.z_band, ev.step_rrw,
+                                  ev.gm_rrw);
+    if (std::isfinite(ev.own_chi2_gm) && (chosen.component == Component::kGmRate || chosen.component == Component::kRrw))
+      cause.evidence += "; refitted with each one's own Monte Carlo band, chi2 gm_rate " + g3(ev.own_chi2_gm) +
+                        " vs rrw " + g3(ev.own_chi2_rrw) +
+                        (chosen.component == Component::kGmRate ? " (the bend is needed)" : " (the bend is not needed)");
     res.causes.push_back(cause);
     res.notes.push_back("cause " + std::to_string(round + 1) + ": " + model::info(chosen.component).name +
                         " (dBIC " + g3(chosen.delta_bic) + ")");
     // Re-check against the extended model's own band: stop when no misfit remains.
     dc_is_current = false;
     if (round + 1U < opt.max_causes) {
-      BandOptions be = bo;
-      be.seed = opt.seed + 1000003ULL * (round + 1U);
-      const Band band_c = monte_carlo_band(current.params, meas, be);
+      const Band band_c = cx.band(current.params, opt.seed + kCauseBandSeedStep * (round + 1U), opt.mc_runs, opt.threads,
+                                  "band with cause " + std::to_string(round + 1U));
       std::vector<double> bc;
       dc = make_data(meas, band_c, current.params, opt.sd_floor, bc);
       dc_is_current = true;
@@ -737,16 +875,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       const ModelFit refit = fit_model(model_cs, dc, fx, &current.params);
       if (refit.ok && refit.chi2 <= chi2_of(current.params, dc)) {
         current = refit;
-        Cause& last = res.causes.back();
-        for (std::size_t k = 0; k < model::kMaxParams; ++k) {
-          last.params[k] = current.params.get(chosen.component, k);
-          last.stderr_si[k] = current.stderr_si.get(chosen.component, k);
-        }
-        if (chosen.component == Component::kBiasStep) {
-          last.params[0] = std::copysign(last.params[0], res.change_point.size_rad_s);
-          last.stderr_si[1] = 0.0;
-        }
-        if (chosen.component == Component::kSinusoid && sinusoid_peak.found) last.stderr_si[1] = sinusoid_peak.f_stderr_hz;
+        cause_params_from(res.causes.back(), current, cx);
       }
       current.chi2 = chi2_of(current.params, dc);
       const ModelView check = view_of(current, meas, dc, opt.z_band);
@@ -757,15 +886,14 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     }
   }
 
-  // 5. Extended model and its band.
+  // 5. The extended model on its own band.
   if (res.causes.empty()) {
     res.extended = res.baseline;
   } else {
     FitData de = dc;
     if (opt.extended_band && !dc_is_current) {
-      BandOptions be = bo;
-      be.seed = opt.seed + 1000003ULL;
-      const Band band_e = monte_carlo_band(current.params, meas, be);
+      const Band band_e = cx.band(current.params, opt.seed + kCauseBandSeedStep, opt.mc_runs, opt.threads,
+                                  "extended model's band");
       std::vector<double> be_bias;
       de = make_data(meas, band_e, current.params, opt.sd_floor, be_bias);
     }
@@ -773,13 +901,12 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     res.extended.fit.chi2 = chi2_of(current.params, de);
     judge_view(res.extended, de);
   }
-  // Signed bias_step size in the extended params.
   if (res.extended.fit.params.has(Component::kBiasStep)) {
     double& s = res.extended.fit.params.value[idx(Component::kBiasStep)][0];
     s = std::copysign(s, res.change_point.size_rad_s);
   }
 
-  // 6. Gain.
+  // 6. Gain: AIC/BIC on the full record, the hold-out halves, the loop view.
   Gain& g = res.gain;
   {
     const double aic_b = res.baseline.fit.chi2 + 2.0 * static_cast<double>(res.baseline.fit.free_params);
@@ -788,56 +915,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     g.aic_delta = aic_e - aic_b;
     g.bic_delta = g.aic_delta + (lnn - 2.0) * static_cast<double>(res.extended.fit.free_params - res.baseline.fit.free_params);
   }
-  if (opt.holdout && n >= 2U * min_samples) {
-    Halves h;
-    const std::size_t half = n / 2;
-    for (int k = 0; k < 2; ++k) {
-      const std::size_t b = k == 0 ? 0 : half;
-      const std::size_t e = k == 0 ? half : n;
-      std::vector<std::int64_t> c(in.counts.begin() + static_cast<std::ptrdiff_t>(b),
-                                  in.counts.begin() + static_cast<std::ptrdiff_t>(e));
-      std::vector<sf::SampleStatus> st;
-      if (!in.status.empty())
-        st.assign(in.status.begin() + static_cast<std::ptrdiff_t>(b), in.status.begin() + static_cast<std::ptrdiff_t>(e));
-      h.sf[k] = record_sf(c, st, in.lsb_rad_s, in.tau0_s);
-      h.counts[k] = std::move(c);
-      h.status[k] = std::move(st);
-      h.lsb_rad_s = in.lsb_rad_s;
-      h.rate[k].assign(rate.begin() + static_cast<std::ptrdiff_t>(b), rate.begin() + static_cast<std::ptrdiff_t>(e));
-      h.offset_s[k] = static_cast<double>(b) * in.tau0_s;
-    }
-    double b01 = NAN, b10 = NAN, e01 = NAN, e10 = NAN;
-    {
-      // The four hold-out fits are independent: two threads when allowed.
-      auto first_pair = [&]() {
-        b01 = holdout_error(opt.baseline, h, 0, 1, meas, d1, res.change_point.at_s);
-        if (!res.causes.empty()) e01 = holdout_error(model_cs, h, 0, 1, meas, d1, res.change_point.at_s);
-      };
-      auto second_pair = [&]() {
-        b10 = holdout_error(opt.baseline, h, 1, 0, meas, d1, res.change_point.at_s);
-        if (!res.causes.empty()) e10 = holdout_error(model_cs, h, 1, 0, meas, d1, res.change_point.at_s);
-      };
-      if (opt.threads > 1U) {
-        std::thread t(second_pair);
-        first_pair();
-        t.join();
-      } else {
-        first_pair();
-        second_pair();
-      }
-    }
-    // Geometric mean of the two folds: a one-off event (a step) in the predicted half is unpredictable by any
-    // model and must not swamp the other fold.
-    if (res.causes.empty()) {
-      g.holdout_first_to_second_baseline = g.holdout_first_to_second_extended = b01;
-      g.holdout_baseline = g.holdout_extended = std::sqrt(b01 * b10);
-    } else {
-      g.holdout_first_to_second_baseline = b01;
-      g.holdout_first_to_second_extended = e01;
-      g.holdout_baseline = std::sqrt(b01 * b10);
-      g.holdout_extended = std::sqrt(e01 * e10);
-    }
-  }
+  if (opt.holdout && cx.n >= 2U * kMinSamples) holdout_gain(cx, model_cs, d1, res);
   g.loop.spec = opt.loop;
   g.loop.measured_ms_rad2 = measured_loop_ms(rate, okv, opt.loop, in.tau0_s);
   g.loop.baseline = predict_loop(res.baseline.fit.params, opt.loop, in.tau0_s);

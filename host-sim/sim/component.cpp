@@ -199,21 +199,37 @@ class GmRate final : public sim::Generator {
 // Flicker rate as a sum of OU rates on a log-spaced pole grid (docs/driftsim.md for the accuracy).
 class Flicker final : public sim::Generator {
  public:
-  Flicker(double b, double h, Normal n, double f_low, double f_high, unsigned ppd)
-      : inv_h_(1.0 / h), n_(n) {
+  // merged: the integral innovations of all poles as one normal (DrawMode::kFast, synth.hpp).
+  Flicker(double b, double h, Normal n, double f_low, double f_high, unsigned ppd, bool merged)
+      : inv_h_(1.0 / h), merged_(merged), n_(n) {
     const double sigma = std::sqrt(flicker_pole_variance(b, ppd));
     for (double beta : flicker_pole_rates(f_low, f_high, ppd)) kernels_.push_back(OuRateKernel::make(sigma, beta, h));
     states_.resize(kernels_.size());
     for (std::size_t i = 0; i < states_.size(); ++i) states_[i].rate = kernels_[i].sigma * n_.next();
+    double v = 0.0;
+    for (const OuRateKernel& k : kernels_) v += k.l22 * k.l22;
+    l22_merged_ = std::sqrt(v);
   }
   double step(std::uint64_t) override {
     double y = 0.0;
-    for (std::size_t i = 0; i < states_.size(); ++i) y += states_[i].step(kernels_[i], n_, inv_h_);
-    return y;
+    if (!merged_) {
+      for (std::size_t i = 0; i < states_.size(); ++i) y += states_[i].step(kernels_[i], n_, inv_h_);
+      return y;
+    }
+    for (std::size_t i = 0; i < states_.size(); ++i) {
+      const OuRateKernel& k = kernels_[i];
+      double& rate = states_[i].rate;
+      const double g1 = n_.next();
+      y += rate * k.mean_gain + k.l21 * g1;
+      rate = k.decay * rate + k.l11 * g1;
+    }
+    return (y + l22_merged_ * n_.next()) * inv_h_;
   }
 
  private:
   double inv_h_;
+  bool merged_;
+  double l22_merged_ = 0.0;
   Normal n_;
   std::vector<OuRateKernel> kernels_;
   std::vector<OuState> states_;
@@ -307,8 +323,8 @@ double flicker_pole_variance(double b_rad_s, unsigned poles_per_decade) {
 
 std::unique_ptr<sim::Generator> make_generator(model::Component c, double p0, double p1, double h,
                                                std::uint64_t seed, double flicker_low_hz, double flicker_high_hz,
-                                               unsigned flicker_ppd, NormalMethod normal_method) {
-  const Normal n(seed, normal_method);
+                                               unsigned flicker_ppd, DrawMode draws) {
+  const Normal n(seed, draws == DrawMode::kFast ? NormalMethod::kZiggurat : NormalMethod::kPolar);
   switch (c) {
     case Component::kBias: return std::make_unique<Bias>(p0);
     case Component::kRamp: return std::make_unique<Ramp>(p0, h);
@@ -318,7 +334,8 @@ std::unique_ptr<sim::Generator> make_generator(model::Component c, double p0, do
     case Component::kGmAngle: return std::make_unique<GmAngle>(p0, p1, h, n);
     case Component::kGmRate: return std::make_unique<GmRate>(p0, p1, h, n);
     case Component::kBiasInstability:
-      return std::make_unique<Flicker>(p0, h, n, flicker_low_hz, flicker_high_hz, flicker_ppd);
+      return std::make_unique<Flicker>(p0, h, n, flicker_low_hz, flicker_high_hz, flicker_ppd,
+                                       draws == DrawMode::kFast);
     case Component::kRrw: return std::make_unique<Rrw>(p0, h, n);
     case Component::kSinusoid: return std::make_unique<Sinusoid>(p0, p1, h);
     case Component::kBiasStep: return std::make_unique<BiasStep>(p0, p1, h);

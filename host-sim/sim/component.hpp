@@ -10,6 +10,7 @@
 
 #include "model/components.hpp"
 #include "sim/rng.hpp"
+#include "sim/synth.hpp"
 
 namespace driftwatch::sim {
 
@@ -35,7 +36,7 @@ struct OuRateKernel {
 // Builds the generator of component `c` with parameters p0, p1 (already validated) for step h.
 std::unique_ptr<Generator> make_generator(model::Component c, double p0, double p1, double h,
                                           std::uint64_t stream_seed, double flicker_low_hz, double flicker_high_hz,
-                                          unsigned flicker_poles_per_decade, NormalMethod normal_method);
+                                          unsigned flicker_poles_per_decade, DrawMode draws);
 
 // The flicker (bias_instability) poles used for a band: beta_i = 2 pi f_low 10^(i / poles_per_decade),
 // i = 0, 1, ..., up to the first f_i >= f_high; each an OU rate with variance B^2 ln(10^(1/ppd)) / pi (docs/driftsim.md).

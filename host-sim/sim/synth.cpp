@@ -102,7 +102,7 @@ Synth::Synth(const model::Params& params, double rate_hz, std::uint64_t seed, co
     const auto idx = static_cast<std::size_t>(ci.id);
     parts_.push_back(make_generator(ci.id, params.get(ci.id, 0), params.get(ci.id, 1), h_s_,
                                     stream_seed(seed, axis, idx), options.flicker_low_hz, hi,
-                                    options.flicker_poles_per_decade, options.normal_method));
+                                    options.flicker_poles_per_decade, options.draws));
   }
   if (effects.lowpass_hz > 0.0) {
     lp_b_ = -det::expm1(-2.0 * det::kPi * effects.lowpass_hz * h_s_);

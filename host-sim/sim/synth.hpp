@@ -80,6 +80,14 @@ struct SensorEffects {
   Temperature temperature;
 };
 
+// Two exact ways to draw the same processes. kReference: polar-method normals (rng.hpp) and two per OU pole
+// and step, the bits every golden pin and driftsim's output are held to. kFast: ziggurat normals, and the
+// flicker's integral noise of all its poles drawn as one normal: the poles' innovations of the interval
+// integral (l22 g2 per pole, independent of everything else) enter the output only through their sum, a
+// single Gaussian of variance sum l22^2. The same law, other bits; explain's Monte Carlo bands use it
+// (docs/benchmarks.md has the speed).
+enum class DrawMode : unsigned char { kReference, kFast };
+
 struct SynthOptions {
   // Flicker (bias_instability) band: poles from flicker_low_hz up to flicker_high_hz. With 2 poles per
   // decade and the default high corner, D^2 and D^3 are within 0.5% of the ideal 1/f law for
@@ -89,9 +97,8 @@ struct SynthOptions {
   double flicker_low_hz = 1e-7;         // > 0; the default keeps 0.5% up to tau = 2e4 s
   double flicker_high_hz = 0.0;         // 0: 100 x the internal sample rate
   unsigned flicker_poles_per_decade = 2;  // 1..8
-  // The normal generator of every stream (rng.hpp). kPolar is the one the golden pins and driftsim use;
-  // kZiggurat gives other, equally exact deviates about 6x faster (explain's Monte Carlo bands use it).
-  NormalMethod normal_method = NormalMethod::kPolar;
+  // How the random parts are drawn (DrawMode). kReference is what driftsim and every golden pin use.
+  DrawMode draws = DrawMode::kReference;
 };
 
 // One output sample of one axis.

@@ -17,3 +17,7 @@ target_compile_definitions(test_cli_exit_codes PRIVATE DRIFTLAB_EXE="$<TARGET_FI
                            DRIFTSIM_EXE="$<TARGET_FILE:driftsim>" DRIFTWATCH_EXE="$<TARGET_FILE:driftwatch>"
                            EXPECTED_VERSION="${PROJECT_VERSION}")
 add_dependencies(test_cli_exit_codes driftlab driftsim driftwatch)
+# Progress on stderr (io/progress.hpp) and explain's --quiet.
+driftwatch_add_test(test_progress SOURCES test_progress.cpp LIBS driftwatch_io LABELS cli)
+target_compile_definitions(test_progress PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
+add_dependencies(test_progress driftlab)

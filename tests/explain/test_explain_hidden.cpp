@@ -59,8 +59,15 @@ unsigned control_count() {
   return full_table() ? 60U : 30U;
 }
 
+// DRIFTWATCH_EXPLAIN_BAND_DRAWS=fast: the bands' replicas with sim::DrawMode::kFast (docs/benchmarks.md).
+sim::DrawMode band_draws() {
+  const char* e = std::getenv("DRIFTWATCH_EXPLAIN_BAND_DRAWS");
+  return e != nullptr && std::string(e) == "fast" ? sim::DrawMode::kFast : sim::DrawMode::kReference;
+}
+
 explain::ExplainOptions suite_options(std::uint64_t seed) {
   explain::ExplainOptions o;
+  o.band_draws = band_draws();
   o.mc_runs = 30;
   o.threads = 1;
   o.seed = seed;

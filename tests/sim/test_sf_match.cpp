@@ -302,6 +302,44 @@ TEST_CASE("mixtures: IEEE 952 set (arw, bias_instability, rrw, gm_rate)", "[sim]
       flicker_options());
 }
 
+TEST_CASE("fast draws (ziggurat, merged flicker innovations) carry the same law: IEEE 952 set and Eq. 14",
+          "[sim][sf]") {
+  // DrawMode::kFast changes the bits, not the process: the same closed forms hold.
+  SynthOptions fast = flicker_options();
+  fast.draws = driftwatch::sim::DrawMode::kFast;
+  Params p;
+  p.set(Component::kArw, 1e-4);
+  p.set(Component::kBiasInstability, 5e-5);
+  p.set(Component::kRrw, 1e-5);
+  p.set(Component::kGmRate, 2e-4, 3.0);
+  check_random_case(
+      "fast: arw+bias_instability+rrw+gm_rate", p,
+      [](unsigned n, std::uint32_t m) {
+        const double tau = tau_of(m);
+        const double fl = n == 1U ? sf_flicker_realised(1, 5e-5, tau, kFlickerLowHz, kFlickerHighHz, 2)
+                                  : t::sf_flicker_ideal(n, 5e-5, tau);
+        const double rrw = n == 1U ? t::sf1_rrw_started(1e-5, kTau0, kSamples, m) : t::sf_rrw(n, 1e-5, tau);
+        return t::sf_arw(n, 1e-4, tau) + fl + rrw + t::sf_gm_rate(n, 2e-4, 3.0, tau);
+      },
+      fast);
+  Params b;
+  b.set(Component::kBiasInstability, 1e-4);
+  check_random_case(
+      "fast: bias_instability", b,
+      [](unsigned n, std::uint32_t m) {
+        if (n == 1U) return sf_flicker_realised(1, 1e-4, tau_of(m), kFlickerLowHz, kFlickerHighHz, 2);
+        return t::sf_flicker_ideal(n, 1e-4, tau_of(m));
+      },
+      fast, -1);
+  Params q;
+  q.set(Component::kArw, 2e-4);
+  q.set(Component::kGmAngle, 5e-5, 2.0);
+  q.set(Component::kWhiteAngle, 1e-5);
+  check_random_case("fast: arw+gm_angle+white_angle", q, [](unsigned n, std::uint32_t m) {
+    return t::sf_arw(n, 2e-4, tau_of(m)) + t::sf_gm_angle(n, 5e-5, 2.0, tau_of(m)) + t::sf_white_angle(n, 1e-5);
+  }, fast);
+}
+
 namespace {
 
 // Naive D^N of the points Phi(k tau0), k = 0..n, from a closed-form angle, in long double.

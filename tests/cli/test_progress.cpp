@@ -1,0 +1,131 @@
+// Progress on stderr (io/progress.hpp): only on a terminal, never with --quiet, never on stdout; the format
+// checked by forcing it with DRIFTWATCH_PROGRESS=always.
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "io/progress.hpp"
+#include "tool_command.hpp"
+
+#ifndef DRIFTLAB_EXE
+#error "DRIFTLAB_EXE (path of the driftlab binary) must be defined"
+#endif
+
+using driftwatch::io::Progress;
+
+namespace {
+
+std::string read_all(std::FILE* f) {
+  std::fflush(f);
+  std::rewind(f);
+  std::string s;
+  char b[512];
+  std::size_t got = 0;
+  while ((got = std::fread(b, 1, sizeof b, f)) > 0) s.append(b, got);
+  return s;
+}
+
+struct Outcome {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+Outcome run_tool(const std::string& env, const std::string& args) {
+  char dir_t[] = "/tmp/driftlab_progress_XXXXXX";
+  const char* d = mkdtemp(dir_t);
+  REQUIRE(d != nullptr);
+  const std::string dir = d;
+  const std::string cmd = env + " " + driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + dir +
+                          "/out' 2> '" + dir + "/err'";
+  const int st = std::system(cmd.c_str());
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  Outcome o{WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(dir + "/out"), slurp(dir + "/err")};
+  std::system(("rm -rf '" + dir + "'").c_str());
+  return o;
+}
+
+// 4096 samples of white rate (deterministic LCG) in deg/s.
+std::string record() {
+  const std::string p = "/tmp/driftlab_progress_" + std::to_string(::getpid()) + ".csv";
+  std::ofstream f(p);
+  f << "gyro_dps\n";
+  std::uint64_t s = 4242;
+  for (int i = 0; i < 4096; ++i) {
+    s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+    f << static_cast<double>(static_cast<std::int64_t>(s >> 40) - (1LL << 23)) * 1e-6 << "\n";
+  }
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("progress is shown on a terminal unless quiet; DRIFTWATCH_PROGRESS overrides the terminal test",
+          "[cli][progress]") {
+  CHECK(Progress::decide(false, nullptr, true));
+  CHECK_FALSE(Progress::decide(false, nullptr, false));
+  CHECK_FALSE(Progress::decide(true, nullptr, true));
+  CHECK(Progress::decide(false, "always", false));
+  CHECK_FALSE(Progress::decide(true, "always", false));  // --quiet wins
+  CHECK_FALSE(Progress::decide(false, "never", true));
+  CHECK(Progress::decide(false, "other", true));  // an unknown value leaves the terminal test
+}
+
+TEST_CASE("progress on a file: nothing unless forced; forced, one line redrawn in place and cleared",
+          "[cli][progress]") {
+  unsetenv("DRIFTWATCH_PROGRESS");
+  {
+    std::FILE* f = std::tmpfile();
+    REQUIRE(f != nullptr);
+    {
+      Progress p("tool", false, f);
+      CHECK_FALSE(p.enabled());
+      p.update("stage", 0.5);
+    }
+    CHECK(read_all(f).empty());
+    std::fclose(f);
+  }
+  setenv("DRIFTWATCH_PROGRESS", "always", 1);
+  std::FILE* f = std::tmpfile();
+  REQUIRE(f != nullptr);
+  {
+    Progress p("tool", false, f);
+    CHECK(p.enabled());
+    p.update("band", 0.4);
+    p.update("fit", 1.7);  // a new stage is drawn at once; the fraction is clamped
+  }
+  unsetenv("DRIFTWATCH_PROGRESS");
+  CHECK(read_all(f) == "\rtool: band  40%\033[K\rtool: fit 100%\033[K\r\033[K");
+  std::fclose(f);
+}
+
+TEST_CASE("explain: no progress when stderr is not a terminal, --quiet accepted, forced progress only on stderr",
+          "[cli][progress]") {
+  const std::string rec = record();
+  const std::string args = "explain '" + rec + "' --rate 100 --runs 10 --max-causes 1";
+  const Outcome plain = run_tool("DRIFTWATCH_PROGRESS=", args);
+  CAPTURE(plain.err);
+  REQUIRE(plain.code == 0);
+  CHECK(plain.err.find('\r') == std::string::npos);
+  const Outcome quiet = run_tool("DRIFTWATCH_PROGRESS=always", args + " --quiet");
+  CAPTURE(quiet.err);
+  CHECK(quiet.code == 0);
+  CHECK(quiet.err.find('\r') == std::string::npos);
+  CHECK(quiet.out == plain.out);
+  const Outcome forced = run_tool("DRIFTWATCH_PROGRESS=always", args);
+  CAPTURE(forced.err);
+  CHECK(forced.code == 0);
+  CHECK_THAT(forced.err, Catch::Contains("\rdriftlab explain: baseline band ") && Catch::Contains("%\033[K"));
+  CHECK(forced.out == plain.out);  // stdout untouched
+  std::remove(rec.c_str());
+}
