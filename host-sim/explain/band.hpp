@@ -44,9 +44,10 @@ struct BandOptions {
   unsigned threads = 2;
   std::uint64_t seed = 1;
   double lsb_rad_s = 0.0;  // quantisation of the simulated rate (0: none)
-  // How the replicas are drawn (sim/synth.hpp): kFast is exact and ~3x faster; kReference gives the bits of
-  // driftsim's generators.
-  sim::DrawMode draws = sim::DrawMode::kFast;
+  // How the replicas are drawn (sim/synth.hpp): kReference, the bits of driftsim's generators, is what
+  // explain's thresholds were calibrated with; kFast is ~2.6x faster but not yet shown to give the same
+  // bands (docs/benchmarks.md).
+  sim::DrawMode draws = sim::DrawMode::kReference;
   // Called after each finished run with (runs finished, runs), from the worker that ran it (progress).
   std::function<void(unsigned, unsigned)> on_run;
 };
