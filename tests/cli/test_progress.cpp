@@ -4,9 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "io/progress.hpp"
@@ -30,27 +28,14 @@ std::string read_all(std::FILE* f) {
   return s;
 }
 
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = driftwatch::testing::ToolOutcome;
 
 Outcome run_tool(const std::string& env, const std::string& args) {
   char dir_t[] = "/tmp/driftlab_progress_XXXXXX";
   const char* d = mkdtemp(dir_t);
   REQUIRE(d != nullptr);
   const std::string dir = d;
-  const std::string cmd = env + " " + driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + dir +
-                          "/out' 2> '" + dir + "/err'";
-  const int st = std::system(cmd.c_str());
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  Outcome o{WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(dir + "/out"), slurp(dir + "/err")};
+  const Outcome o = driftwatch::testing::run_tool_captured(env, DRIFTLAB_EXE, args, dir);
   std::system(("rm -rf '" + dir + "'").c_str());
   return o;
 }

@@ -58,27 +58,14 @@ TEST_CASE("resolve_unit: --unit or the column name, of the right quantity, never
 }
 
 namespace {
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
+using Outcome = driftwatch::testing::ToolOutcome;
 
 Outcome run_tool(const std::string& args) {
   char dir_t[] = "/tmp/driftlab_units_XXXXXX";
   const char* d = mkdtemp(dir_t);
   REQUIRE(d != nullptr);
   const std::string dir = d;
-  const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + dir + "/out' 2> '" +
-                          dir + "/err'";
-  const int st = std::system(cmd.c_str());
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-  };
-  Outcome o{WIFEXITED(st) ? WEXITSTATUS(st) : -1, slurp(dir + "/out"), slurp(dir + "/err")};
+  const Outcome o = driftwatch::testing::run_tool_captured("", DRIFTLAB_EXE, args, dir);
   std::system(("rm -rf '" + dir + "'").c_str());
   return o;
 }

@@ -56,6 +56,27 @@ struct NaiveXoshiro {
   }
 };
 
+// Sample moments of N(0,1) deviates, each checked at 5 standard errors (mean 0, variance 1, skewness 0,
+// kurtosis 3: the sampling variances 1, 2, 15 and 96 over n).
+struct Moments {
+  double s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+  int n = 0;
+  void add(double v) {
+    s1 += v;
+    s2 += v * v;
+    s3 += v * v * v;
+    s4 += v * v * v * v;
+    ++n;
+  }
+  void check() const {
+    const double dn = n;
+    CHECK(std::fabs(s1 / dn) < 5.0 * std::sqrt(1.0 / dn));
+    CHECK(std::fabs(s2 / dn - 1.0) < 5.0 * std::sqrt(2.0 / dn));
+    CHECK(std::fabs(s3 / dn) < 5.0 * std::sqrt(15.0 / dn));
+    CHECK(std::fabs(s4 / dn - 3.0) < 5.0 * std::sqrt(96.0 / dn));
+  }
+};
+
 }  // namespace
 
 TEST_CASE("splitmix64 reproduces the reference outputs for seed 0", "[sim][rng]") {
@@ -90,21 +111,15 @@ TEST_CASE("Normal: mean, variance, skewness, kurtosis and tail mass of N(0,1)", 
   CAPTURE(seed);
   Normal g(seed);
   const int n = 400000;
-  double s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+  Moments mo;
   int beyond2 = 0;
   for (int i = 0; i < n; ++i) {
     const double v = g.next();
-    s1 += v;
-    s2 += v * v;
-    s3 += v * v * v;
-    s4 += v * v * v * v;
+    mo.add(v);
     if (std::fabs(v) > 1.959964) ++beyond2;
   }
+  mo.check();
   const double dn = n;
-  CHECK(std::fabs(s1 / dn) < 5.0 * std::sqrt(1.0 / dn));
-  CHECK(std::fabs(s2 / dn - 1.0) < 5.0 * std::sqrt(2.0 / dn));
-  CHECK(std::fabs(s3 / dn) < 5.0 * std::sqrt(15.0 / dn));
-  CHECK(std::fabs(s4 / dn - 3.0) < 5.0 * std::sqrt(96.0 / dn));
   const double p = beyond2 / dn;  // 0.05 expected
   CHECK(std::fabs(p - 0.05) < 5.0 * std::sqrt(0.05 * 0.95 / dn));
 }
@@ -162,21 +177,15 @@ TEST_CASE("Normal, ziggurat: moments and the mass beyond 1.96, the base layer's 
   const double cuts[3] = {1.959964, 3.6541528853610088, 4.5};
   std::vector<double> tail;
   int beyond[3] = {0, 0, 0};
-  double s1 = 0, s2 = 0, s3 = 0, s4 = 0;
+  Moments mo;
   for (int i = 0; i < n; ++i) {
     const double v = g.next();
-    s1 += v;
-    s2 += v * v;
-    s3 += v * v * v;
-    s4 += v * v * v * v;
+    mo.add(v);
     for (int k = 0; k < 3; ++k) beyond[k] += std::fabs(v) > cuts[k] ? 1 : 0;
     if (std::fabs(v) > cuts[1]) tail.push_back(std::fabs(v));
   }
   const double dn = n;
-  CHECK(std::fabs(s1 / dn) < 5.0 * std::sqrt(1.0 / dn));
-  CHECK(std::fabs(s2 / dn - 1.0) < 5.0 * std::sqrt(2.0 / dn));
-  CHECK(std::fabs(s3 / dn) < 5.0 * std::sqrt(15.0 / dn));
-  CHECK(std::fabs(s4 / dn - 3.0) < 5.0 * std::sqrt(96.0 / dn));
+  mo.check();
   // The tail alone: |x| beyond R has the CDF 1 - erfc(x / sqrt 2) / erfc(R / sqrt 2). KS on the ~5000 of
   // 2e7 draws that land there (an exponential tail without the rejection step gives sqrt(n) D = 2.9).
   std::sort(tail.begin(), tail.end());

@@ -200,6 +200,41 @@ SynthOptions flicker_options() {
   return o;
 }
 
+// bias_instability B = 1e-4 alone: D^1 of the generator's band-limited process, D^2 and D^3 ideal flicker.
+double flicker_expected(unsigned n, std::uint32_t m) {
+  if (n == 1U) return sf_flicker_realised(1, 1e-4, tau_of(m), kFlickerLowHz, kFlickerHighHz, 2);
+  return t::sf_flicker_ideal(n, 1e-4, tau_of(m));
+}
+
+// The IEEE 952 set: arw, bias_instability, rrw, gm_rate.
+Params ieee952_params() {
+  Params p;
+  p.set(Component::kArw, 1e-4);
+  p.set(Component::kBiasInstability, 5e-5);
+  p.set(Component::kRrw, 1e-5);
+  p.set(Component::kGmRate, 2e-4, 3.0);
+  return p;
+}
+double ieee952_expected(unsigned n, std::uint32_t m) {
+  const double tau = tau_of(m);
+  const double fl = n == 1U ? sf_flicker_realised(1, 5e-5, tau, kFlickerLowHz, kFlickerHighHz, 2)
+                            : t::sf_flicker_ideal(n, 5e-5, tau);
+  const double rrw = n == 1U ? t::sf1_rrw_started(1e-5, kTau0, kSamples, m) : t::sf_rrw(n, 1e-5, tau);
+  return t::sf_arw(n, 1e-4, tau) + fl + rrw + t::sf_gm_rate(n, 2e-4, 3.0, tau);
+}
+
+// The paper's model (Eq. 14, without bias) plus white angle.
+Params eq14_white_params() {
+  Params p;
+  p.set(Component::kArw, 2e-4);
+  p.set(Component::kGmAngle, 5e-5, 2.0);
+  p.set(Component::kWhiteAngle, 1e-5);
+  return p;
+}
+double eq14_white_expected(unsigned n, std::uint32_t m) {
+  return t::sf_arw(n, 2e-4, tau_of(m)) + t::sf_gm_angle(n, 5e-5, 2.0, tau_of(m)) + t::sf_white_angle(n, 1e-5);
+}
+
 }  // namespace
 
 TEST_CASE("white_angle: D^N = C(2N, N) q^2 at every tau", "[sim][sf]") {
@@ -250,13 +285,7 @@ TEST_CASE("rrw: N >= 2 stationary closed form, N = 1 from the started process", 
 TEST_CASE("bias_instability: N >= 2 ideal flicker, N = 1 the generator's band-limited process", "[sim][sf]") {
   Params p;
   p.set(Component::kBiasInstability, 1e-4);
-  check_random_case(
-      "bias_instability", p,
-      [](unsigned n, std::uint32_t m) {
-        if (n == 1U) return sf_flicker_realised(1, 1e-4, tau_of(m), kFlickerLowHz, kFlickerHighHz, 2);
-        return t::sf_flicker_ideal(n, 1e-4, tau_of(m));
-      },
-      flicker_options(), -1);
+  check_random_case("bias_instability", p, flicker_expected, flicker_options(), -1);
 }
 
 TEST_CASE("bias_instability: the pole sum follows the ideal 1/f law inside its band", "[sim][sf]") {
@@ -275,31 +304,11 @@ TEST_CASE("bias_instability: the pole sum follows the ideal 1/f law inside its b
 }
 
 TEST_CASE("mixtures: the paper's model (Eq. 14) plus white angle", "[sim][sf]") {
-  Params p;
-  p.set(Component::kArw, 2e-4);
-  p.set(Component::kGmAngle, 5e-5, 2.0);
-  p.set(Component::kWhiteAngle, 1e-5);
-  check_random_case("arw+gm_angle+white_angle", p, [](unsigned n, std::uint32_t m) {
-    return t::sf_arw(n, 2e-4, tau_of(m)) + t::sf_gm_angle(n, 5e-5, 2.0, tau_of(m)) + t::sf_white_angle(n, 1e-5);
-  });
+  check_random_case("arw+gm_angle+white_angle", eq14_white_params(), eq14_white_expected);
 }
 
 TEST_CASE("mixtures: IEEE 952 set (arw, bias_instability, rrw, gm_rate)", "[sim][sf]") {
-  Params p;
-  p.set(Component::kArw, 1e-4);
-  p.set(Component::kBiasInstability, 5e-5);
-  p.set(Component::kRrw, 1e-5);
-  p.set(Component::kGmRate, 2e-4, 3.0);
-  check_random_case(
-      "arw+bias_instability+rrw+gm_rate", p,
-      [](unsigned n, std::uint32_t m) {
-        const double tau = tau_of(m);
-        const double fl = n == 1U ? sf_flicker_realised(1, 5e-5, tau, kFlickerLowHz, kFlickerHighHz, 2)
-                                  : t::sf_flicker_ideal(n, 5e-5, tau);
-        const double rrw = n == 1U ? t::sf1_rrw_started(1e-5, kTau0, kSamples, m) : t::sf_rrw(n, 1e-5, tau);
-        return t::sf_arw(n, 1e-4, tau) + fl + rrw + t::sf_gm_rate(n, 2e-4, 3.0, tau);
-      },
-      flicker_options());
+  check_random_case("arw+bias_instability+rrw+gm_rate", ieee952_params(), ieee952_expected, flicker_options());
 }
 
 TEST_CASE("fast draws (ziggurat, merged flicker innovations) carry the same law: IEEE 952 set and Eq. 14",
@@ -307,37 +316,11 @@ TEST_CASE("fast draws (ziggurat, merged flicker innovations) carry the same law:
   // DrawMode::kFast changes the bits, not the process: the same closed forms hold.
   SynthOptions fast = flicker_options();
   fast.draws = driftwatch::sim::DrawMode::kFast;
-  Params p;
-  p.set(Component::kArw, 1e-4);
-  p.set(Component::kBiasInstability, 5e-5);
-  p.set(Component::kRrw, 1e-5);
-  p.set(Component::kGmRate, 2e-4, 3.0);
-  check_random_case(
-      "fast: arw+bias_instability+rrw+gm_rate", p,
-      [](unsigned n, std::uint32_t m) {
-        const double tau = tau_of(m);
-        const double fl = n == 1U ? sf_flicker_realised(1, 5e-5, tau, kFlickerLowHz, kFlickerHighHz, 2)
-                                  : t::sf_flicker_ideal(n, 5e-5, tau);
-        const double rrw = n == 1U ? t::sf1_rrw_started(1e-5, kTau0, kSamples, m) : t::sf_rrw(n, 1e-5, tau);
-        return t::sf_arw(n, 1e-4, tau) + fl + rrw + t::sf_gm_rate(n, 2e-4, 3.0, tau);
-      },
-      fast);
+  check_random_case("fast: arw+bias_instability+rrw+gm_rate", ieee952_params(), ieee952_expected, fast);
   Params b;
   b.set(Component::kBiasInstability, 1e-4);
-  check_random_case(
-      "fast: bias_instability", b,
-      [](unsigned n, std::uint32_t m) {
-        if (n == 1U) return sf_flicker_realised(1, 1e-4, tau_of(m), kFlickerLowHz, kFlickerHighHz, 2);
-        return t::sf_flicker_ideal(n, 1e-4, tau_of(m));
-      },
-      fast, -1);
-  Params q;
-  q.set(Component::kArw, 2e-4);
-  q.set(Component::kGmAngle, 5e-5, 2.0);
-  q.set(Component::kWhiteAngle, 1e-5);
-  check_random_case("fast: arw+gm_angle+white_angle", q, [](unsigned n, std::uint32_t m) {
-    return t::sf_arw(n, 2e-4, tau_of(m)) + t::sf_gm_angle(n, 5e-5, 2.0, tau_of(m)) + t::sf_white_angle(n, 1e-5);
-  }, fast);
+  check_random_case("fast: bias_instability", b, flicker_expected, fast, -1);
+  check_random_case("fast: arw+gm_angle+white_angle", eq14_white_params(), eq14_white_expected, fast);
 }
 
 namespace {
