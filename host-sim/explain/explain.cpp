@@ -425,7 +425,8 @@ namespace {
 
 // Seeds of the Monte Carlo bands. A band of `runs` replicas uses seeds base + r, r < runs (band.hpp), and
 // --runs is at most 10000, so bases 10^6 apart never share a replica. Every band's base is derived from
-// --seed, so a run is reproducible and a different --seed redraws every band.
+// --seed, so a run is reproducible; two --seed values closer than --runs share most replicas (seed 1 and
+// seed 2 share 49 of 50), so an independent repetition needs seeds at least --runs apart.
 // The bands that decide gm_rate vs rrw: base seed + kOwnBandSeedOffset + kOwnBandIterationStep * iteration
 // + component, so the two candidates and the two iterations each get their own replicas, independent of
 // the baseline band's (seed + r for r < 7777).
