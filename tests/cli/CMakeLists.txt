@@ -23,3 +23,7 @@ add_dependencies(test_cli_exit_codes driftlab driftsim driftwatch)
 driftwatch_add_test(test_cli_shared_inputs SOURCES test_shared_inputs.cpp LABELS cli)
 target_compile_definitions(test_cli_shared_inputs PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>" DRIFTSIM_EXE="$<TARGET_FILE:driftsim>")
 add_dependencies(test_cli_shared_inputs driftlab driftsim)
+# Progress on stderr (io/progress.hpp) and explain's --quiet.
+driftwatch_add_test(test_progress SOURCES test_progress.cpp LIBS driftwatch_io LABELS cli)
+target_compile_definitions(test_progress PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
+add_dependencies(test_progress driftlab)
