@@ -1055,7 +1055,20 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
       fill_params(w, theta, pm);
       // With a1 taken from the means, D_hat^1 - a1_hat^2 tau^2 does not carry the cross term 2 a1 tau e_bar.
       if (a1_points > 0U) pm.present[static_cast<std::size_t>(Component::kBias)] = false;
-      const bool has_deterministic = pm.has(Component::kBias) || pm.has(Component::kRamp) || pm.has(Component::kPoly);
+      // The correlations are those of the reported model: an unresolved amplitude is reported as 0, so it is 0
+      // here too (at its lower bound it would otherwise still count as a deterministic term below, and keep
+      // every far-apart pair with its full lag sums for a mean increment of ~1e-20 of its start).
+      for (std::size_t j = 0; j < w.np; ++j) {
+        const Slot s = w.slot[j];
+        if (out.unresolved[static_cast<std::size_t>(s.c)][s.k] && !is_rate_param(s.c, s.k)) {
+          pm.value[static_cast<std::size_t>(s.c)][s.k] = 0.0;
+        }
+      }
+      auto deterministic = [&](Component c) {
+        const auto ci = static_cast<std::size_t>(c);
+        return pm.present[ci] && (pm.value[ci][0] != 0.0 || (c == Component::kPoly && pm.value[ci][1] != 0.0));
+      };
+      const bool has_deterministic = deterministic(Component::kBias) || deterministic(Component::kRamp) || deterministic(Component::kPoly);
       // A sinusoid correlates every pair of taus (its phase term and its cross term with the noise at its
       // frequency, both closed forms): far-apart pairs get those terms without the lag sums.
       const auto sin_i = static_cast<std::size_t>(Component::kSinusoid);

@@ -37,7 +37,8 @@
 // covariance is the sandwich C = A^-1 B A^-1, A = J^T W J, B = J^T W Sigma W J, with Sigma_ab = Cov(ln D_a,
 // ln D_b) computed from the fitted model (Gaussian increments, their cross-covariance from the components'
 // variograms; pairs with m ratio beyond 8 are taken as uncorrelated unless a polynomial term is fitted, whose mean
-// increments correlate all taus). It needs (m, count, decimation) on
+// increments correlate all taus; Sigma is that of the reported model, so an unresolved amplitude is 0 in it and
+// an unresolved bias keeps no pair). It needs (m, count, decimation) on
 // every point; without them C = A^-1 (correlated_covariance false). Time constants (gm_angle alpha, gm_rate beta, sinusoid f) are started from a grid of
 // 1 / tau over the data's tau range (each candidate refined by a short LM run, the best kept), amplitudes
 // from the data: for each component the smallest value over the usable points that would make the
