@@ -1,6 +1,6 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 driftwatch_add_test(fit_tests SOURCES test_fit_exact.cpp test_fit_errors.cpp test_fit_options.cpp test_fit_poly_means.cpp
-                    test_fit_verdict.cpp
+                    test_fit_verdict.cpp test_fit_covariance.cpp
                     LIBS driftwatch_fit)
 # The allocation test compiles the fit's sources itself with EIGEN_RUNTIME_NO_MALLOC, so that any heap use
 # inside Eigen in the fit aborts the test.
