@@ -48,7 +48,12 @@
 // the call frame (~75 KiB of stack, mostly the stored Jacobian); no heap (tests/fit checks with
 // EIGEN_RUNTIME_NO_MALLOC). Cost per LM iteration: (2 P + 1) n component evaluations and one P x P LDLT;
 // the sandwich covariance once at the end: O(n^2) pairs x O((N m_a + N m_b) / h) lags (~10-50 ms for
-// 33 points to m = 1024; more with a polynomial term, where all pairs are kept).
+// 33 points to m = 1024; more with a non-zero polynomial term, where all pairs are kept: the lags of a pair
+// grow with its m ratio). docs/benchmarks.md has measured figures.
+//
+// Files: fit.cpp (this API: checks, start values, result), problem.hpp (slots, weights, model, chi2),
+// levenberg_marquardt.hpp, grid_start.hpp (FitOptions::grid_starts), sandwich.hpp (the covariance),
+// poly_means.hpp (the polynomial from the means), sets.cpp (paper/all/sensor), verdict.hpp (the status).
 #pragma once
 
 #include <cstddef>
@@ -108,7 +113,10 @@ struct FitOptions {
   unsigned max_iterations = 300;
   double tolerance = 1e-10;  // relative chi2 change and scaled step for convergence
 
-  // Everything below is optional and off by default (driftlab fit uses none of it).
+  // --- Used by driftlab explain only (host-sim/explain/sf_fit.cpp: the finite-record fit) and the tests ---
+  // Everything below is optional and off by default; driftlab fit uses none of it.
+
+  // The caller's model and weights.
   // The model: with `model.eval` set, every point is used (no min_order skip), the Jacobian is taken on the
   // whole model, and bias_step can be fitted when its `at` is fixed.
   SfModelFn model;
@@ -117,6 +125,8 @@ struct FitOptions {
   // (replaces psi(nu/2) - ln(nu/2); 0 when ln_sd is given without it and the point has no EDF information).
   const double* ln_sd = nullptr;
   const double* ln_bias = nullptr;
+
+  // Held parameters and bounds.
   // Parameters held at a value (not fitted, not counted as free, stderr 0), e.g. bias_step.at from a
   // change-point estimate.
   bool fixed[model::kComponentCount][model::kMaxParams] = {};
@@ -125,10 +135,13 @@ struct FitOptions {
   // 1/(100 tau_max)..100/tau_min.
   double lower[model::kComponentCount][model::kMaxParams] = {};
   double upper[model::kComponentCount][model::kMaxParams] = {};
+
+  // Start search and steps (fit/grid_start.hpp, fit/levenberg_marquardt.hpp).
   // Earlier values of the components (e.g. the previous model's fit): used for amplitudes the start search
   // below switches off (only components present with amplitude > 0).
   const model::Params* prior = nullptr;
-  // Start search over a grid of the time constants (grid_starts > 0; replaces the default 6-point grid):
+  // Start search over a grid of the time constants (grid_starts > 0; replaces the default 6-point grid; with a
+  // sinusoid in the set the fit uses 2 when this is 0):
   // every component's D^N is linear in its squared amplitude, so for each grid point of the shape parameters
   // (gm_angle alpha, gm_rate beta: 1/tau at octave-spaced taus of the points, within the bounds; sinusoid f:
   // 96 log-spaced values in [0.5/tau_max, 0.45/tau_min] within the bounds, then 41 finer values around the 3

@@ -4,9 +4,11 @@ driftwatch_add_test(fit_tests SOURCES test_fit_exact.cpp test_fit_errors.cpp tes
                     LIBS driftwatch_fit)
 # The allocation test compiles the fit's sources itself with EIGEN_RUNTIME_NO_MALLOC, so that any heap use
 # inside Eigen in the fit aborts the test.
-driftwatch_add_test(fit_nomalloc_tests SOURCES test_fit_nomalloc.cpp ${PROJECT_SOURCE_DIR}/core/fit/fit.cpp
-                    ${PROJECT_SOURCE_DIR}/core/fit/poly_means.cpp
-                    ${PROJECT_SOURCE_DIR}/core/fit/special.cpp
+# The sources are those of driftwatch_fit (its SOURCES property), so that a new file of the fit is covered too.
+get_target_property(_fit_sources driftwatch_fit SOURCES)
+get_target_property(_fit_dir driftwatch_fit SOURCE_DIR)
+list(TRANSFORM _fit_sources PREPEND ${_fit_dir}/)
+driftwatch_add_test(fit_nomalloc_tests SOURCES test_fit_nomalloc.cpp ${_fit_sources}
                     LIBS driftwatch_model driftwatch_stats Eigen3::Eigen)
 target_compile_definitions(fit_nomalloc_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 # Eigen checks "malloc allowed" with eigen_assert, which NDEBUG (Release) compiles out: without -UNDEBUG the
