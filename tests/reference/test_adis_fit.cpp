@@ -1,7 +1,7 @@
-// driftlab fit on the real ADIS16405 recordings (10^6 samples an axis, ~50 s per fit on the host): the paper's
-// model and the IEEE 952 set must read `misfit`, and the sensor set's ARW must agree with the classic
-// sigma(1 s) read-off. A target of its own: the host runs it (scripts/test.sh); under qemu it would take most
-// of CI's budget, so tests/cross/cross-skips.txt lists it as slow.
+// driftlab fit on the real ADIS16405 recordings (10^6 samples an axis, ~0.3-0.8 s CPU per fit on the host,
+// most of it reading the gzipped text; docs/benchmarks.md): the paper's model and the IEEE 952 set must read
+// `misfit`, and the sensor set's ARW must agree with the classic sigma(1 s) read-off. A target of its own: the
+// host runs it (scripts/test.sh); tests/cross/cross-skips.txt lists it as slow under qemu.
 #include <catch2/catch.hpp>
 
 #include <algorithm>
