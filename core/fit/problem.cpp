@@ -76,6 +76,9 @@ double d_model(const Workspace& w, const model::Params& p, std::size_t j, double
   return (dp - dm) / (2.0 * kH);
 }
 
+namespace {
+
+// The EDF of point i: the point's own, else from the local slope of the model at it (point_edf).
 double nu_at(const Workspace& w, std::size_t i, const model::Params& p) {
   if (w.nu_fixed[i] > 0.0) return w.nu_fixed[i];
   const double up = model_total(w, p, w.pts[i], 1.01);
@@ -84,6 +87,8 @@ double nu_at(const Workspace& w, std::size_t i, const model::Params& p) {
   const double nu = point_edf(w.pts[i], slope);
   return nu > 0.5 ? nu : 0.5;
 }
+
+}  // namespace
 
 // Variance of ln D_hat_i and its mean offset from ln D_i: the caller's (FitOptions::ln_sd, ln_bias) or those of
 // ln(chi2_nu / nu) with the point's EDF.

@@ -18,7 +18,7 @@ using Vec = Eigen::Matrix<double, static_cast<int>(kMaxFitParams), 1>;
 
 constexpr double kLowerSpan = 46.0;  // e^-46 ~ 1e-20
 constexpr double kUpperSpan = 23.0;  // e^23 ~ 1e10
-constexpr double kH = 1e-5;
+constexpr double kH = 1e-5;            // central-difference step in theta
 
 struct Slot {
   Component c;
