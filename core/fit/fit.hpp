@@ -49,7 +49,9 @@
 // EIGEN_RUNTIME_NO_MALLOC). Cost per LM iteration: (2 P + 1) n component evaluations and one P x P LDLT;
 // the sandwich covariance once at the end: O(n^2) pairs x O((N m_a + N m_b) / h) lags (~10-50 ms for
 // 33 points to m = 1024; more with a non-zero polynomial term, where all pairs are kept: the lags of a pair
-// grow with its m ratio). docs/benchmarks.md has measured figures.
+// grow with its m ratio); a1's stderr from the means one lag sum per order-1 point, out to 5 Gauss-Markov time
+// constants (up to 10^6 lags: most of the paper model's ~0.5 s on a 10^6-sample record). docs/benchmarks.md
+// has measured figures.
 //
 // Files: fit.cpp (this API: checks, start values, result), problem.hpp (slots, weights, model, chi2),
 // levenberg_marquardt.hpp, grid_start.hpp (FitOptions::grid_starts), sandwich.hpp (the covariance),
