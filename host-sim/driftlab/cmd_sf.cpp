@@ -136,9 +136,13 @@ int run(int argc, char** argv) {
   const Clock::time_point t_start = Clock::now();
   // The record is streamed (io/sf_stream.hpp) where it can be read twice and the estimator needs only its
   // state; otherwise held. Both give the same output byte for byte.
-  const bool stream = !opts.hold && o.binary && o.overlap_p != 0U && io::rereadable_file(o.input);
+  const bool stream = !opts.hold && o.overlap_p != 0U && io::rereadable_file(o.input);
+  const io::TextOptions text = io::text_options(o, max_order);
   std::int64_t bias = 0;
-  const io::Recording rec = stream ? io::scan_binary_i32le(o.input, o.lsb, o.rate_kind, bias) : io::read_input(o, max_order);
+  io::TextScan scan;
+  const io::Recording rec = !stream  ? io::read_input(o, max_order)
+                            : o.binary ? io::scan_binary_i32le(o.input, o.lsb, o.rate_kind, bias)
+                                       : (scan = io::scan_text(o.input, text)).rec;
   const io::Column& col = rec.columns.front();
   for (const std::string& w : rec.warnings) std::fprintf(stderr, "driftlab sf: warning: %s\n", w.c_str());
 
@@ -151,9 +155,13 @@ int run(int argc, char** argv) {
   }
   const Clock::time_point t_read = Clock::now();
   const io::SfResult res =
-      stream ? io::stream_sf_i32le(o.input, bias, req, plan) : io::run_sf(col.counts, col.status, req, plan);
+      !stream  ? io::run_sf(col.counts, col.status, req, plan)
+      : o.binary ? io::stream_sf_i32le(o.input, bias, req, plan)
+                 : io::stream_sf_text(o.input, text, scan, req, plan);
   const Clock::time_point t_done = Clock::now();
   if (opts.timing) {
+    const std::string path_taken =
+        !stream ? "held" : "streamed in " + std::to_string(o.binary ? 2U : scan.passes + 1U) + " passes";
     const double read_s = std::chrono::duration<double>(t_read - t_start).count();
     const double core_s = std::chrono::duration<double>(t_done - t_read).count();
     // Streamed: "reading" is the first pass, "estimator" the second (reading and estimating interleaved).
@@ -162,7 +170,7 @@ int run(int argc, char** argv) {
                  "state %zu bytes, record %s)\n",
                  read_s, core_s, core_s * 1e9 / static_cast<double>(std::max<std::size_t>(rec.rows, 1U)),
                  plan.m_values.size(), plan.groups.size(), plan.groups.size() == 1U ? "" : "s", plan.state_bytes,
-                 stream ? "streamed in 2 passes" : "held");
+                 path_taken.c_str());
   }
   const Units u = units_for(opts.unit, o.rate_kind);
   const std::string dev1_unit = u.angle;

@@ -62,9 +62,11 @@ void ByteSource::fill() {
   }
 }
 
-bool ByteSource::next_line(std::string& line) {
+bool ByteSource::next_line(std::string_view& line) {
   for (;;) {
-    const std::size_t nl = buf_.find('\n', scan_);
+    const char* base = buf_.data();
+    const void* hit = scan_ < buf_.size() ? std::memchr(base + scan_, '\n', buf_.size() - scan_) : nullptr;
+    const std::size_t nl = hit == nullptr ? std::string::npos : static_cast<std::size_t>(static_cast<const char*>(hit) - base);
     const std::size_t stop = nl == std::string::npos ? buf_.size() : nl;
     scanned_ += stop - scan_ + (nl == std::string::npos ? 0U : 1U);
     scan_ = stop;
@@ -73,7 +75,7 @@ bool ByteSource::next_line(std::string& line) {
                        " bytes (not a text recording? binary counts need --binary i32le)");
     }
     if (nl != std::string::npos) {
-      line.assign(buf_, pos_, nl - pos_);
+      line = std::string_view(base + pos_, nl - pos_);
       pos_ = nl + 1U;
       scan_ = pos_;
       unterminated_ = false;
@@ -81,7 +83,7 @@ bool ByteSource::next_line(std::string& line) {
     }
     if (eof_) {
       if (pos_ >= buf_.size()) return false;
-      line.assign(buf_, pos_, std::string::npos);
+      line = std::string_view(base + pos_, buf_.size() - pos_);
       pos_ = buf_.size();
       scan_ = pos_;
       unterminated_ = true;
@@ -90,7 +92,14 @@ bool ByteSource::next_line(std::string& line) {
     fill();
   }
   ++line_no_;
-  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  return true;
+}
+
+bool ByteSource::next_line(std::string& line) {
+  std::string_view v;
+  if (!next_line(v)) return false;
+  line.assign(v.data(), v.size());
   return true;
 }
 

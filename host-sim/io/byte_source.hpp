@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 namespace driftwatch::io {
 
@@ -30,6 +31,8 @@ class ByteSource {
   // Next line without its '\n' (and without a trailing '\r'); false at the end. Throws InputError on a read
   // error and on a line longer than max_line_bytes ("FILE:LINE: line longer than N bytes ...").
   bool next_line(std::string& line);
+  // The same as a view into the buffer (no copy), valid until the next call of next_line() or read().
+  bool next_line(std::string_view& line);
   // True when the last line next_line() returned ended at the end of the input without a '\n'.
   bool last_line_unterminated() const { return unterminated_; }
   // Up to `bytes` bytes into `out`; returns how many were read (0 at the end). Throws on a read error.

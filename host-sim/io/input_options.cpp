@@ -181,13 +181,17 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
   return o;
 }
 
-Recording read_input(const InputOptions& o, unsigned max_order) {
-  if (o.binary) return read_binary_i32le(o.input, o.lsb);
+TextOptions text_options(const InputOptions& o, unsigned max_order) {
   TextOptions t;
   if (!o.column.empty()) t.columns.push_back(o.column);
   t.integrate = o.rate_kind;
   t.max_order = max_order;
-  return read_text(o.input, t);
+  return t;
+}
+
+Recording read_input(const InputOptions& o, unsigned max_order) {
+  if (o.binary) return read_binary_i32le(o.input, o.lsb);
+  return read_text(o.input, text_options(o, max_order));
 }
 
 SfRequest sf_request(const InputOptions& o, const Column& col) {

@@ -74,6 +74,8 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
 // The recording the options name: raw int32 LE counts (--binary i32le, --lsb), or the text column
 // (--column), integrated to angle for --kind rate with headroom for `max_order`. Throws InputError.
 Recording read_input(const InputOptions& o, unsigned max_order);
+// The text reader's options for them (the column, integrated for --kind rate, headroom for `max_order`).
+TextOptions text_options(const InputOptions& o, unsigned max_order);
 
 // The estimator request for a column of that recording: kind, orders, taus, overlap, tau0 and the column's
 // LSB and quantisation bound.

@@ -12,6 +12,7 @@
 #include "io/byte_source.hpp"
 #include "io/decimal.hpp"
 #include "io/input_error.hpp"
+#include "io/sf_batch.hpp"
 
 namespace driftwatch::io {
 
@@ -88,6 +89,12 @@ std::string join_names(const std::vector<std::string>& names) {
   return r;
 }
 
+constexpr std::uint64_t kPow10U64[20] = {1ULL, 10ULL, 100ULL, 1000ULL, 10000ULL, 100000ULL, 1000000ULL, 10000000ULL,
+                                         100000000ULL, 1000000000ULL, 10000000000ULL, 100000000000ULL,
+                                         1000000000000ULL, 10000000000000ULL, 100000000000000ULL,
+                                         1000000000000000ULL, 10000000000000000ULL, 100000000000000000ULL,
+                                         1000000000000000000ULL, 10000000000000000000ULL};
+
 // 10^k, 0 <= k <= 38 (10^38 < 2^127).
 wide::U128 pow10_u128(int k) {
   static const auto table = [] {
@@ -112,6 +119,9 @@ Int128 to_counts(const Decimal& d, int lsb_exp, bool& exact) {
   const bool negative = d.mantissa < 0;
   const std::uint64_t m = wide::magnitude(d.mantissa);
   const int shift = d.exponent - lsb_exp;
+  if (shift >= 0 && shift <= 19 && m <= std::numeric_limits<std::uint64_t>::max() / kPow10U64[shift]) {
+    return with_sign(wide::U128{m * kPow10U64[shift], 0}, negative);  // the product fits 64 bits
+  }
   if (shift >= 0) {
     wide::U128 p{};
     (void)wide::checked_mul(p, wide::U128{m, 0}, pow10_u128(std::min(shift, 38)));
@@ -122,7 +132,7 @@ Int128 to_counts(const Decimal& d, int lsb_exp, bool& exact) {
     exact = false;
     return Int128{};
   }
-  const std::uint64_t p = pow10_u128(down).lo;  // 10^19 < 2^64
+  const std::uint64_t p = kPow10U64[down];  // 10^19 < 2^64
   std::uint64_t q = m / p;
   const std::uint64_t r = m % p;
   if (r != 0U) exact = false;
@@ -193,6 +203,122 @@ class ChunkedI64 {
   std::size_t size_ = 0;
 };
 
+// 10^e as long double, as std::pow(10.0L, e) gives it, remembered for the last exponent (a column's values
+// share a few exponents, and powl costs ~100 instructions).
+long double pow10_ld(int e) {
+  thread_local int last = 0;
+  thread_local long double value = 1.0L;
+  if (e != last) {
+    value = std::pow(10.0L, static_cast<long double>(e));
+    last = e;
+  }
+  return value;
+}
+
+// What one pass of parsing learns of a column, the same on the held and the streamed path: valid values,
+// the finest digit place, the leading digit place, the sum of squares (for the rms), long values.
+struct ColumnStats {
+  std::size_t valid = 0;
+  std::uint64_t long_values = 0;
+  int e_min = std::numeric_limits<int>::max();
+  int top = std::numeric_limits<int>::min();  // std::numeric_limits<int>::min() when every value is zero or missing
+  long double sumsq = 0.0L;
+
+  void add(const Decimal& d) {
+    ++valid;
+    if (d.rounded) ++long_values;
+    if (d.mantissa != 0) {
+      e_min = std::min(e_min, static_cast<int>(d.exponent));
+      top = std::max(top, digit_count(d.mantissa) + d.exponent);
+      const long double v = static_cast<long double>(d.mantissa) * pow10_ld(d.exponent);
+      sumsq += v * v;
+    }
+  }
+};
+
+// round(mantissa * 10^k) as a signed 128-bit count for 0 <= k <= 38; false when it does not fit.
+bool scaled_count(const Decimal& d, int k, Int128& out) {
+  if (d.mantissa == 0) {
+    out = Int128{};
+    return true;
+  }
+  if (k < 0 || k > 38) return false;
+  wide::U128 p{};
+  if (!wide::checked_mul(p, wide::U128{wide::magnitude(d.mantissa), 0}, pow10_u128(k)) || (p.hi >> 63U) != 0U) return false;
+  out = with_sign(p, d.mantissa < 0);
+  return true;
+}
+
+bool scale_by(Int128& v, int k) { return k >= 0 && k <= 38 && wide::checked_mul(v, v, wide::from_unsigned(pow10_u128(k))); }
+
+// The aggregates of the LSB rule's first attempt (lsb = the finest digit place), gathered in the same pass
+// as ColumnStats without holding the values: they are kept as exact multiples of the finest place seen so
+// far and multiplied by 10^k when a finer place arrives. lo, hi and the total of the counts come out
+// exactly as choose_lsb() computes them over held values; the de-biased running sum of rate counts, whose
+// bias is only known at the end, is bounded: with b0 the first count and D_k the running sum of c - b0,
+// |sum_{i<=k} (c_i - b)| <= max_k |D_k| + valid * |b - b0|. When that bound already fits, choose_lsb() takes
+// the same decision as from the held values without reading them again; otherwise (or when an aggregate
+// leaves 128 bits) it reads them again. Costs a few 128-bit operations per value.
+class RunningLsb {
+ public:
+  explicit RunningLsb(bool integrate) : integrate_(integrate) {}
+
+  void add(const Decimal& d) {
+    if (!ok_) return;
+    Int128 c{};
+    if (d.mantissa != 0) {
+      if (!have_exp_) {
+        exp_ = d.exponent;
+        have_exp_ = true;
+      } else if (d.exponent < exp_) {
+        const int k = exp_ - d.exponent;
+        ok_ = scale_by(lo_, k) && scale_by(hi_, k) && scale_by(total_, k) && scale_by(b0_, k) && scale_by(run_, k) &&
+              scale_by(dmax_, k) && scale_by(dmin_, k);
+        if (!ok_) return;
+        exp_ = d.exponent;
+      }
+      if (!scaled_count(d, d.exponent - exp_, c)) {
+        ok_ = false;
+        return;
+      }
+    }
+    if (first_) {
+      lo_ = hi_ = b0_ = c;
+      first_ = false;
+    } else {
+      if (compare(c, lo_) < 0) lo_ = c;
+      if (compare(c, hi_) > 0) hi_ = c;
+    }
+    ok_ = wide::checked_add(total_, c);
+    if (integrate_ && ok_) {
+      Int128 step = c;
+      ok_ = wide::checked_sub(step, b0_) && wide::checked_add(run_, step);
+      if (compare(run_, dmax_) > 0) dmax_ = run_;
+      if (compare(run_, dmin_) < 0) dmin_ = run_;
+    }
+  }
+
+  bool ok() const { return ok_; }
+  int exp10() const { return exp_; }  // the finest place seen (meaningful when a value was non-zero)
+  Int128 lo() const { return lo_; }
+  Int128 hi() const { return hi_; }
+  Int128 total() const { return total_; }
+  // An upper bound on max_k |sum_{i<=k} (c_i - bias)| (rate input), slightly enlarged so that its long double
+  // value is not below the exact one.
+  long double run_bound(Int128 bias, std::size_t valid) const {
+    const long double d = std::max(abs_ld(dmax_), abs_ld(dmin_));
+    return (d + static_cast<long double>(valid) * abs_ld(minus(bias, b0_))) * (1.0L + std::ldexp(1.0L, -40));
+  }
+
+ private:
+  bool integrate_;
+  bool ok_ = true;
+  bool have_exp_ = false;
+  bool first_ = true;
+  int exp_ = 0;
+  Int128 lo_{}, hi_{}, total_{}, b0_{}, run_{}, dmax_{}, dmin_{};
+};
+
 // The values of one column as they are read, held compactly: exact int64 multiples of 10^exp10, the finest
 // decimal place seen so far (the stored values are rescaled by 10^k when a finer one arrives: at most 18
 // times, since a non-zero value grows tenfold each time), 8 bytes per sample. Only when a value does not fit
@@ -203,14 +329,7 @@ class ParsedColumn {
   std::size_t field = 0;
 
   void push(const Decimal& d) {
-    ++valid_;
-    if (d.rounded) ++long_values_;
-    if (d.mantissa != 0) {
-      e_min_ = std::min(e_min_, static_cast<int>(d.exponent));
-      top_ = std::max(top_, digit_count(d.mantissa) + d.exponent);
-      const long double v = static_cast<long double>(d.mantissa) * std::pow(10.0L, static_cast<long double>(d.exponent));
-      sumsq_ += v * v;
-    }
+    stats_.add(d);
     if (!decimal_mode_) {
       std::int64_t v = 0;
       if (d.mantissa == 0 || fit_scaled(d, v)) {
@@ -241,12 +360,7 @@ class ParsedColumn {
   // The int64 values as one vector, to be turned into the counts in place (scaled mode only; empties the store).
   std::vector<std::int64_t> take_scaled() { return scaled_.take(); }
   int scaled_exp10() const { return exp10_; }
-
-  std::size_t valid() const { return valid_; }
-  std::uint64_t long_values() const { return long_values_; }
-  int e_min() const { return e_min_; }
-  int top() const { return top_; }  // std::numeric_limits<int>::min() when every value is zero or missing
-  long double sumsq() const { return sumsq_; }
+  const ColumnStats& stats() const { return stats_; }
 
  private:
   // d as a multiple of 10^exp10_, refining exp10_ (and rescaling what is stored) when d is finer. False when
@@ -261,7 +375,7 @@ class ParsedColumn {
       const int k = exp10_ - d.exponent;
       if (max_abs_ != 0U) {
         if (k > 18) return false;
-        const std::uint64_t f = pow10_u64(k);
+        const std::uint64_t f = kPow10U64[k];
         if (max_abs_ > kMax / f) return false;
         scaled_.for_each([f](std::int64_t& v) { v *= static_cast<std::int64_t>(f); });
         max_abs_ *= f;
@@ -271,7 +385,7 @@ class ParsedColumn {
     const int up = d.exponent - exp10_;
     std::uint64_t mag = wide::magnitude(d.mantissa);
     if (up > 18) return false;
-    const std::uint64_t f = pow10_u64(up);
+    const std::uint64_t f = kPow10U64[up];
     if (mag > kMax / f) return false;
     mag *= f;
     max_abs_ = std::max(max_abs_, mag);
@@ -298,49 +412,36 @@ class ParsedColumn {
     scaled_.clear();
     decimal_mode_ = true;
   }
-  static std::uint64_t pow10_u64(int k) {
-    std::uint64_t p = 1;
-    for (int i = 0; i < k; ++i) p *= 10U;
-    return p;
-  }
 
   ChunkedI64 scaled_;
   std::vector<Decimal> values_;
+  ColumnStats stats_;
   std::uint64_t max_abs_ = 0;
   int exp10_ = 0;
   bool have_exp_ = false;
   bool decimal_mode_ = false;
-  std::size_t valid_ = 0;
-  std::uint64_t long_values_ = 0;
-  int e_min_ = std::numeric_limits<int>::max();
-  int top_ = std::numeric_limits<int>::min();
-  long double sumsq_ = 0.0L;
 };
 
-// The LSB rule of recording.hpp: finest exact LSB, coarsened by powers of ten only for headroom.
-// Returns false when no decimal LSB gives representable counts (values beyond the range of double).
-// `out.status` is filled already. The counts are computed three times from the held values (headroom,
-// running sum, result) rather than kept as 128-bit intermediates: 8 bytes per sample, not 24.
-bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
-  const std::size_t n = in.size();
-  Quantisation& q = out.quant;
-  const std::size_t valid = in.valid();
-  q.long_values = in.long_values();
-  out.missing = n - valid;
-  q.rms = valid > 0U ? static_cast<double>(std::sqrt(in.sumsq() / static_cast<long double>(valid))) : 0.0;
-  const int top = in.top();
-  const int e_min = in.e_min();
-  auto is_valid = [&](std::size_t i) { return out.status[i] == sf::SampleStatus::kValid; };
+// The LSB rule of recording.hpp: finest exact LSB, coarsened by powers of ten only for headroom. Sets
+// `q` and the angle offset (in counts). `each(f)` calls f(const Decimal&) for every valid value in row order
+// (the held values, or the file read again); `fast` (may be null) is the first attempt's aggregates, which
+// spare those calls when they decide it. Returns false when no decimal LSB gives representable counts
+// (values beyond the range of double). The counts are computed twice per attempt (headroom, running sum)
+// rather than kept as 128-bit intermediates: nothing per sample is held here.
+template <typename Each>
+bool choose_lsb(const ColumnStats& st, std::size_t n, const TextOptions& opt, const RunningLsb* fast, const Each& each,
+                Quantisation& q, Int128& offset) {
+  const std::size_t valid = st.valid;
+  q.long_values = st.long_values;
+  q.rms = valid > 0U ? static_cast<double>(std::sqrt(st.sumsq / static_cast<long double>(valid))) : 0.0;
+  offset = Int128{};
+  const int top = st.top;
+  const int e_min = st.e_min;
   if (top == std::numeric_limits<int>::min()) {  // all zero (or all missing)
     q.lsb_exp10 = 0;
     q.finest_exp10 = 0;
     q.lsb = 1.0;
     q.exact = q.long_values == 0U;
-    if (in.decimal_mode()) {
-      out.counts.assign(n, 0);
-    } else {
-      out.counts = in.take_scaled();  // all zero
-    }
     return true;
   }
   q.finest_exp10 = e_min;
@@ -351,9 +452,26 @@ bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
   const long double growth = std::ldexp(1.0L, static_cast<int>(std::min(opt.max_order, 60U)));
   const long double limit =
       std::min(std::ldexp(1.0L, 62), std::ldexp(1.0L, 63) / std::sqrt(static_cast<long double>(std::max<std::uint64_t>(points, 1U))));
-  Int128 offset{};
+  // The angle offset (lo + (hi - lo) / 2, hi - lo >= 0) and the bound it leaves.
+  auto mid_range = [&](Int128 lo, Int128 hi, long double& bound) {
+    const wide::U128 half_span = wide::shift_right(wide::magnitude(minus(hi, lo)), 1);
+    offset = plus(lo, wide::from_unsigned(half_span));
+    bound = std::max(abs_ld(minus(hi, offset)), abs_ld(minus(lo, offset)));
+  };
   bool fits = false;
   bool exact = true;
+  if (fast != nullptr && fast->ok() && lsb_exp == e_min && fast->exp10() == e_min) {
+    // Attempt 0 from the aggregates: every value is a multiple of 10^e_min, so no remainder is dropped.
+    const long double largest = std::max(abs_ld(fast->lo()), abs_ld(fast->hi()));
+    long double bound = 0.0L;
+    if (opt.integrate) {
+      bound = std::max(fast->run_bound(rounded_mean(fast->total(), valid), valid), 2.0L * largest);
+    } else {
+      mid_range(fast->lo(), fast->hi(), bound);
+    }
+    fits = std::max(growth * bound, largest) <= limit;
+    if (!fits) offset = Int128{};
+  }
   for (int attempt = 0; attempt < 64 && !fits; ++attempt) {
     exact = true;
     Int128 lo{};
@@ -362,15 +480,14 @@ bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
     Int128 total{};
     long double bound = 0.0L;
     long double largest = 0.0L;  // max |count|: the counts themselves must fit int64 with headroom
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!is_valid(i)) continue;
-      const Int128 c = to_counts(in.at(i), lsb_exp, exact);
+    each([&](const Decimal& d) {
+      const Int128 c = to_counts(d, lsb_exp, exact);
       largest = std::max(largest, abs_ld(c));
       if (opt.integrate) total = plus(total, c);  // (only used there; angles may sum past 2^127)
       if (first || compare(c, lo) < 0) lo = c;
       if (first || compare(c, hi) > 0) hi = c;
       first = false;
-    }
+    });
     if (opt.integrate) {
       // The estimator driver (sf_batch.hpp) integrates the rates minus their rounded mean count (a constant
       // rate adds exactly c m to every first increment and nothing to higher ones, and is added back to
@@ -378,17 +495,13 @@ bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
       const Int128 bias = rounded_mean(total, valid);
       Int128 run{};
       bool unused = true;
-      for (std::size_t i = 0; i < n; ++i) {
-        if (!is_valid(i)) continue;
-        run = plus(run, minus(to_counts(in.at(i), lsb_exp, unused), bias));
+      each([&](const Decimal& d) {
+        run = plus(run, minus(to_counts(d, lsb_exp, unused), bias));
         bound = std::max(bound, abs_ld(run));
-      }
+      });
       bound = std::max(bound, 2.0L * largest);
     } else {
-      // lo + (hi - lo) / 2, with hi - lo >= 0
-      const wide::U128 half_span = wide::shift_right(wide::magnitude(minus(hi, lo)), 1);
-      offset = plus(lo, wide::from_unsigned(half_span));
-      bound = std::max(abs_ld(minus(hi, offset)), abs_ld(minus(lo, offset)));
+      mid_range(lo, hi, bound);
     }
     const long double need = std::max(growth * bound, largest);
     if (need <= limit) {
@@ -403,14 +516,46 @@ bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
   q.coarsened = lsb_exp > e_min;
   q.lsb = static_cast<double>(std::pow(10.0L, static_cast<long double>(lsb_exp)));
   if (!fits || !std::isfinite(q.lsb) || !(q.lsb > 0.0)) return false;
+  q.error_bound = q.exact ? 0.0 : 0.5 * q.lsb;
+  q.rel_error_to_rms = q.rms > 0.0 ? q.error_bound / q.rms : 0.0;
+  return true;
+}
+
+// The count of a valid value under the chosen LSB and offset: |c - offset| <= 2^62 (choose_lsb's fit test),
+// so the low word is the value.
+std::int64_t final_count(const Decimal& d, int lsb_exp, Int128 offset) {
+  bool unused = true;
+  return static_cast<std::int64_t>(minus(to_counts(d, lsb_exp, unused), offset).lo);
+}
+
+double offset_value(Int128 offset, int lsb_exp) {
+  return static_cast<double>(wide::to_long_double(offset) * std::pow(10.0L, static_cast<long double>(lsb_exp)));
+}
+
+// The held column's counts from its values. `out.status` is filled already.
+bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
+  const std::size_t n = in.size();
+  out.missing = n - in.stats().valid;
+  auto is_valid = [&](std::size_t i) { return out.status[i] == sf::SampleStatus::kValid; };
+  const auto each = [&](const auto& f) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (is_valid(i)) f(in.at(i));
+    }
+  };
+  Int128 offset{};
+  if (!choose_lsb(in.stats(), n, opt, nullptr, each, out.quant, offset)) return false;
+  const int lsb_exp = out.quant.lsb_exp10;
   // The counts overwrite the held int64 values in place (element i is read before it is written).
   if (in.decimal_mode()) {
     out.counts.assign(n, 0);
   } else {
     out.counts = in.take_scaled();
   }
+  if (in.stats().top == std::numeric_limits<int>::min()) {
+    std::fill(out.counts.begin(), out.counts.end(), 0);
+    return true;
+  }
   for (std::size_t i = 0; i < n; ++i) {
-    // |c - offset| <= 2^62 here (the fit test above): the low word is the value.
     if (!is_valid(i)) {
       out.counts[i] = 0;
       continue;
@@ -422,12 +567,9 @@ bool quantise(ParsedColumn& in, const TextOptions& opt, Column& out) {
       d.mantissa = out.counts[i];
       d.exponent = d.mantissa == 0 ? 0 : in.scaled_exp10();
     }
-    bool unused = true;
-    out.counts[i] = static_cast<std::int64_t>(minus(to_counts(d, lsb_exp, unused), offset).lo);
+    out.counts[i] = final_count(d, lsb_exp, offset);
   }
-  out.offset = static_cast<double>(wide::to_long_double(offset) * std::pow(10.0L, static_cast<long double>(lsb_exp)));
-  q.error_bound = q.exact ? 0.0 : 0.5 * q.lsb;
-  q.rel_error_to_rms = q.rms > 0.0 ? q.error_bound / q.rms : 0.0;
+  out.offset = offset_value(offset, lsb_exp);
   return true;
 }
 
@@ -438,156 +580,314 @@ const char* cut_note(bool cut) { return cut ? " (the last line has no newline: t
   throw InputError(src + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " + what + cut_note(cut));
 }
 
-}  // namespace
+// The rows of a text recording, one at a time, with only the selected cells parsed (the format and the
+// errors of recording.hpp). Memory: the byte source's buffer and a few vectors the width of a row.
+class TextRows {
+ public:
+  TextRows(const std::string& path, const TextOptions& opt) : in_(path), opt_(opt) { rec_.source = in_.name(); }
 
-Recording read_text(const std::string& path, const TextOptions& opt) {
-  ByteSource in(path);
-  Recording rec;
-  rec.source = in.name();
-  std::string line;
-  std::vector<Cell> cells;
-  std::size_t line_no = 0;
-  bool comma = false;
-  bool have_first = false;
-  std::vector<ParsedColumn> cols;
-  std::vector<std::size_t> want;  // field index per requested column
-  std::size_t header_line = 0;
+  // The next data row's selected cells, one per selected column (exponent kMissingExp for an empty cell).
+  // False at the end of the input. Throws InputError naming FILE:LINE:COLUMN.
+  bool next(std::vector<Decimal>& values) {
+    std::string_view v;
+    for (;;) {
+      if (!in_.next_line(v)) return false;
+      ++line_no_;
+      const void* hash = v.empty() ? nullptr : std::memchr(v.data(), '#', v.size());
+      if (hash != nullptr) v = v.substr(0, static_cast<std::size_t>(static_cast<const char*>(hash) - v.data()));
+      std::size_t off = 0;
+      if (trim(v, off).empty()) continue;
+      if (!have_first_ && first_line(v)) continue;  // the header row
+      break;
+    }
+    locate(v);
+    const bool cut = in_.last_line_unterminated();
+    if (spans_.size() != rec_.field_count) {
+      throw InputError(rec_.source + ":" + std::to_string(line_no_) + ": ragged row: " + std::to_string(spans_.size()) +
+                       " field" + (spans_.size() == 1U ? "" : "s") + ", expected " + std::to_string(rec_.field_count) +
+                       (comma_ ? " (comma-separated)" : " (whitespace-separated)") + cut_note(cut));
+    }
+    if (cut) {
+      rec_.warnings.push_back(rec_.source + ":" + std::to_string(line_no_) +
+                              ": the last line has no newline; it was read as a complete row (if the file was cut "
+                              "short, its last value may have lost digits)");
+    }
+    values.resize(want_.size());
+    for (std::size_t k = 0; k < want_.size(); ++k) {
+      const Span s = spans_[want_[k]];
+      std::size_t off = s.start;
+      const std::string_view text = trim(v.substr(s.start, s.stop - s.start), off);
+      Decimal& d = values[k];
+      switch (parse_decimal(text, d)) {
+        case DecimalStatus::kOk: break;
+        case DecimalStatus::kEmpty: d = Decimal{0, kMissingExp, false}; break;
+        case DecimalStatus::kNotANumber:
+          fail_at(rec_.source, line_no_, off + 1U, cut,
+                  "NaN in column '" + printable(rec_.columns[k].name) + "' (an empty cell marks a missing sample; NaN is not accepted)");
+        case DecimalStatus::kInfinite:
+          fail_at(rec_.source, line_no_, off + 1U, cut, "infinite value '" + printable(text) + "' in column '" +
+                                                          printable(rec_.columns[k].name) + "'");
+        case DecimalStatus::kOutOfRange:
+          fail_at(rec_.source, line_no_, off + 1U, cut, "exponent out of range in '" + printable(text) + "'");
+        case DecimalStatus::kInvalid:
+          fail_at(rec_.source, line_no_, off + 1U, cut, "non-numeric value '" + printable(text) + "' in column '" +
+                                                          printable(rec_.columns[k].name) + "'");
+      }
+    }
+    ++rec_.rows;
+    return true;
+  }
 
-  auto resolve = [&](std::size_t fields) {
-    rec.field_count = fields;
-    std::vector<std::string> names = rec.header;
+  // After the last row: the errors of an input without data.
+  void finish() const {
+    if (!have_first_) throw InputError(rec_.source + ": no data (the file is empty or has only comments)");
+    if (rec_.rows == 0U) {
+      throw InputError(rec_.source + ": no data rows after the header (line " + std::to_string(header_line_) + ")");
+    }
+  }
+
+  Recording& recording() { return rec_; }
+  std::size_t selected() const { return want_.size(); }
+
+ private:
+  struct Span {
+    std::size_t start;
+    std::size_t stop;
+  };
+
+  // The first non-comment line decides the separator and whether it is a header; true when it is one.
+  bool first_line(std::string_view v) {
+    comma_ = v.find(',') != std::string_view::npos;
+    std::vector<Cell> cells;
+    split(v, comma_, cells);
+    have_first_ = true;
+    // A header row: no cell is a number (or nan/inf), at least one is text; empty cells (a trailing
+    // comma, an unnamed index column) do not decide.
+    bool any_text = false;
+    bool any_value = false;
+    for (const Cell& c : cells) {
+      Decimal d;
+      const DecimalStatus st = parse_decimal(c.text, d);
+      if (st == DecimalStatus::kInvalid) any_text = true;
+      if (st != DecimalStatus::kInvalid && st != DecimalStatus::kEmpty) any_value = true;
+    }
+    const bool header = any_text && !any_value;
+    if (header) {
+      for (const Cell& c : cells) rec_.header.push_back(unquote(c.text));
+      header_line_ = line_no_;
+    }
+    resolve(cells.size());
+    return header;
+  }
+
+  // Cell boundaries (untrimmed for comma-separated rows), without copying or parsing any cell.
+  void locate(std::string_view line) {
+    spans_.clear();
+    const char* p = line.data();
+    const std::size_t n = line.size();
+    if (comma_) {
+      std::size_t start = 0;
+      for (;;) {
+        const void* hit = start < n ? std::memchr(p + start, ',', n - start) : nullptr;
+        const std::size_t stop = hit == nullptr ? n : static_cast<std::size_t>(static_cast<const char*>(hit) - p);
+        spans_.push_back(Span{start, stop});
+        if (hit == nullptr) break;
+        start = stop + 1U;
+      }
+      return;
+    }
+    std::size_t i = 0;
+    while (i < n) {
+      while (i < n && is_blank(p[i])) ++i;
+      if (i >= n) break;
+      const std::size_t s = i;
+      while (i < n && !is_blank(p[i])) ++i;
+      spans_.push_back(Span{s, i});
+    }
+  }
+
+  void resolve(std::size_t fields) {
+    rec_.field_count = fields;
+    std::vector<std::string> names = rec_.header;
     if (names.empty()) {
       for (std::size_t i = 0; i < fields; ++i) names.push_back("column " + std::to_string(i));
     }
-    if (opt.columns.empty()) {
+    if (opt_.columns.empty()) {
       if (fields != 1U) {
-        throw InputError(rec.source + ": " + std::to_string(fields) + " columns (" + join_names(names) +
+        throw InputError(rec_.source + ": " + std::to_string(fields) + " columns (" + join_names(names) +
                          "); choose one with --column NAME|INDEX");
       }
-      want.push_back(0);
+      want_.push_back(0);
     }
-    for (const std::string& sel : opt.columns) {
-      auto it = std::find(rec.header.begin(), rec.header.end(), sel);
-      const auto again = it == rec.header.end() ? it : std::find(it + 1, rec.header.end(), sel);
-      if (again != rec.header.end()) {
-        throw InputError(rec.source + ":" + std::to_string(header_line) + ": column name '" + printable(sel) +
-                         "' appears more than once in the header (columns " + std::to_string(it - rec.header.begin()) +
-                         " and " + std::to_string(again - rec.header.begin()) + "); select by 0-based index");
+    for (const std::string& sel : opt_.columns) {
+      auto it = std::find(rec_.header.begin(), rec_.header.end(), sel);
+      const auto again = it == rec_.header.end() ? it : std::find(it + 1, rec_.header.end(), sel);
+      if (again != rec_.header.end()) {
+        throw InputError(rec_.source + ":" + std::to_string(header_line_) + ": column name '" + printable(sel) +
+                         "' appears more than once in the header (columns " + std::to_string(it - rec_.header.begin()) +
+                         " and " + std::to_string(again - rec_.header.begin()) + "); select by 0-based index");
       }
-      if (it != rec.header.end()) {
-        want.push_back(static_cast<std::size_t>(it - rec.header.begin()));
+      if (it != rec_.header.end()) {
+        want_.push_back(static_cast<std::size_t>(it - rec_.header.begin()));
         continue;
       }
       if (all_digits(sel)) {
         const std::size_t idx = sel.size() > 9U ? fields : static_cast<std::size_t>(std::stoul(sel));
         if (idx >= fields) {
-          throw InputError(rec.source + ": column index " + sel + " out of range: the file has " +
+          throw InputError(rec_.source + ": column index " + sel + " out of range: the file has " +
                            std::to_string(fields) + " column" + (fields == 1U ? "" : "s") + " (0.." +
                            std::to_string(fields - 1U) + ")");
         }
-        want.push_back(idx);
+        want_.push_back(idx);
         continue;
       }
-      if (rec.header.empty()) {
-        throw InputError(rec.source + ": unknown column '" + printable(sel) + "': the file has no header row; select by 0-based index 0.." +
-                         std::to_string(fields - 1U));
+      if (rec_.header.empty()) {
+        throw InputError(rec_.source + ": unknown column '" + printable(sel) +
+                         "': the file has no header row; select by 0-based index 0.." + std::to_string(fields - 1U));
       }
-      throw InputError(rec.source + ":" + std::to_string(header_line) + ": unknown column '" + printable(sel) +
-                       "'; the header names " + join_names(rec.header));
+      throw InputError(rec_.source + ":" + std::to_string(header_line_) + ": unknown column '" + printable(sel) +
+                       "'; the header names " + join_names(rec_.header));
     }
-    for (std::size_t w : want) {
-      ParsedColumn pc;
-      pc.field = w;
-      cols.push_back(std::move(pc));
+    for (std::size_t w : want_) {
       Column c;
       c.index = w;
       c.name = names[w];
-      rec.columns.push_back(std::move(c));
+      rec_.columns.push_back(std::move(c));
     }
-  };
+  }
 
-  while (in.next_line(line)) {
-    ++line_no;
-    std::string_view v(line);
-    const std::size_t hash = v.find('#');
-    if (hash != std::string_view::npos) v = v.substr(0, hash);
-    std::size_t off = 0;
-    if (trim(v, off).empty()) continue;
-    if (!have_first) {
-      comma = v.find(',') != std::string_view::npos;
-      split(v, comma, cells);
-      have_first = true;
-      // A header row: no cell is a number (or nan/inf), at least one is text; empty cells (a trailing
-      // comma, an unnamed index column) do not decide.
-      bool any_text = false;
-      bool any_value = false;
-      for (const Cell& c : cells) {
-        Decimal d;
-        const DecimalStatus st = parse_decimal(c.text, d);
-        if (st == DecimalStatus::kInvalid) any_text = true;
-        if (st != DecimalStatus::kInvalid && st != DecimalStatus::kEmpty) any_value = true;
-      }
-      if (any_text && !any_value) {
-        for (const Cell& c : cells) rec.header.push_back(unquote(c.text));
-        header_line = line_no;
-        resolve(cells.size());
-        continue;
-      }
-      resolve(cells.size());
-    } else {
-      split(v, comma, cells);
-    }
-    const bool cut = in.last_line_unterminated();
-    if (cells.size() != rec.field_count) {
-      throw InputError(rec.source + ":" + std::to_string(line_no) + ": ragged row: " + std::to_string(cells.size()) +
-                       " field" + (cells.size() == 1U ? "" : "s") + ", expected " + std::to_string(rec.field_count) +
-                       (comma ? " (comma-separated)" : " (whitespace-separated)") + cut_note(cut));
-    }
-    if (cut) {
-      rec.warnings.push_back(rec.source + ":" + std::to_string(line_no) +
-                             ": the last line has no newline; it was read as a complete row (if the file was cut "
-                             "short, its last value may have lost digits)");
-    }
+  ByteSource in_;
+  const TextOptions& opt_;
+  Recording rec_;
+  std::vector<std::size_t> want_;  // field index per selected column
+  std::vector<Span> spans_;
+  std::size_t line_no_ = 0;
+  std::size_t header_line_ = 0;
+  bool comma_ = false;
+  bool have_first_ = false;
+};
+
+[[noreturn]] void beyond_double_range(const Recording& rec, std::size_t k) {
+  throw InputError(rec.source + ": column '" + printable(rec.columns[k].name) +
+                   "': values outside the range of double precision; no decimal LSB represents them");
+}
+[[noreturn]] void no_values(const Recording& rec, std::size_t k) {
+  throw InputError(rec.source + ": column '" + printable(rec.columns[k].name) + "' has no values (every cell is empty)");
+}
+
+}  // namespace
+
+Recording read_text(const std::string& path, const TextOptions& opt) {
+  TextRows rows(path, opt);
+  std::vector<ParsedColumn> cols;
+  std::vector<Decimal> values;
+  while (rows.next(values)) {
+    Recording& rec = rows.recording();
+    if (cols.empty()) cols.resize(values.size());
     for (std::size_t k = 0; k < cols.size(); ++k) {
-      const Cell& cell = cells[cols[k].field];
-      Decimal d;
-      switch (parse_decimal(cell.text, d)) {
-        case DecimalStatus::kOk: break;
-        case DecimalStatus::kEmpty: d.exponent = kMissingExp; break;
-        case DecimalStatus::kNotANumber:
-          fail_at(rec.source, line_no, cell.column, cut,
-                  "NaN in column '" + printable(rec.columns[k].name) + "' (an empty cell marks a missing sample; NaN is not accepted)");
-        case DecimalStatus::kInfinite:
-          fail_at(rec.source, line_no, cell.column, cut, "infinite value '" + printable(cell.text) + "' in column '" +
-                                                        printable(rec.columns[k].name) + "'");
-        case DecimalStatus::kOutOfRange:
-          fail_at(rec.source, line_no, cell.column, cut, "exponent out of range in '" + printable(cell.text) + "'");
-        case DecimalStatus::kInvalid:
-          fail_at(rec.source, line_no, cell.column, cut, "non-numeric value '" + printable(cell.text) + "' in column '" +
-                                                        printable(rec.columns[k].name) + "'");
-      }
-      if (d.exponent == kMissingExp) {
+      if (values[k].exponent == kMissingExp) {
         cols[k].push_missing();
         rec.columns[k].status.push_back(sf::SampleStatus::kMissing);
       } else {
-        cols[k].push(d);
+        cols[k].push(values[k]);
         rec.columns[k].status.push_back(sf::SampleStatus::kValid);
       }
     }
-    ++rec.rows;
   }
-  if (!have_first) throw InputError(rec.source + ": no data (the file is empty or has only comments)");
-  if (rec.rows == 0U) throw InputError(rec.source + ": no data rows after the header (line " + std::to_string(header_line) + ")");
+  rows.finish();
+  Recording& rec = rows.recording();
   for (std::size_t k = 0; k < cols.size(); ++k) {
-    if (!quantise(cols[k], opt, rec.columns[k])) {
-      throw InputError(rec.source + ": column '" + printable(rec.columns[k].name) +
-                       "': values outside the range of double precision; no decimal LSB represents them");
+    if (!quantise(cols[k], opt, rec.columns[k])) beyond_double_range(rec, k);
+    if (rec.columns[k].missing == rec.rows) no_values(rec, k);
+  }
+  return std::move(rec);
+}
+
+TextScan scan_text(const std::string& path, const TextOptions& opt) {
+  if (opt.columns.size() > 1U) throw InputError("scan_text reads one column");
+  TextScan scan;
+  ColumnStats st;
+  RunningLsb fast(opt.integrate);
+  {
+    TextRows rows(path, opt);
+    std::vector<Decimal> values;
+    while (rows.next(values)) {
+      if (values[0].exponent == kMissingExp) continue;
+      st.add(values[0]);
+      fast.add(values[0]);
     }
-    if (rec.columns[k].missing == rec.rows) {
-      throw InputError(rec.source + ": column '" + printable(rec.columns[k].name) + "' has no values (every cell is empty)");
+    rows.finish();
+    scan.rec = std::move(rows.recording());
+  }
+  Recording& rec = scan.rec;
+  Column& col = rec.columns.front();
+  col.missing = rec.rows - st.valid;
+  // Each further pass reads the file again (only when the aggregates do not decide the LSB).
+  const auto each = [&](const auto& f) {
+    ++scan.passes;
+    TextRows again(path, opt);
+    std::vector<Decimal> values;
+    while (again.next(values)) {
+      if (values[0].exponent != kMissingExp) f(values[0]);
+    }
+    if (again.recording().rows != rec.rows) {
+      throw InputError(rec.source + ": changed while it was read (" + std::to_string(rec.rows) + " rows, then " +
+                       std::to_string(again.recording().rows) + ")");
+    }
+  };
+  Int128 offset{};
+  if (!choose_lsb(st, rec.rows, opt, &fast, each, col.quant, offset)) beyond_double_range(rec, 0);
+  if (col.missing == rec.rows) no_values(rec, 0);
+  scan.lsb_exp10 = col.quant.lsb_exp10;
+  scan.offset_counts = offset;
+  col.offset = st.top == std::numeric_limits<int>::min() ? 0.0 : offset_value(offset, scan.lsb_exp10);
+  if (opt.integrate && st.top != std::numeric_limits<int>::min()) {
+    if (fast.ok() && col.quant.lsb_exp10 == fast.exp10()) {
+      // The counts are the aggregates' own (offset 0 for rate input, LSB = their place): |count| <= 2^62.
+      scan.rate_bias_counts = RateBias(fast.total(), st.valid, static_cast<std::int64_t>(fast.lo().lo),
+                                       static_cast<std::int64_t>(fast.hi().lo))
+                                  .counts();
+    } else {
+      RateBias b;
+      each([&](const Decimal& d) { b.add(final_count(d, scan.lsb_exp10, offset)); });
+      scan.rate_bias_counts = b.counts();
     }
   }
-  return rec;
+  return scan;
+}
+
+void read_text_blocks(const std::string& path, const TextOptions& opt, const TextScan& scan,
+                      const std::function<void(const std::int64_t*, const sf::SampleStatus*, std::size_t)>& block) {
+  TextRows rows(path, opt);
+  std::vector<Decimal> values;
+  constexpr std::size_t kBlock = 16384;
+  std::vector<std::int64_t> counts(kBlock);
+  std::vector<sf::SampleStatus> status(kBlock);
+  std::size_t fill = 0;
+  bool all_valid = true;
+  auto flush = [&]() {
+    block(counts.data(), all_valid ? nullptr : status.data(), fill);
+    fill = 0;
+    all_valid = true;
+  };
+  while (rows.next(values)) {
+    if (rows.recording().rows > scan.rec.rows) break;
+    const Decimal& d = values[0];
+    if (d.exponent == kMissingExp) {
+      counts[fill] = 0;
+      status[fill] = sf::SampleStatus::kMissing;
+      all_valid = false;
+    } else {
+      counts[fill] = final_count(d, scan.lsb_exp10, scan.offset_counts);
+      status[fill] = sf::SampleStatus::kValid;
+    }
+    if (++fill == kBlock) flush();
+  }
+  if (fill > 0U) flush();
+  if (rows.recording().rows != scan.rec.rows) {
+    throw InputError(scan.rec.source + ": changed while it was read (" + std::to_string(scan.rec.rows) + " rows, then " +
+                     std::to_string(rows.recording().rows) + ")");
+  }
 }
 
 bool noise_free(const Column& col, bool rate_kind) {

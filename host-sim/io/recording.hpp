@@ -48,6 +48,7 @@
 #include <string>
 #include <vector>
 
+#include "fixed/wide_arith.hpp"
 #include "sf/estimator.hpp"
 
 namespace driftwatch::io {
@@ -103,6 +104,26 @@ bool noise_free(const Column& col, bool rate_kind);
 
 // Throws InputError with "what and where" for every problem listed above.
 Recording read_text(const std::string& path, const TextOptions& options);
+
+// Streaming a text column (io/sf_stream.hpp), one column: the record is read twice (or, when the LSB rule
+// must coarsen, a few times) and never held.
+// scan_text, pass 1: every row parsed and checked (the errors of read_text, so a malformed row fails before
+// any output), with the LSB rule's statistics gathered as the values go by (exact multiples of the finest
+// place seen so far: the usual case, no coarsening, is decided in this pass; otherwise the file is read
+// again per attempt, as read_text iterates its held values). `rec` is read_text's recording without counts
+// and status; `rate_bias_counts` (integrate) is rate_bias_counts() of the counts read_text would give.
+struct TextScan {
+  Recording rec;
+  int lsb_exp10 = 0;
+  wide::I128 offset_counts{};          // the angle offset in LSB counts (0 for rate input)
+  std::int64_t rate_bias_counts = 0;
+  unsigned passes = 1;                 // passes over the file so far
+};
+TextScan scan_text(const std::string& path, const TextOptions& options);
+// Pass 2: the column's counts and status, exactly read_text's, handed to `block` in order, up to 16384 at
+// a time (`status` nullptr: all valid). Throws InputError when the file no longer holds the rows it held.
+void read_text_blocks(const std::string& path, const TextOptions& options, const TextScan& scan,
+                      const std::function<void(const std::int64_t*, const sf::SampleStatus*, std::size_t)>& block);
 
 // Raw little-endian int32 counts; `lsb` (> 0) is the input unit per count. Throws InputError.
 Recording read_binary_i32le(const std::string& path, double lsb);

@@ -103,6 +103,9 @@ std::int64_t rate_bias_counts(const std::vector<std::int64_t>& counts, const std
 // The same rule fed one valid count at a time (a pass over a record that is not held). 40 bytes.
 class RateBias {
  public:
+  RateBias() = default;
+  // The state after add() of counts whose total, number, smallest and largest these are.
+  RateBias(wide::I128 total, std::uint64_t n, std::int64_t lo, std::int64_t hi) : total_(total), n_(n), lo_(lo), hi_(hi) {}
   void add(std::int64_t count);
   std::int64_t counts() const;
 

@@ -74,4 +74,10 @@ SfResult stream_sf_i32le(const std::string& path, std::int64_t bias_counts, cons
   return res;
 }
 
+SfResult stream_sf_text(const std::string& path, const TextOptions& options, const TextScan& scan, const SfRequest& request,
+                        const SfPlan& plan) {
+  const BlockReader read = [&](const BlockSink& sink) { read_text_blocks(path, options, scan, sink); };
+  return run_sf_blocks(read, scan.rate_bias_counts, request, plan, kPassStorageBytes);
+}
+
 }  // namespace driftwatch::io

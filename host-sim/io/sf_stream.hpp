@@ -1,16 +1,20 @@
 // Structure functions of a recording that is never held: the record is read twice from its file, once to
 // learn what the estimator must know before the first sample (the length, which fixes the taus; the rate
-// bias of sf_batch.hpp, a mean over the whole column), once to feed the core estimator block by block.
+// bias of sf_batch.hpp, a mean over the whole column; for text, the LSB of recording.hpp's rule), once to
+// feed the core estimator block by block.
 //
-// Taken for `--binary i32le` input from a regular file (plain or gzip) with bounded overlap (--overlap P):
+// Taken for `--binary i32le` input and for one text column from a regular file (plain or gzip) with bounded
+// overlap (--overlap P):
 // there the memory is the estimator state (sf_batch.hpp's plan, kilobytes per instance; every instance is
 // fed in the same pass, or, for ladders of thousands of taus, 8 MiB of instances per pass over the file) plus
 // a 64 KiB read buffer and a 128 KiB block, whatever the record length. The results
 // are those of the held path (run_sf on read_binary_i32le's counts) bit for bit: the same counts in the
 // same order, the same bias rule, and push_block leaves the state push() leaves whatever the block sizes.
-// Not taken (the record is held, recording.hpp): standard input and pipes (they cannot be read twice),
-// full overlap (its estimator history is up to 8 (N m_max + 1) bytes anyway), and text input, whose LSB
-// rule needs every value before the first count is known.
+// Text: the first pass is recording.hpp's scan_text (every row checked, the LSB decided from statistics
+// gathered on the way; only a column whose LSB must be coarsened for headroom is read once more per
+// attempt and once for the rate bias), the second read_text_blocks; the counts are read_text's bit for bit.
+// Not taken (the record is held, recording.hpp): standard input and pipes (they cannot be read twice; the
+// output is the same), full overlap (its estimator history is up to 8 (N m_max + 1) bytes anyway).
 // Cost: one extra decoding pass over the file (no estimator work in it).
 #pragma once
 
@@ -32,5 +36,9 @@ Recording scan_binary_i32le(const std::string& path, double lsb, bool rate, std:
 // Second pass: run_sf_blocks over the file's counts (one pass, or one per 8 MiB of estimator state). Throws InputError when the file no longer
 // holds plan.samples counts (changed between the passes).
 SfResult stream_sf_i32le(const std::string& path, std::int64_t bias_counts, const SfRequest& request, const SfPlan& plan);
+
+// Second pass over a text column scanned by scan_text (the same `options`).
+SfResult stream_sf_text(const std::string& path, const TextOptions& options, const TextScan& scan, const SfRequest& request,
+                        const SfPlan& plan);
 
 }  // namespace driftwatch::io

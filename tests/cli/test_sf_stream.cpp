@@ -1,5 +1,5 @@
-// `driftlab sf` streams a --binary i32le file with bounded overlap (io/sf_stream.hpp) and holds the record
-// otherwise; both paths print the same bytes. The streamed output is compared with --hold's, the path is read
+// `driftlab sf` streams a --binary i32le file or a text column with bounded overlap (io/sf_stream.hpp) and
+// holds the record otherwise; both paths print the same bytes. The streamed output is compared with --hold's, the path is read
 // from --timing, and the block driver is checked against run_sf over held counts with missing samples.
 #include <catch2/catch.hpp>
 #include <cstdint>
@@ -123,7 +123,109 @@ TEST_CASE("sf: a streamed binary record prints the same bytes as the held one", 
   }
 }
 
-TEST_CASE("sf: standard input, full overlap and text are held", "[cli][stream]") {
+// A text recording: a header, a time-free gyro-like column `w` (rate, places varying from 1e0 to 1e-4 along
+// the file, a negative offset), a second column, empty cells (missing samples) every 997 rows.
+std::string text_record(std::uint64_t seed, std::size_t n, bool long_digits) {
+  std::uint64_t x = seed;
+  auto next = [&x]() {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<std::int64_t>((x >> 33U) & 0xFFFFU) - 32768;
+  };
+  std::string t = "# recorded by a test\nw,other\n";
+  char buf[96];
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t v = -123456 + next();
+    if (i % 997U == 5U) {
+      t += ",1\n";
+    } else if (long_digits) {  // 17 significant digits: the LSB rule must coarsen
+      std::snprintf(buf, sizeof buf, "%.16e,2\n", static_cast<double>(v) * 1.0000000000000002e-3);
+      t += buf;
+    } else if (i % 3U == 0U) {
+      std::snprintf(buf, sizeof buf, "%lld,3\n", static_cast<long long>(v / 10000));
+      t += buf;
+    } else {
+      std::snprintf(buf, sizeof buf, "%.4f , 4\n", static_cast<double>(v) * (i > n / 2U ? 1e-4 : 1e-2));
+      t += buf;
+    }
+  }
+  return t;
+}
+
+TEST_CASE("sf: a streamed text column prints the same bytes as the held one", "[cli][stream]") {
+  Scratch s;
+  const std::string txt = s.path("rec.csv");
+  std::ofstream(txt) << text_record(31, 40000, false);
+  REQUIRE(std::system(("gzip -c '" + txt + "' > '" + txt + ".gz'").c_str()) == 0);
+  const std::string coarse = s.path("coarse.csv");
+  std::ofstream(coarse) << text_record(32, 40000, true);
+  const std::vector<std::pair<std::string, std::string>> runs = {
+      {txt, "--rate 100 --overlap 16"},
+      {txt + ".gz", "--rate 100 --overlap 4 --orders 1,2,3,4 --kind angle"},
+      {txt, "--tau0 0.5 --overlap 2 --taus decade --format csv --kind angle"},
+      {coarse, "--rate 100 --overlap 16 --orders 1,2,3,4"},
+      {coarse, "--rate 100 --overlap 16 --kind angle"},
+  };
+  for (const auto& [f, opts] : runs) {
+    INFO(f << " " << opts);
+    const std::string args = "sf '" + f + "' --column w " + opts + " --timing";
+    const Outcome streamed = s.run("", args);
+    const Outcome held = s.run("", args + " --hold");
+    INFO(streamed.err << held.err);
+    REQUIRE(streamed.code == 0);
+    REQUIRE(held.code == 0);
+    CHECK(contains(streamed.err, "record streamed in "));
+    CHECK(contains(held.err, "record held"));
+    CHECK(contains(streamed.out, "\"missing\": 41") != contains(opts, "csv"));
+    CHECK(streamed.out.size() > 1000U);
+    CHECK(streamed.out == held.out);
+  }
+  // The 17-digit column is coarsened, which the first pass cannot decide alone: more passes, same bytes.
+  const Outcome c = s.run("", "sf '" + coarse + "' --column w --rate 100 --overlap 16 --timing");
+  CHECK(contains(c.out, "\"coarsened\": true"));
+  // Pass 1, two passes per attempt of the rule (the finest place, then the coarser one), the rate bias, the feed.
+  CHECK(contains(c.err, "record streamed in 7 passes"));
+}
+
+TEST_CASE("sf: a malformed row deep in a streamed text file fails before any output", "[cli][stream]") {
+  Scratch s;
+  std::string t = text_record(5, 30000, false);
+  std::string bad = t;
+  // Line 20002 (the comment and header are lines 1-2): its first cell becomes text.
+  std::size_t at = 0;
+  for (int line = 1; line < 20002; ++line) at = bad.find('\n', at) + 1U;
+  bad.insert(at, "x");
+  std::ofstream(s.path("bad.csv")) << bad;
+  const Outcome o = s.run("", "sf '" + s.path("bad.csv") + "' --column w --rate 100 --overlap 16");
+  CHECK(o.code == 1);
+  CHECK(o.out.empty());
+  CHECK(contains(o.err, s.path("bad.csv") + ":20002:1: non-numeric value 'x"));
+  std::string ragged = t;
+  ragged.insert(at, "1,");
+  std::ofstream(s.path("ragged.csv")) << ragged;
+  const Outcome r = s.run("", "sf '" + s.path("ragged.csv") + "' --column w --rate 100 --overlap 16");
+  CHECK(r.code == 1);
+  CHECK(r.out.empty());
+  CHECK(contains(r.err, s.path("ragged.csv") + ":20002: ragged row: 3 fields, expected 2"));
+}
+
+TEST_CASE("sf: text on standard input is held and gives the streamed file's numbers", "[cli][stream]") {
+  Scratch s;
+  const std::string txt = s.path("rec.csv");
+  std::ofstream(txt) << text_record(77, 20000, false);
+  const std::string args = " --column w --rate 100 --overlap 16 --format csv --timing";
+  const Outcome piped = s.run("cat '" + txt + "' | ", "sf -" + args);
+  const Outcome file = s.run("", "sf '" + txt + "'" + args);
+  REQUIRE(piped.code == 0);
+  REQUIRE(file.code == 0);
+  CHECK(contains(piped.err, "record held"));
+  CHECK(contains(file.err, "record streamed in 2 passes"));
+  // The same rows after the first line, which names the input.
+  const auto body = [](const std::string& out) { return out.substr(out.find('\n')); };
+  CHECK(body(piped.out).size() > 1000U);
+  CHECK(body(piped.out) == body(file.out));
+}
+
+TEST_CASE("sf: standard input and full overlap are held", "[cli][stream]") {
   Scratch s;
   const std::string bin = s.path("rec.i32");
   std::ofstream(bin, std::ios::binary) << i32le_record(7, 5000);
@@ -134,7 +236,7 @@ TEST_CASE("sf: standard input, full overlap and text are held", "[cli][stream]")
   REQUIRE(full.code == 0);
   CHECK(contains(full.err, "record held"));
   std::ofstream(s.path("rec.txt")) << "1\n2\n3\n4\n5\n6\n7\n8\n9\n";
-  const Outcome text = s.run("", "sf '" + s.path("rec.txt") + "' --rate 1 --overlap 16 --timing");
+  const Outcome text = s.run("", "sf '" + s.path("rec.txt") + "' --rate 1 --timing");
   REQUIRE(text.code == 0);
   CHECK(contains(text.err, "record held"));
 }
