@@ -25,10 +25,55 @@ int digit_count(std::int64_t v) {
   return n;
 }
 
+namespace {
+// The common cell, [+-]digits[.digits] with at most kMaxDigits digits in all and no exponent, in one loop;
+// false (nothing written) for anything else, which the general parser below takes. Same result as it.
+bool parse_plain(std::string_view s, Decimal& out) {
+  const char* p = s.data();
+  const char* const end = p + s.size();
+  bool neg = false;
+  if (*p == '+' || *p == '-') {
+    neg = *p == '-';
+    ++p;
+  }
+  std::uint64_t mant = 0;
+  int digits = 0;
+  int frac = -1;  // digits after the point, -1 before it
+  for (; p < end; ++p) {
+    const unsigned d = static_cast<unsigned>(*p) - static_cast<unsigned>('0');
+    if (d < 10U) {
+      mant = mant * 10U + d;
+      ++digits;
+      if (frac >= 0) ++frac;
+    } else if (*p == '.' && frac < 0) {
+      frac = 0;
+    } else {
+      return false;
+    }
+  }
+  // Leading zeros count among `digits`, so more than kMaxDigits may still be short: the general path.
+  if (digits == 0 || digits > kMaxDigits) return false;
+  if (mant == 0U) {
+    out = Decimal{0, 0, false};
+    return true;
+  }
+  int e = frac > 0 ? -frac : 0;
+  while (mant % 10U == 0U) {
+    mant /= 10U;
+    ++e;
+  }
+  out.mantissa = neg ? -static_cast<std::int64_t>(mant) : static_cast<std::int64_t>(mant);
+  out.exponent = e;
+  out.rounded = false;
+  return true;
+}
+}  // namespace
+
 DecimalStatus parse_decimal(std::string_view s, Decimal& out) {
   while (!s.empty() && is_blank(s.front())) s.remove_prefix(1);
   while (!s.empty() && is_blank(s.back())) s.remove_suffix(1);
   if (s.empty()) return DecimalStatus::kEmpty;
+  if (parse_plain(s, out)) return DecimalStatus::kOk;
   std::size_t i = 0;
   bool neg = false;
   if (s[i] == '+' || s[i] == '-') {

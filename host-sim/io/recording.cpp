@@ -203,16 +203,18 @@ class ChunkedI64 {
   std::size_t size_ = 0;
 };
 
-// 10^e as long double, as std::pow(10.0L, e) gives it, remembered for the last exponent (a column's values
-// share a few exponents, and powl costs ~100 instructions).
+// 10^e as long double, exactly as std::pow(10.0L, e) gives it, from a table for the usual exponents (powl
+// costs ~100 instructions per value).
 long double pow10_ld(int e) {
-  thread_local int last = 0;
-  thread_local long double value = 1.0L;
-  if (e != last) {
-    value = std::pow(10.0L, static_cast<long double>(e));
-    last = e;
-  }
-  return value;
+  constexpr int kLow = -64;
+  static const auto table = [] {
+    std::array<long double, 129> t{};
+    for (std::size_t i = 0; i < t.size(); ++i) t[i] = std::pow(10.0L, static_cast<long double>(static_cast<int>(i) + kLow));
+    return t;
+  }();
+  const int i = e - kLow;
+  if (i >= 0 && i < static_cast<int>(table.size())) return table[static_cast<std::size_t>(i)];
+  return std::pow(10.0L, static_cast<long double>(e));
 }
 
 // What one pass of parsing learns of a column, the same on the held and the streamed path: valid values,
@@ -602,9 +604,9 @@ class TextRows {
     }
     locate(v);
     const bool cut = in_.last_line_unterminated();
-    if (spans_.size() != rec_.field_count) {
-      throw InputError(rec_.source + ":" + std::to_string(line_no_) + ": ragged row: " + std::to_string(spans_.size()) +
-                       " field" + (spans_.size() == 1U ? "" : "s") + ", expected " + std::to_string(rec_.field_count) +
+    if (fields_ != rec_.field_count) {
+      throw InputError(rec_.source + ":" + std::to_string(line_no_) + ": ragged row: " + std::to_string(fields_) +
+                       " field" + (fields_ == 1U ? "" : "s") + ", expected " + std::to_string(rec_.field_count) +
                        (comma_ ? " (comma-separated)" : " (whitespace-separated)") + cut_note(cut));
     }
     if (cut) {
@@ -681,6 +683,8 @@ class TextRows {
   }
 
   // Cell boundaries (untrimmed for comma-separated rows), without copying or parsing any cell.
+  // Comma-separated: the spans up to the last selected field, then the remaining commas only counted
+  // (`fields_` is the row's cell count).
   void locate(std::string_view line) {
     spans_.clear();
     const char* p = line.data();
@@ -688,12 +692,19 @@ class TextRows {
     if (comma_) {
       std::size_t start = 0;
       for (;;) {
-        const void* hit = start < n ? std::memchr(p + start, ',', n - start) : nullptr;
-        const std::size_t stop = hit == nullptr ? n : static_cast<std::size_t>(static_cast<const char*>(hit) - p);
+        std::size_t stop = start;
+        while (stop < n && p[stop] != ',') ++stop;
         spans_.push_back(Span{start, stop});
-        if (hit == nullptr) break;
+        if (stop == n) break;
         start = stop + 1U;
+        if (spans_.size() > last_want_) {
+          std::size_t more = 0;
+          for (std::size_t i = start; i < n; ++i) more += p[i] == ',' ? 1U : 0U;
+          fields_ = spans_.size() + more + 1U;
+          return;
+        }
       }
+      fields_ = spans_.size();
       return;
     }
     std::size_t i = 0;
@@ -704,6 +715,7 @@ class TextRows {
       while (i < n && !is_blank(p[i])) ++i;
       spans_.push_back(Span{s, i});
     }
+    fields_ = spans_.size();
   }
 
   void resolve(std::size_t fields) {
@@ -748,6 +760,7 @@ class TextRows {
       throw InputError(rec_.source + ":" + std::to_string(header_line_) + ": unknown column '" + printable(sel) +
                        "'; the header names " + join_names(rec_.header));
     }
+    for (std::size_t w : want_) last_want_ = std::max(last_want_, w);
     for (std::size_t w : want_) {
       Column c;
       c.index = w;
@@ -761,6 +774,8 @@ class TextRows {
   Recording rec_;
   std::vector<std::size_t> want_;  // field index per selected column
   std::vector<Span> spans_;
+  std::size_t last_want_ = 0;  // the largest selected field index
+  std::size_t fields_ = 0;     // cells in the current row
   std::size_t line_no_ = 0;
   std::size_t header_line_ = 0;
   bool comma_ = false;
