@@ -19,6 +19,7 @@
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
 #include "io/sf_stream.hpp"
+#include "io/time_axis.hpp"
 #include "stats/noise_alpha.hpp"
 
 
@@ -26,7 +27,8 @@ namespace driftwatch::host {
 namespace {
 
 const char* const kUsage =
-    "usage: driftlab sf INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) [--unit U]\n"
+    "usage: driftlab sf INPUT [--column NAME|INDEX] [--kind rate|angle]\n"
+    "                  (--rate HZ | --tau0 S | --time-column NAME [--time-unit s|ms|us|ns]) [--unit U]\n"
     "                  [--orders 1,2,3] [--taus octave|decade|all|M1,M2,...] [--overlap full|P]\n"
     "                  [--format json|csv] [--binary i32le --lsb VALUE]\n"
     "Structure functions D^N(tau) of one column of a recording, tau = m * tau0.\n"
@@ -35,6 +37,9 @@ const char* const kUsage =
     "  --column C     column by header name or 0-based index (required when the file has several)\n"
     "  --kind K       rate (default: samples are rates, integrated to angle) or angle (phase/angle samples)\n"
     "  --rate HZ      sample rate; or --tau0 S, the sample period (exactly one of the two)\n"
+    "  --time-column T  the rate from the timestamps of column T instead (unit from its name's suffix _s,\n"
+    "                 _ms, _us, _ns or --time-unit); gaps become missing samples (counted, never\n"
+    "                 interpolated), jitter is reported; the record is held\n"
     "  --unit U       unit of the input values (deg/s, rad/s, deg, rad, s, or any name)\n"
     "  --orders L     structure-function orders N, 1..4 (default 1,2,3)\n"
     "  --taus T       octave (default), decade (1,2,5,10,...), all, or a list of m\n"
@@ -97,7 +102,9 @@ struct Options {
 Options parse(int argc, char** argv) {
   Options o;
   const std::vector<io::CommandOption> own = {{"--format", true}, {"--edf", true}, {"--timing", false}, {"--hold", false}};
-  o.in = io::parse_input_options(argc, argv, io::InputOptionSet{}, own, [&](const std::string& a, const std::string& v) {
+  io::InputOptionSet accepted;
+  accepted.time = true;
+  o.in = io::parse_input_options(argc, argv, accepted, own, [&](const std::string& a, const std::string& v) {
     if (a == "--timing") {
       o.timing = true;
     } else if (a == "--hold") {
@@ -129,21 +136,33 @@ nlohmann::ordered_json number_or_null(double v, bool ok) {
 }
 
 int run(int argc, char** argv) {
-  const Options opts = parse(argc, argv);
+  Options opts = parse(argc, argv);
   const io::InputOptions& o = opts.in;
   const unsigned max_order = o.orders.back();
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t_start = Clock::now();
   // The record is streamed (io/sf_stream.hpp) where it can be read twice and the estimator needs only its
   // state; otherwise held. Both give the same output byte for byte.
-  const bool stream = !opts.hold && o.overlap_p != 0U && io::rereadable_file(o.input);
+  const bool timed = !o.time_column.empty();
+  const bool stream = !opts.hold && !timed && o.overlap_p != 0U && io::rereadable_file(o.input);
   const io::TextOptions text = io::text_options(o, max_order);
   std::int64_t bias = 0;
   io::TextScan scan;
-  const io::Recording rec = !stream  ? io::read_input(o, max_order)
+  io::TimeAxis axis;
+  const io::Recording rec = !stream  ? io::read_input(o, max_order, &axis)
                             : o.binary ? io::scan_binary_i32le(o.input, o.lsb, o.rate_kind, bias)
                                        : (scan = io::scan_text(o.input, text)).rec;
   const io::Column& col = rec.columns.front();
+  if (timed) {
+    opts.in.tau0_s = axis.tau0_s;  // o is opts.in
+    if (axis.gaps > 0U) {
+      std::fprintf(stderr,
+                   "driftlab sf: note: %llu gap%s in time column '%s' (longest %.6g s): %llu samples inserted as "
+                   "missing (not interpolated; increments spanning them are skipped)\n",
+                   static_cast<unsigned long long>(axis.gaps), axis.gaps == 1U ? "" : "s", axis.column.c_str(),
+                   axis.longest_gap_s, static_cast<unsigned long long>(axis.missing_inserted));
+    }
+  }
   for (const std::string& w : rec.warnings) std::fprintf(stderr, "driftlab sf: warning: %s\n", w.c_str());
 
   io::SfRequest req = io::sf_request(o, col);
@@ -187,6 +206,13 @@ int run(int argc, char** argv) {
     std::printf("# driftlab sf %s column '%s': kind %s, tau0_s %.17g, samples %zu, unit %s, lsb %.15g %s\n",
                 rec.source.c_str(), col.name.c_str(), o.rate_kind ? "rate" : "angle", o.tau0_s, rec.rows,
                 u.input.c_str(), col.quant.lsb, u.input.c_str());
+    if (timed) {
+      std::printf("# time column '%s' (%s, from the %s): rate_hz %.17g, nominal_interval_s %.17g, gaps %llu, "
+                  "missing_inserted %llu, longest_gap_s %.17g, jitter_rms_s %.6g, jitter_max_s %.6g\n",
+                  axis.column.c_str(), axis.unit.c_str(), axis.unit_from.c_str(), axis.rate_hz, axis.nominal_s,
+                  static_cast<unsigned long long>(axis.gaps), static_cast<unsigned long long>(axis.missing_inserted),
+                  axis.longest_gap_s, axis.jitter_rms_s, axis.jitter_max_s);
+    }
     std::printf("# sf in %s^2, mean in %s, dev in %s (N=1) or %s (N>=2); ci_low/ci_high of sf at confidence %.4f\n",
                 u.angle.c_str(), u.angle.c_str(), u.angle.c_str(), u.dev_rate.c_str(), io::sf_confidence());
     std::printf("order,m,tau_s,count,skipped,sf,mean,dev,edf,ci_low,ci_high,alpha,quant_rel_bound,overflowed\n");
@@ -218,6 +244,23 @@ int run(int argc, char** argv) {
     j["column"] = col.name;
     j["points"] = plan.points;
     j["missing"] = col.missing;
+    if (timed) {
+      j["time_axis"] = {{"column", axis.column},
+                        {"unit", axis.unit},
+                        {"unit_from", axis.unit_from},
+                        {"timestamps", axis.rows},
+                        {"rate_hz", axis.rate_hz},
+                        {"tau0_s", axis.tau0_s},
+                        {"nominal_interval_s", axis.nominal_s},
+                        {"gaps", axis.gaps},
+                        {"missing_inserted", axis.missing_inserted},
+                        {"longest_gap_s", axis.longest_gap_s},
+                        {"jitter_rms_s", axis.jitter_rms_s},
+                        {"jitter_max_s", axis.jitter_max_s},
+                        {"timestamp_lsb_s", axis.time_lsb_s},
+                        {"gap_rule", "interval of k = round(dt / median interval) >= 2 periods: k - 1 missing "
+                                     "samples inserted, never interpolated"}};
+    }
     j["lsb"] = col.quant.lsb;
     j["lsb_unit"] = u.input;
     nlohmann::ordered_json q;

@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "io/input_error.hpp"
+#include "io/time_axis.hpp"
 #include "sf/estimator.hpp"
 
 namespace driftwatch::io {
@@ -54,7 +55,8 @@ constexpr Shared kShared[] = {
     {"--column", nullptr},         {"--rate", nullptr},           {"--tau0", nullptr},
     {"--unit", nullptr},           {"--kind", &InputOptionSet::kind}, {"--orders", &InputOptionSet::orders},
     {"--taus", &InputOptionSet::taus}, {"--overlap", &InputOptionSet::overlap}, {"--binary", &InputOptionSet::binary},
-    {"--lsb", &InputOptionSet::binary},
+    {"--lsb", &InputOptionSet::binary},    {"--time-column", &InputOptionSet::time},
+    {"--time-unit", &InputOptionSet::time},
 };
 
 void apply_shared(const std::string& a, const std::string& value, InputOptions& o, bool& have_rate, bool& have_period,
@@ -105,6 +107,12 @@ void apply_shared(const std::string& a, const std::string& value, InputOptions& 
   } else if (a == "--lsb") {
     o.lsb = parse_positive(a, value);
     have_lsb = true;
+  } else if (a == "--time-column") {
+    if (value.empty()) throw UsageError("--time-column expects a column name or index");
+    o.time_column = value;
+  } else if (a == "--time-unit") {
+    if (time_unit_seconds(value) == 0.0) throw UsageError("--time-unit expects s, ms, us or ns, got '" + printable(value) + "'");
+    o.time_unit = value;
   }
 }
 
@@ -174,10 +182,24 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
   }
   if (!have_input) throw UsageError("missing INPUT (a file name, or - for standard input)");
   if (have_rate && have_period) throw UsageError("give either --rate HZ or --tau0 S, not both");
-  if (!have_rate && !have_period) throw UsageError("missing --rate HZ or --tau0 S (the sample period)");
+  const bool timed = !o.time_column.empty();
+  if (timed && (have_rate || have_period)) {
+    throw UsageError("give either --rate / --tau0 or --time-column, not both (the time column gives the rate)");
+  }
+  if (!o.time_unit.empty() && !timed) throw UsageError("--time-unit applies with --time-column only");
+  if (!have_rate && !have_period && !timed) {
+    throw UsageError(accepted.time ? "missing --rate HZ, --tau0 S or --time-column NAME (the sample period)"
+                                   : "missing --rate HZ or --tau0 S (the sample period)");
+  }
   if (o.binary && !have_lsb) throw UsageError("--binary i32le needs --lsb VALUE (input unit per count)");
   if (!o.binary && have_lsb) throw UsageError("--lsb applies to --binary input only (text input chooses its LSB)");
   if (o.binary && !o.column.empty()) throw UsageError("--column does not apply to --binary input (one column)");
+  if (timed) {
+    if (o.binary) throw UsageError("--time-column does not apply to --binary input (counts only)");
+    if (o.column.empty()) throw UsageError("--time-column needs --column NAME|INDEX for the samples");
+    if (o.column == o.time_column) throw UsageError("--time-column and --column name the same column");
+    o.time_unit = time_unit_for(o.time_column, o.time_unit, o.time_unit_from);
+  }
   return o;
 }
 
@@ -190,8 +212,24 @@ TextOptions text_options(const InputOptions& o, unsigned max_order) {
 }
 
 Recording read_input(const InputOptions& o, unsigned max_order) {
+  if (!o.time_column.empty()) throw std::logic_error("read_input: --time-column needs the TimeAxis overload");
+  return read_input(o, max_order, nullptr);
+}
+
+Recording read_input(const InputOptions& o, unsigned max_order, TimeAxis* axis) {
   if (o.binary) return read_binary_i32le(o.input, o.lsb);
-  return read_text(o.input, text_options(o, max_order));
+  TextOptions t = text_options(o, max_order);
+  t.time_column = o.time_column;
+  Recording rec = read_text(o.input, t);
+  if (!o.time_column.empty()) {
+    if (axis == nullptr) throw std::logic_error("read_input: --time-column without a TimeAxis");
+    std::vector<std::uint32_t> slots;
+    *axis = infer_time_axis(rec, rec.time.front(), o.time_unit, slots);
+    axis->unit_from = o.time_unit_from;
+    for (Column& c : rec.columns) insert_gaps(c, slots);
+    rec.rows += axis->missing_inserted;
+  }
+  return rec;
 }
 
 SfRequest sf_request(const InputOptions& o, const Column& col) {

@@ -2,7 +2,7 @@
 // period, in which unit, and how its structure functions are estimated. One parser for `driftlab sf`,
 // `driftlab fit` and `driftlab explain`, so that the same option means the same thing with the same errors:
 //
-//   INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) [--unit U]
+//   INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S | --time-column NAME [--time-unit U]) [--unit U]
 //         [--binary i32le --lsb V] [--orders 1,2,3] [--taus octave|decade|all|M1,M2,...] [--overlap full|P]
 //
 // A command says which of the optional groups it takes (InputOptionSet) and names its own options
@@ -19,6 +19,8 @@
 //   give either --rate HZ or --tau0 S, not both          missing --rate HZ or --tau0 S (the sample period)
 //   --binary i32le needs --lsb VALUE ...   --lsb applies to --binary input only ...
 //   --column does not apply to --binary input ...        --kind expects rate or angle, got 'phase'
+//   give either --rate / --tau0 or --time-column, not both   --time-unit applies with --time-column only
+//   --time-column needs --column NAME|INDEX ...   --time-column 'T': the unit is not in the column name ...
 // Host code (std::string, std::vector, exceptions at this edge).
 #pragma once
 
@@ -41,6 +43,7 @@ struct InputOptionSet {
   bool taus = true;     // --taus
   bool overlap = true;  // --overlap
   bool binary = true;   // --binary i32le --lsb V
+  bool time = false;    // --time-column NAME [--time-unit U] (io/time_axis.hpp), instead of --rate / --tau0
 };
 
 struct InputOptions {
@@ -55,7 +58,12 @@ struct InputOptions {
   std::uint32_t overlap_p = 0;            // 0: full overlap
   bool binary = false;                    // --binary i32le
   double lsb = 0.0;                       // --lsb (binary only), input unit per count
+  std::string time_column;                // --time-column: the rate comes from it (tau0_s is 0 until read_input)
+  std::string time_unit;                  // s, ms, us or ns: --time-unit, or the column name's suffix
+  std::string time_unit_from;             // "--time-unit" or "column name"
 };
+
+struct TimeAxis;
 
 // An option of the command itself: `--name VALUE` (takes_value) or the flag `--name`.
 struct CommandOption {
@@ -74,6 +82,10 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
 // The recording the options name: raw int32 LE counts (--binary i32le, --lsb), or the text column
 // (--column), integrated to angle for --kind rate with headroom for `max_order`. Throws InputError.
 Recording read_input(const InputOptions& o, unsigned max_order);
+// The same; with --time-column the timestamps give the sample period (`axis`, required then: its tau0_s is
+// what o.tau0_s would be) and each gap's missing samples are inserted into the sample column
+// (io/time_axis.hpp). Throws InputError.
+Recording read_input(const InputOptions& o, unsigned max_order, TimeAxis* axis);
 // The text reader's options for them (the column, integrated for --kind rate, headroom for `max_order`).
 TextOptions text_options(const InputOptions& o, unsigned max_order);
 

@@ -793,7 +793,12 @@ class TextRows {
 }  // namespace
 
 Recording read_text(const std::string& path, const TextOptions& opt) {
-  TextRows rows(path, opt);
+  TextOptions with_time = opt;
+  if (!opt.time_column.empty()) {
+    if (opt.columns.empty()) throw InputError("a time column needs the sample column named too (--column NAME|INDEX)");
+    with_time.columns.push_back(opt.time_column);
+  }
+  TextRows rows(path, with_time);
   std::vector<ParsedColumn> cols;
   std::vector<Decimal> values;
   while (rows.next(values)) {
@@ -811,9 +816,16 @@ Recording read_text(const std::string& path, const TextOptions& opt) {
   }
   rows.finish();
   Recording& rec = rows.recording();
+  TextOptions time_opt;  // timestamps: exact differences (angle kind, first order)
+  time_opt.max_order = 1;
   for (std::size_t k = 0; k < cols.size(); ++k) {
-    if (!quantise(cols[k], opt, rec.columns[k])) beyond_double_range(rec, k);
+    const bool is_time = k == opt.columns.size() && !opt.time_column.empty();
+    if (!quantise(cols[k], is_time ? time_opt : opt, rec.columns[k])) beyond_double_range(rec, k);
     if (rec.columns[k].missing == rec.rows) no_values(rec, k);
+  }
+  if (!opt.time_column.empty()) {
+    rec.time.push_back(std::move(rec.columns.back()));
+    rec.columns.pop_back();
   }
   return std::move(rec);
 }

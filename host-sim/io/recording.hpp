@@ -59,6 +59,9 @@ struct TextOptions {
   std::vector<std::string> columns;
   bool integrate = false;     // the counts are rates the estimator integrates (headroom covers the sum)
   unsigned max_order = 4;     // highest structure-function order the counts will feed
+  // A column of timestamps read beside them into Recording::time (exact counts under the LSB rule for angle
+  // input of order 1: every interval exact); empty: none. io/time_axis.hpp turns it into the sample period.
+  std::string time_column;
 };
 
 struct Quantisation {
@@ -91,6 +94,7 @@ struct Recording {
   std::vector<std::string> header;   // column names; empty when the file has no header row
   std::size_t field_count = 0;       // cells per row
   std::vector<Column> columns;       // in the order requested
+  std::vector<Column> time;          // TextOptions::time_column's column (one), or empty
   // Notes the tools print on stderr (the input is read, but something may be wrong): the last data row
   // without a newline. A row cut short that does not parse or has too few cells is an error instead.
   std::vector<std::string> warnings;

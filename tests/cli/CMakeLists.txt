@@ -17,3 +17,6 @@ target_compile_definitions(test_cli_exit_codes PRIVATE DRIFTLAB_EXE="$<TARGET_FI
                            DRIFTSIM_EXE="$<TARGET_FILE:driftsim>" DRIFTWATCH_EXE="$<TARGET_FILE:driftwatch>"
                            EXPECTED_VERSION="${PROJECT_VERSION}")
 add_dependencies(test_cli_exit_codes driftlab driftsim driftwatch)
+driftwatch_add_test(test_time_axis SOURCES test_time_axis.cpp LIBS driftwatch_io LABELS cli)
+target_compile_definitions(test_time_axis PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
+add_dependencies(test_time_axis driftlab)

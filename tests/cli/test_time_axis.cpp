@@ -1,0 +1,217 @@
+// --time-column (io/time_axis.hpp): the sample period from the timestamps, gaps as missing samples (counted,
+// never interpolated), jitter reported. Expected values come from how each record is built, not from the
+// reader.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+#include "io/input_error.hpp"
+#include "io/input_options.hpp"
+#include "io/time_axis.hpp"
+#include "tool_command.hpp"
+
+#ifndef DRIFTLAB_EXE
+#error "DRIFTLAB_EXE (path of the driftlab binary) must be defined"
+#endif
+
+using namespace driftwatch;
+
+namespace {
+
+std::string slurp(const std::string& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+struct Outcome {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+class Scratch {
+ public:
+  Scratch() {
+    char tmpl[] = "/tmp/driftlab_time_XXXXXX";
+    const char* d = mkdtemp(tmpl);
+    REQUIRE(d != nullptr);
+    dir_ = d;
+  }
+  ~Scratch() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
+  std::string path(const std::string& name) const { return dir_ + "/" + name; }
+  Outcome run(const std::string& args) const {
+    const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + path("stdout") +
+                            "' 2> '" + path("stderr") + "'";
+    const int st = std::system(cmd.c_str());
+    Outcome o;
+    o.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    o.out = slurp(path("stdout"));
+    o.err = slurp(path("stderr"));
+    return o;
+  }
+
+ private:
+  std::string dir_;
+};
+
+bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+
+// 2000 slots at 100 Hz; slots 700..702 absent (one gap of 4 periods); interior timestamps jittered by
+// +-1e-4 s alternately, the first and last exact (so the mean period is 0.01 s exactly). `gapped` also
+// writes the same samples without timestamps, the absent slots as empty cells.
+struct Built {
+  std::string timed;
+  std::string gapped;
+  double jitter_rms = 0.0;
+  double jitter_max = 0.0;
+};
+
+Built build(int n, double scale, const char* time_name) {
+  Built b;
+  b.timed = std::string(time_name) + ",w\n";
+  b.gapped = "w,z\n";  // two columns: an empty cell (not a blank line, which is skipped) marks a missing sample
+  std::uint64_t x = 5;
+  double prev_t = 0.0;
+  int prev_slot = -1;
+  double sumsq = 0.0;
+  int intervals = 0;
+  char buf[80];
+  for (int i = 0; i < n; ++i) {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    const long long w = static_cast<long long>((x >> 40U) % 2001U) - 1000;
+    if (i >= 700 && i < 703) {
+      b.gapped += ",0\n";
+      continue;
+    }
+    const double j = (i == 0 || i == n - 1) ? 0.0 : (i % 2 != 0 ? 1e-4 : -1e-4);
+    const double t = i * 0.01 + j;
+    std::snprintf(buf, sizeof buf, "%.4f,%lld\n", t * scale, w);
+    b.timed += buf;
+    std::snprintf(buf, sizeof buf, "%lld,0\n", w);
+    b.gapped += buf;
+    if (prev_slot >= 0) {
+      // dt - k * 0.01 with k the slots spanned: the jitter of this end minus that of the previous one.
+      const double r = (t - prev_t) - (i - prev_slot) * 0.01;
+      sumsq += r * r;
+      b.jitter_max = std::max(b.jitter_max, std::fabs(r));
+      ++intervals;
+    }
+    prev_t = t;
+    prev_slot = i;
+  }
+  b.jitter_rms = std::sqrt(sumsq / intervals);
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("time column: rate, one gap of three samples and the jitter, from the timestamps", "[cli][time]") {
+  Scratch s;
+  const Built b = build(2000, 1.0, "t_s");
+  std::ofstream(s.path("timed.csv")) << b.timed;
+  std::ofstream(s.path("gapped.csv")) << b.gapped;
+  const char* av[] = {"sf", "timed.csv", "--column", "w", "--time-column", "t_s"};
+  io::InputOptionSet accepted;
+  accepted.time = true;
+  io::InputOptions o = io::parse_input_options(6, av, accepted);
+  CHECK(o.time_unit == "s");
+  CHECK(o.time_unit_from == "column name");
+  o.input = s.path("timed.csv");
+  io::TimeAxis ax;
+  const io::Recording rec = io::read_input(o, 3, &ax);
+  CHECK(ax.rows == 1997U);
+  CHECK(ax.gaps == 1U);
+  CHECK(ax.missing_inserted == 3U);
+  CHECK(rec.rows == 2000U);
+  CHECK(rec.columns.front().missing == 3U);
+  CHECK(ax.tau0_s == Approx(0.01).epsilon(1e-13));
+  CHECK(ax.rate_hz == Approx(100.0).epsilon(1e-13));
+  CHECK(ax.longest_gap_s == Approx(0.04).epsilon(1e-9));  // slots 699 and 703, both odd (+1e-4)
+  CHECK(ax.jitter_rms_s == Approx(b.jitter_rms).epsilon(1e-9));
+  CHECK(ax.jitter_max_s == Approx(b.jitter_max).epsilon(1e-9));
+  for (std::size_t i = 700; i < 703; ++i) CHECK(rec.columns.front().status[i] == sf::SampleStatus::kMissing);
+
+  // The estimator sees the gap as the same missing samples as empty cells at the known rate.
+  const Outcome timed = s.run("sf '" + s.path("timed.csv") + "' --column w --time-column t_s --orders 1,2,3");
+  const Outcome gapped = s.run("sf '" + s.path("gapped.csv") + "' --column w --rate 100 --orders 1,2,3");
+  INFO(timed.err << gapped.err);
+  REQUIRE(timed.code == 0);
+  REQUIRE(gapped.code == 0);
+  CHECK(contains(timed.err, "1 gap in time column 't_s'"));
+  CHECK(contains(timed.err, "3 samples inserted as missing"));
+  const auto jt = nlohmann::json::parse(timed.out);
+  const auto jg = nlohmann::json::parse(gapped.out);
+  CHECK(jt["time_axis"]["gaps"] == 1);
+  CHECK(jt["missing"] == 3);
+  REQUIRE(jt["estimates"].size() == jg["estimates"].size());
+  REQUIRE(jt["estimates"].size() > 10U);
+  for (std::size_t k = 0; k < jt["estimates"].size(); ++k) {
+    const auto& a = jt["estimates"][k];
+    const auto& g = jg["estimates"][k];
+    INFO("estimate " << k);
+    CHECK(a["count"] == g["count"]);
+    CHECK(a["skipped"] == g["skipped"]);
+    REQUIRE(a["sf"].is_null() == g["sf"].is_null());
+    if (!g["sf"].is_null()) CHECK(a["sf"].get<double>() == Approx(g["sf"].get<double>()).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("time column: the unit from --time-unit or the name; nanosecond epochs stay exact", "[cli][time]") {
+  Scratch s;
+  std::ofstream(s.path("ms.csv")) << build(1000, 1000.0, "stamp").timed;
+  const Outcome none = s.run("sf '" + s.path("ms.csv") + "' --column w --time-column stamp");
+  CHECK(none.code == 2);
+  CHECK(contains(none.err, "the unit is not in the column name"));
+  const Outcome ms = s.run("sf '" + s.path("ms.csv") + "' --column w --time-column stamp --time-unit ms");
+  REQUIRE(ms.code == 0);
+  const auto j = nlohmann::json::parse(ms.out);
+  CHECK(j["time_axis"]["unit"] == "ms");
+  CHECK(j["time_axis"]["unit_from"] == "--time-unit");
+  CHECK(j["tau0_s"].get<double>() == Approx(0.01).epsilon(1e-13));
+  // 19-digit nanosecond timestamps (2023 epoch), 250 Hz, no gap, no jitter.
+  std::string ns = "t_ns,w\n";
+  for (long long i = 0; i < 500; ++i) ns += std::to_string(1700000000000000000LL + i * 4000000LL) + "," + std::to_string(i % 7) + "\n";
+  std::ofstream(s.path("ns.csv")) << ns;
+  const Outcome o = s.run("sf '" + s.path("ns.csv") + "' --column w --time-column t_ns");
+  REQUIRE(o.code == 0);
+  const auto jn = nlohmann::json::parse(o.out);
+  CHECK(jn["time_axis"]["rate_hz"].get<double>() == Approx(250.0).epsilon(1e-15));
+  CHECK(jn["time_axis"]["gaps"] == 0);
+  CHECK(jn["time_axis"]["jitter_max_s"].get<double>() == 0.0);
+}
+
+TEST_CASE("time column: repeated, decreasing or empty timestamps and option mistakes are errors", "[cli][time]") {
+  Scratch s;
+  std::ofstream(s.path("rep.csv")) << "t_s,w\n0.00,1\n0.01,2\n0.01,3\n0.03,4\n";
+  std::ofstream(s.path("dec.csv")) << "t_s,w\n0.00,1\n0.01,2\n0.02,3\n0.015,4\n0.04,5\n";
+  std::ofstream(s.path("empty.csv")) << "t_s,w\n0.00,1\n,2\n0.02,3\n";
+  const Outcome rep = s.run("sf '" + s.path("rep.csv") + "' --column w --time-column t_s");
+  CHECK(rep.code == 1);
+  CHECK(rep.out.empty());
+  CHECK(contains(rep.err, "time column 't_s', data row 3: timestamp repeats"));
+  const Outcome dec = s.run("sf '" + s.path("dec.csv") + "' --column w --time-column t_s");
+  CHECK(dec.code == 1);
+  CHECK(contains(dec.err, "data row 4: timestamp decreases"));
+  const Outcome empty = s.run("sf '" + s.path("empty.csv") + "' --column w --time-column t_s");
+  CHECK(empty.code == 1);
+  CHECK(contains(empty.err, "data row 2: empty timestamp"));
+  const Outcome both = s.run("sf '" + s.path("rep.csv") + "' --column w --time-column t_s --rate 100");
+  CHECK(both.code == 2);
+  CHECK(contains(both.err, "not both"));
+  const Outcome nocol = s.run("sf '" + s.path("rep.csv") + "' --time-column t_s");
+  CHECK(nocol.code == 2);
+  CHECK(contains(nocol.err, "--time-column needs --column"));
+  const Outcome unit = s.run("sf '" + s.path("rep.csv") + "' --column w --rate 100 --time-unit s");
+  CHECK(unit.code == 2);
+  CHECK(contains(unit.err, "--time-unit applies with --time-column only"));
+}
