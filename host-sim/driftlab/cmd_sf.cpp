@@ -49,8 +49,8 @@ const char* const kUsage =
     "  --edf MODEL    point-sampled (default: exact for sampled angle/integrated rate) or stable32\n"
     "                 (GR03 with F = m as Stable32 uses it; for comparisons with Stable32 output)\n"
     "  --timing       print reading and estimator wall times, and whether the record was held, to stderr\n"
-    "  --hold         hold the whole record in memory (otherwise --binary input from a regular file with\n"
-    "                 --overlap P is streamed in two passes, in memory independent of its length; same output)\n"
+    "  --hold         hold the whole record in memory (otherwise a regular file is streamed in two passes:\n"
+    "                 only the estimator's state is held, with full overlap its history; same output)\n"
     "Output: sf = D^N in angle_unit^2, mean = E[d^N] in angle_unit, dev = sqrt(D^1) (N = 1, angle_unit) or\n"
     "sqrt(D^N / (C(2N-2,N-1) tau^2)) (N >= 2, angle_unit/s: N = 2 overlapping Allan, N = 3 overlapping\n"
     "Hadamard deviation); count = increments used.\n";
@@ -141,10 +141,14 @@ int run(int argc, char** argv) {
   const unsigned max_order = o.orders.back();
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t_start = Clock::now();
-  // The record is streamed (io/sf_stream.hpp) where it can be read twice and the estimator needs only its
-  // state; otherwise held. Both give the same output byte for byte.
+  // The record is streamed (io/sf_stream.hpp) where it can be read twice: the estimator then holds only its
+  // state (with full overlap, its angle history). Held: standard input, a time column, and full overlap over
+  // more taus than one estimator instance keeps (each instance would read the file again; octave and decade
+  // ladders are one instance). Both give the same output byte for byte.
   const bool timed = !o.time_column.empty();
-  const bool stream = !opts.hold && !timed && o.overlap_p != 0U && io::rereadable_file(o.input);
+  const bool one_instance = o.ladder == io::TauLadder::kOctave || o.ladder == io::TauLadder::kDecade ||
+                            (o.ladder == io::TauLadder::kList && o.m_list.size() <= sf::Estimator::kMaxLevels);
+  const bool stream = !opts.hold && !timed && (o.overlap_p != 0U || one_instance) && io::rereadable_file(o.input);
   const io::TextOptions text = io::text_options(o, max_order);
   std::int64_t bias = 0;
   io::TextScan scan;

@@ -109,6 +109,20 @@ std::size_t ByteSource::read(void* out, std::size_t bytes) {
   while (done < bytes) {
     if (pos_ >= buf_.size()) {
       if (eof_) break;
+      if (bytes - done >= kChunk) {
+        // Nothing buffered and a whole chunk wanted: straight into `out` (zlib reads a plain file there too).
+        const int got = gzread(static_cast<gzFile>(gz_), dst + done, static_cast<unsigned>(kChunk));
+        if (got < 0) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
+        if (got == 0) {
+          int code = 0;
+          gzerror(static_cast<gzFile>(gz_), &code);
+          if (code != Z_OK && code != Z_STREAM_END) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
+          eof_ = true;
+          break;
+        }
+        done += static_cast<std::size_t>(got);
+        continue;
+      }
       fill();
       continue;
     }

@@ -945,23 +945,30 @@ void read_i32le_blocks(const std::string& path, const std::function<void(const s
                        std::string* source) {
   ByteSource in(path);
   if (source != nullptr) *source = in.name();
-  unsigned char buf[1U << 16];
-  std::int32_t values[sizeof buf / 4U];
+  // One chunk of the byte source per read: zlib then reads a plain file straight into it (no copy).
+  constexpr std::size_t kValues = ByteSource::kChunkBytes / 4U;
+  std::vector<std::int32_t> values(kValues);
+  std::vector<unsigned char> bytes;
+  constexpr bool kLittle = __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__;
+  if (!kLittle) bytes.resize(ByteSource::kChunkBytes);
   std::size_t total = 0;
   for (;;) {
-    const std::size_t got = in.read(buf, sizeof buf);
+    unsigned char* buf = kLittle ? reinterpret_cast<unsigned char*>(values.data()) : bytes.data();
+    const std::size_t got = in.read(buf, ByteSource::kChunkBytes);
     if (got == 0U) break;
     total += got;
     if (got % 4U != 0U) {
       // read() fills the buffer except at the end, so `total` is the whole size here.
       throw InputError(in.name() + ": " + std::to_string(total) + " bytes is not a whole number of int32 samples (--binary i32le)");
     }
-    for (std::size_t i = 0; i < got; i += 4U) {
-      const std::uint32_t u = static_cast<std::uint32_t>(buf[i]) | (static_cast<std::uint32_t>(buf[i + 1U]) << 8U) |
-                              (static_cast<std::uint32_t>(buf[i + 2U]) << 16U) | (static_cast<std::uint32_t>(buf[i + 3U]) << 24U);
-      std::memcpy(&values[i / 4U], &u, sizeof u);
+    if (!kLittle) {
+      for (std::size_t i = 0; i < got; i += 4U) {
+        const std::uint32_t u = static_cast<std::uint32_t>(buf[i]) | (static_cast<std::uint32_t>(buf[i + 1U]) << 8U) |
+                                (static_cast<std::uint32_t>(buf[i + 2U]) << 16U) | (static_cast<std::uint32_t>(buf[i + 3U]) << 24U);
+        std::memcpy(&values[i / 4U], &u, sizeof u);
+      }
     }
-    block(values, got / 4U);
+    block(values.data(), got / 4U);
   }
   if (total == 0U) throw InputError(in.name() + ": no data (empty file)");
 }

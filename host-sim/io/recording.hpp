@@ -132,7 +132,7 @@ void read_text_blocks(const std::string& path, const TextOptions& options, const
 // Raw little-endian int32 counts; `lsb` (> 0) is the input unit per count. Throws InputError.
 Recording read_binary_i32le(const std::string& path, double lsb);
 
-// The same counts handed to `block` in order, up to 16384 at a time, as they are read (memory: one 64 KiB
+// The same counts handed to `block` in order, up to 65536 at a time, as they are read (memory: one 256 KiB
 // buffer; io/sf_stream.hpp reads a file twice this way instead of holding it). `source` (if given) gets the
 // input's name before the first block. Throws the errors of read_binary_i32le (empty, not a whole number of
 // samples, cannot open or read).

@@ -143,6 +143,24 @@ void RateBias::add(std::int64_t count) {
   ++n_;
 }
 
+void RateBias::add(const std::int32_t* v, std::size_t n) {
+  // Block sums in int64 (|sum| < 2^31 * 2^20), added to the 128-bit total: the same total as add() per count.
+  // lo and hi only decide whether every de-biased count stays within +-2^62, which int32 counts always do
+  // (the bias lies in the int32 range too), so the int32 range stands in for them: the same counts().
+  constexpr std::size_t kBlock = std::size_t{1} << 20U;
+  for (std::size_t i = 0; i < n; i += kBlock) {
+    const std::size_t m = std::min(kBlock, n - i);
+    std::int64_t sum = 0;
+    for (std::size_t j = i; j < i + m; ++j) sum += v[j];
+    (void)wide::add(total_, sum);
+    n_ += m;
+  }
+  if (n > 0U) {
+    lo_ = std::min<std::int64_t>(lo_, std::numeric_limits<std::int32_t>::min());
+    hi_ = std::max<std::int64_t>(hi_, std::numeric_limits<std::int32_t>::max());
+  }
+}
+
 std::int64_t RateBias::counts() const {
   if (n_ == 0U) return 0;
   // round(total / n), half away from zero. The mean lies between lo and hi, so it fits int64.
@@ -278,18 +296,31 @@ SfResult run_sf_blocks(const BlockReader& read, std::int64_t bias, const SfReque
   std::vector<sf::Estimator> est(per_pass);
   // Runs of valid samples go through push_block (same state as push(), several times faster);
   // missing or saturated samples one by one.
-  std::vector<std::int64_t> run;
-  run.reserve(4096);
+  constexpr std::size_t kRun = 4096;
+  std::vector<std::int64_t> run(kRun);
+  std::size_t used = 0;  // of run
   std::size_t live = 0;  // instances of this pass
   auto flush = [&]() {
-    for (std::size_t k = 0; k < live; ++k) est[k].push_block(run.data(), run.size());
-    run.clear();
+    for (std::size_t k = 0; k < live; ++k) est[k].push_block(run.data(), used);
+    used = 0;
   };
   const BlockSink sink = [&](const std::int64_t* counts, const sf::SampleStatus* status, std::size_t n) {
+    if (status == nullptr) {  // all valid: de-biased into runs of kRun in one vectorisable loop per run
+      for (std::size_t i = 0; i < n;) {
+        const std::size_t take = std::min(n - i, kRun - used);
+        std::int64_t* out = run.data() + used;
+        for (std::size_t j = 0; j < take; ++j) out[j] = counts[i + j] - bias;
+        i += take;
+        used += take;
+        if (used == kRun) flush();
+      }
+      flush();
+      return;
+    }
     for (std::size_t i = 0; i < n; ++i) {
-      if (status == nullptr || status[i] == sf::SampleStatus::kValid) {
-        run.push_back(counts[i] - bias);
-        if (run.size() == 4096U) flush();
+      if (status[i] == sf::SampleStatus::kValid) {
+        run[used++] = counts[i] - bias;
+        if (used == kRun) flush();
       } else {
         flush();
         for (std::size_t k = 0; k < live; ++k) est[k].push(counts[i] - bias, status[i]);

@@ -107,6 +107,7 @@ class RateBias {
   // The state after add() of counts whose total, number, smallest and largest these are.
   RateBias(wide::I128 total, std::uint64_t n, std::int64_t lo, std::int64_t hi) : total_(total), n_(n), lo_(lo), hi_(hi) {}
   void add(std::int64_t count);
+  void add(const std::int32_t* counts, std::size_t n);  // the same as add() of each, in fewer instructions
   std::int64_t counts() const;
 
  private:

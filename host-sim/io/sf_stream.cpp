@@ -30,8 +30,8 @@ Recording scan_binary_i32le(const std::string& path, double lsb, bool rate, std:
         for (std::size_t i = 0; i < n; ++i) {
           const double x = static_cast<double>(v[i]) * lsb;
           sumsq += x * x;
-          if (rate) bias.add(v[i]);
         }
+        if (rate) bias.add(v, n);
         rows += n;
       },
       &rec.source);

@@ -7,7 +7,7 @@
 // overlap (--overlap P):
 // there the memory is the estimator state (sf_batch.hpp's plan, kilobytes per instance; every instance is
 // fed in the same pass, or, for ladders of thousands of taus, 8 MiB of instances per pass over the file) plus
-// a 64 KiB read buffer and a 128 KiB block, whatever the record length. The results
+// a 256 KiB read buffer and a 512 KiB block, whatever the record length. The results
 // are those of the held path (run_sf on read_binary_i32le's counts) bit for bit: the same counts in the
 // same order, the same bias rule, and push_block leaves the state push() leaves whatever the block sizes.
 // Text: the first pass is recording.hpp's scan_text (every row checked, the LSB decided from statistics

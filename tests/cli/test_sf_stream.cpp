@@ -96,6 +96,8 @@ TEST_CASE("sf: a streamed binary record prints the same bytes as the held one", 
       "--rate 100 --overlap 4 --orders 1,2,3,4 --kind angle",
       "--tau0 0.5 --overlap 2 --taus decade --format csv",
       "--rate 1 --overlap 16 --taus 1,3,7,100,1000 --orders 2",
+      "--rate 100",  // full overlap: streamed too, the estimator holds its history only
+      "--rate 100 --taus decade --orders 1,2,3,4 --kind angle",
   };
   const std::string small = s.path("small.i32");
   // --taus all: 10000 taus in 157 instances, more than one 8 MiB pass over the file.
@@ -164,6 +166,7 @@ TEST_CASE("sf: a streamed text column prints the same bytes as the held one", "[
       {txt, "--tau0 0.5 --overlap 2 --taus decade --format csv --kind angle"},
       {coarse, "--rate 100 --overlap 16 --orders 1,2,3,4"},
       {coarse, "--rate 100 --overlap 16 --kind angle"},
+      {txt, "--rate 100"},
   };
   for (const auto& [f, opts] : runs) {
     INFO(f << " " << opts);
@@ -225,20 +228,22 @@ TEST_CASE("sf: text on standard input is held and gives the streamed file's numb
   CHECK(body(piped.out) == body(file.out));
 }
 
-TEST_CASE("sf: standard input and full overlap are held", "[cli][stream]") {
+TEST_CASE("sf: standard input and full overlap over many instances are held", "[cli][stream]") {
   Scratch s;
   const std::string bin = s.path("rec.i32");
   std::ofstream(bin, std::ios::binary) << i32le_record(7, 5000);
   const Outcome piped = s.run("cat '" + bin + "' | ", "sf - --binary i32le --lsb 1 --rate 1 --overlap 16 --timing");
   REQUIRE(piped.code == 0);
   CHECK(contains(piped.err, "record held"));
-  const Outcome full = s.run("", "sf '" + bin + "' --binary i32le --lsb 1 --rate 1 --timing");
+  // Full overlap over --taus all is many estimator instances: held (streamed, each would read the file).
+  const Outcome full = s.run("", "sf '" + bin + "' --binary i32le --lsb 1 --rate 1 --taus all --orders 1 --timing");
   REQUIRE(full.code == 0);
   CHECK(contains(full.err, "record held"));
+  CHECK(contains(full.err, "instances"));
   std::ofstream(s.path("rec.txt")) << "1\n2\n3\n4\n5\n6\n7\n8\n9\n";
   const Outcome text = s.run("", "sf '" + s.path("rec.txt") + "' --rate 1 --timing");
   REQUIRE(text.code == 0);
-  CHECK(contains(text.err, "record held"));
+  CHECK(contains(text.err, "record streamed in 2 passes"));  // one instance: streamed with full overlap
 }
 
 TEST_CASE("sf: a streamed binary file keeps the reader's errors and exit code", "[cli][stream]") {
