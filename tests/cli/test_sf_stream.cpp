@@ -14,54 +14,13 @@
 #include <vector>
 
 #include "io/sf_batch.hpp"
-#include "tool_command.hpp"
-
-#ifndef DRIFTLAB_EXE
-#error "DRIFTLAB_EXE (path of the driftlab binary) must be defined"
-#endif
+#include "driftlab_run.hpp"
 
 namespace {
 
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-std::string slurp(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-class Scratch {
- public:
-  Scratch() {
-    char tmpl[] = "/tmp/driftlab_stream_XXXXXX";
-    const char* d = mkdtemp(tmpl);
-    REQUIRE(d != nullptr);
-    dir_ = d;
-  }
-  ~Scratch() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
-  // `args` is a shell fragment (it may start with a pipe into driftlab).
-  Outcome run(const std::string& prefix, const std::string& args) const {
-    const std::string cmd = prefix + driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" +
-                            path("stdout") + "' 2> '" + path("stderr") + "'";
-    const int st = std::system(cmd.c_str());
-    Outcome o;
-    o.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    o.out = slurp(path("stdout"));
-    o.err = slurp(path("stderr"));
-    return o;
-  }
-
- private:
-  std::string dir_;
-};
-
-bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+using driftwatch::testing::contains;
+using driftwatch::testing::Outcome;
+using driftwatch::testing::Scratch;
 
 // A random walk plus white noise around an offset (the rate bias is non-zero), int32 little endian.
 std::string i32le_record(std::uint64_t seed, std::size_t n) {

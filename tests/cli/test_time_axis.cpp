@@ -16,55 +16,15 @@
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/time_axis.hpp"
-#include "tool_command.hpp"
-
-#ifndef DRIFTLAB_EXE
-#error "DRIFTLAB_EXE (path of the driftlab binary) must be defined"
-#endif
+#include "driftlab_run.hpp"
 
 using namespace driftwatch;
 
 namespace {
 
-std::string slurp(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-struct Outcome {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-class Scratch {
- public:
-  Scratch() {
-    char tmpl[] = "/tmp/driftlab_time_XXXXXX";
-    const char* d = mkdtemp(tmpl);
-    REQUIRE(d != nullptr);
-    dir_ = d;
-  }
-  ~Scratch() { std::system(("rm -rf '" + dir_ + "'").c_str()); }
-  std::string path(const std::string& name) const { return dir_ + "/" + name; }
-  Outcome run(const std::string& args) const {
-    const std::string cmd = driftwatch::testing::tool_command(DRIFTLAB_EXE) + " " + args + " > '" + path("stdout") +
-                            "' 2> '" + path("stderr") + "'";
-    const int st = std::system(cmd.c_str());
-    Outcome o;
-    o.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    o.out = slurp(path("stdout"));
-    o.err = slurp(path("stderr"));
-    return o;
-  }
-
- private:
-  std::string dir_;
-};
-
-bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+using driftwatch::testing::contains;
+using driftwatch::testing::Outcome;
+using driftwatch::testing::Scratch;
 
 // 2000 slots at 100 Hz; slots 700..702 absent (one gap of 4 periods); interior timestamps jittered by
 // +-1e-4 s alternately, the first and last exact (so the mean period is 0.01 s exactly). `gapped` also
