@@ -30,6 +30,8 @@
 //
 // Limits and memory: a line longer than ByteSource::kDefaultMaxLineBytes (1 MiB) is an error naming
 // FILE:LINE (byte_source.hpp), so input without line ends (a decompression bomb) is refused after 1 MiB.
+// read_text holds the record (io/sf_stream.hpp streams a text column from a regular file instead, through
+// scan_text and read_text_blocks below, in memory independent of its length).
 // A selected text column is held while it is read as exact int64 multiples of its finest decimal place,
 // assembled into the counts: 9 bytes per sample and column (8 count + 1 status; the values are appended
 // in 64 MiB chunks, so growth never copies the whole record), or 16 + 1 + 8 bytes for a column spanning
