@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "io/input_error.hpp"
@@ -31,7 +33,20 @@ ByteSource::ByteSource(const std::string& path, std::size_t max_line_bytes)
     const int fd = ::dup(0);
     if (fd >= 0) f = gzdopen(fd, "rb");
   } else {
-    f = gzopen(path.c_str(), "rb");
+    // A regular file without the gzip magic is read with read(2) directly (zlib would copy it once more);
+    // anything else through zlib, which also passes plain data through.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd >= 0) {
+      struct stat st {};
+      unsigned char magic[2] = {0, 0};
+      if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) &&
+          !(::pread(fd, magic, 2, 0) == 2 && magic[0] == 0x1fU && magic[1] == 0x8bU)) {
+        raw_fd_ = fd;
+        return;
+      }
+      f = gzdopen(fd, "rb");
+      if (f == nullptr) ::close(fd);
+    }
   }
   if (f == nullptr) {
     throw InputError("cannot open " + name_ + ": " + (errno != 0 ? std::strerror(errno) : "zlib could not open it"));
@@ -42,6 +57,32 @@ ByteSource::ByteSource(const std::string& path, std::size_t max_line_bytes)
 
 ByteSource::~ByteSource() {
   if (gz_ != nullptr) gzclose(static_cast<gzFile>(gz_));
+  if (raw_fd_ >= 0) ::close(raw_fd_);
+}
+
+std::size_t ByteSource::pull(void* out, std::size_t bytes) {
+  if (raw_fd_ >= 0) {
+    auto* dst = static_cast<char*>(out);
+    std::size_t done = 0;
+    while (done < bytes) {
+      const ssize_t got = ::read(raw_fd_, dst + done, bytes - done);
+      if (got < 0) {
+        if (errno == EINTR) continue;
+        throw InputError("cannot read " + name_ + ": " + std::strerror(errno));
+      }
+      if (got == 0) break;
+      done += static_cast<std::size_t>(got);
+    }
+    return done;
+  }
+  const int got = gzread(static_cast<gzFile>(gz_), out, static_cast<unsigned>(bytes));
+  if (got < 0) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
+  if (got == 0) {
+    int code = 0;
+    gzerror(static_cast<gzFile>(gz_), &code);
+    if (code != Z_OK && code != Z_STREAM_END) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
+  }
+  return static_cast<std::size_t>(got);
 }
 
 void ByteSource::fill() {
@@ -51,15 +92,9 @@ void ByteSource::fill() {
   pos_ = 0;
   const std::size_t old = buf_.size();
   buf_.resize(old + kChunk);
-  const int got = gzread(static_cast<gzFile>(gz_), &buf_[old], static_cast<unsigned>(kChunk));
-  if (got < 0) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
-  buf_.resize(old + static_cast<std::size_t>(got));
-  if (got == 0) {
-    int code = 0;
-    gzerror(static_cast<gzFile>(gz_), &code);
-    if (code != Z_OK && code != Z_STREAM_END) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
-    eof_ = true;
-  }
+  const std::size_t got = pull(&buf_[old], kChunk);
+  buf_.resize(old + got);
+  if (got == 0U) eof_ = true;
 }
 
 bool ByteSource::next_line(std::string_view& line) {
@@ -111,16 +146,12 @@ std::size_t ByteSource::read(void* out, std::size_t bytes) {
       if (eof_) break;
       if (bytes - done >= kChunk) {
         // Nothing buffered and a whole chunk wanted: straight into `out` (zlib reads a plain file there too).
-        const int got = gzread(static_cast<gzFile>(gz_), dst + done, static_cast<unsigned>(kChunk));
-        if (got < 0) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
-        if (got == 0) {
-          int code = 0;
-          gzerror(static_cast<gzFile>(gz_), &code);
-          if (code != Z_OK && code != Z_STREAM_END) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
+        const std::size_t got = pull(dst + done, kChunk);
+        if (got == 0U) {
           eof_ = true;
           break;
         }
-        done += static_cast<std::size_t>(got);
+        done += got;
         continue;
       }
       fill();

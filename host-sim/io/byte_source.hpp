@@ -1,5 +1,6 @@
 // Sequential reading of a file, a gzip file (detected by its magic bytes, so `.gz` needs no flag) or
-// standard input ("-"), through zlib: gzread passes uncompressed data through unchanged.
+// standard input ("-"): a plain regular file with read(2), everything else through zlib (gzread passes
+// uncompressed data through unchanged).
 //
 // Memory: one buffer of at most max_line_bytes + kChunkBytes (the partial line kept across a refill plus
 // one chunk), whatever the size of the input. A line longer than max_line_bytes is an error naming
@@ -43,7 +44,10 @@ class ByteSource {
 
  private:
   void fill();
+  // Up to `bytes` into `out`, fewer only at the end of the input. Throws InputError on a read error.
+  std::size_t pull(void* out, std::size_t bytes);
   void* gz_ = nullptr;  // gzFile
+  int raw_fd_ = -1;     // a plain regular file, read without zlib
   std::string name_;
   std::string buf_;
   std::size_t pos_ = 0;   // start of the unread data in buf_

@@ -981,19 +981,16 @@ Recording read_binary_i32le(const std::string& path, double lsb) {
   col.name = "i32le";
   col.quant.lsb = lsb;
   col.quant.exact = true;
-  double sumsq = 0.0;
+  I32Rms rms;
   read_i32le_blocks(
       path,
       [&](const std::int32_t* v, std::size_t n) {
-        for (std::size_t i = 0; i < n; ++i) {
-          col.counts.push_back(v[i]);
-          const double x = static_cast<double>(v[i]) * lsb;
-          sumsq += x * x;
-        }
+        col.counts.insert(col.counts.end(), v, v + n);
+        rms.add(v, n);
       },
       &rec.source);
   col.status.assign(col.counts.size(), sf::SampleStatus::kValid);
-  col.quant.rms = std::sqrt(sumsq / static_cast<double>(col.counts.size()));
+  col.quant.rms = rms.rms(lsb);
   rec.rows = col.counts.size();
   rec.columns.push_back(std::move(col));
   return rec;

@@ -44,6 +44,7 @@
 // too few cells, the error adds that the file may be cut short.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -130,6 +131,24 @@ TextScan scan_text(const std::string& path, const TextOptions& options);
 // a time (`status` nullptr: all valid). Throws InputError when the file no longer holds the rows it held.
 void read_text_blocks(const std::string& path, const TextOptions& options, const TextScan& scan,
                       const std::function<void(const std::int64_t*, const sf::SampleStatus*, std::size_t)>& block);
+
+// The rms of int32 counts in input units, as read_binary_i32le and scan_binary_i32le (io/sf_stream.hpp) both
+// compute it (the same order, the same bits): the squared counts summed in double, scaled by lsb at the end.
+class I32Rms {
+ public:
+  void add(const std::int32_t* counts, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double c = counts[i];
+      sumsq_ += c * c;
+    }
+    n_ += n;
+  }
+  double rms(double lsb) const { return n_ == 0U ? 0.0 : std::sqrt(sumsq_ / static_cast<double>(n_)) * lsb; }
+
+ private:
+  double sumsq_ = 0.0;
+  std::uint64_t n_ = 0;
+};
 
 // Raw little-endian int32 counts; `lsb` (> 0) is the input unit per count. Throws InputError.
 Recording read_binary_i32le(const std::string& path, double lsb);

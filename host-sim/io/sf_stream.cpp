@@ -21,21 +21,18 @@ Recording scan_binary_i32le(const std::string& path, double lsb, bool rate, std:
   col.name = "i32le";
   col.quant.lsb = lsb;
   col.quant.exact = true;
-  double sumsq = 0.0;  // summed in the order read_binary_i32le sums it: the same rms
+  I32Rms rms;  // the same rms as read_binary_i32le's
   RateBias bias;
   std::size_t rows = 0;
   read_i32le_blocks(
       path,
       [&](const std::int32_t* v, std::size_t n) {
-        for (std::size_t i = 0; i < n; ++i) {
-          const double x = static_cast<double>(v[i]) * lsb;
-          sumsq += x * x;
-        }
+        rms.add(v, n);
         if (rate) bias.add(v, n);
         rows += n;
       },
       &rec.source);
-  col.quant.rms = std::sqrt(sumsq / static_cast<double>(rows));
+  col.quant.rms = rms.rms(lsb);
   rec.rows = rows;
   rec.columns.push_back(std::move(col));
   bias_counts = rate ? bias.counts() : 0;
