@@ -35,6 +35,9 @@ inline std::string slurp(const std::string& path) {
   return ss.str();
 }
 
+// Whether `s` contains `what`.
+inline bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+
 struct Outcome {
   int code = -1;  // -1: killed by a signal (an abort, a crash)
   std::string out;

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "io/input_error.hpp"
@@ -31,7 +33,20 @@ ByteSource::ByteSource(const std::string& path, std::size_t max_line_bytes)
     const int fd = ::dup(0);
     if (fd >= 0) f = gzdopen(fd, "rb");
   } else {
-    f = gzopen(path.c_str(), "rb");
+    // A regular file without the gzip magic is read with read(2) directly (zlib would copy it once more);
+    // anything else through zlib, which also passes plain data through.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd >= 0) {
+      struct stat st {};
+      unsigned char magic[2] = {0, 0};
+      if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) &&
+          !(::pread(fd, magic, 2, 0) == 2 && magic[0] == 0x1fU && magic[1] == 0x8bU)) {
+        raw_fd_ = fd;
+        return;
+      }
+      f = gzdopen(fd, "rb");
+      if (f == nullptr) ::close(fd);
+    }
   }
   if (f == nullptr) {
     throw InputError("cannot open " + name_ + ": " + (errno != 0 ? std::strerror(errno) : "zlib could not open it"));
@@ -42,6 +57,32 @@ ByteSource::ByteSource(const std::string& path, std::size_t max_line_bytes)
 
 ByteSource::~ByteSource() {
   if (gz_ != nullptr) gzclose(static_cast<gzFile>(gz_));
+  if (raw_fd_ >= 0) ::close(raw_fd_);
+}
+
+std::size_t ByteSource::pull(void* out, std::size_t bytes) {
+  if (raw_fd_ >= 0) {
+    auto* dst = static_cast<char*>(out);
+    std::size_t done = 0;
+    while (done < bytes) {
+      const ssize_t got = ::read(raw_fd_, dst + done, bytes - done);
+      if (got < 0) {
+        if (errno == EINTR) continue;
+        throw InputError("cannot read " + name_ + ": " + std::strerror(errno));
+      }
+      if (got == 0) break;
+      done += static_cast<std::size_t>(got);
+    }
+    return done;
+  }
+  const int got = gzread(static_cast<gzFile>(gz_), out, static_cast<unsigned>(bytes));
+  if (got < 0) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
+  if (got == 0) {
+    int code = 0;
+    gzerror(static_cast<gzFile>(gz_), &code);
+    if (code != Z_OK && code != Z_STREAM_END) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
+  }
+  return static_cast<std::size_t>(got);
 }
 
 void ByteSource::fill() {
@@ -51,20 +92,16 @@ void ByteSource::fill() {
   pos_ = 0;
   const std::size_t old = buf_.size();
   buf_.resize(old + kChunk);
-  const int got = gzread(static_cast<gzFile>(gz_), &buf_[old], static_cast<unsigned>(kChunk));
-  if (got < 0) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
-  buf_.resize(old + static_cast<std::size_t>(got));
-  if (got == 0) {
-    int code = 0;
-    gzerror(static_cast<gzFile>(gz_), &code);
-    if (code != Z_OK && code != Z_STREAM_END) throw InputError(gz_message(static_cast<gzFile>(gz_), name_));
-    eof_ = true;
-  }
+  const std::size_t got = pull(&buf_[old], kChunk);
+  buf_.resize(old + got);
+  if (got == 0U) eof_ = true;
 }
 
-bool ByteSource::next_line(std::string& line) {
+bool ByteSource::next_line(std::string_view& line) {
   for (;;) {
-    const std::size_t nl = buf_.find('\n', scan_);
+    const char* base = buf_.data();
+    const void* hit = scan_ < buf_.size() ? std::memchr(base + scan_, '\n', buf_.size() - scan_) : nullptr;
+    const std::size_t nl = hit == nullptr ? std::string::npos : static_cast<std::size_t>(static_cast<const char*>(hit) - base);
     const std::size_t stop = nl == std::string::npos ? buf_.size() : nl;
     scanned_ += stop - scan_ + (nl == std::string::npos ? 0U : 1U);
     scan_ = stop;
@@ -73,7 +110,7 @@ bool ByteSource::next_line(std::string& line) {
                        " bytes (not a text recording? binary counts need --binary i32le)");
     }
     if (nl != std::string::npos) {
-      line.assign(buf_, pos_, nl - pos_);
+      line = std::string_view(base + pos_, nl - pos_);
       pos_ = nl + 1U;
       scan_ = pos_;
       unterminated_ = false;
@@ -81,7 +118,7 @@ bool ByteSource::next_line(std::string& line) {
     }
     if (eof_) {
       if (pos_ >= buf_.size()) return false;
-      line.assign(buf_, pos_, std::string::npos);
+      line = std::string_view(base + pos_, buf_.size() - pos_);
       pos_ = buf_.size();
       scan_ = pos_;
       unterminated_ = true;
@@ -90,7 +127,14 @@ bool ByteSource::next_line(std::string& line) {
     fill();
   }
   ++line_no_;
-  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  return true;
+}
+
+bool ByteSource::next_line(std::string& line) {
+  std::string_view v;
+  if (!next_line(v)) return false;
+  line.assign(v.data(), v.size());
   return true;
 }
 
@@ -100,6 +144,16 @@ std::size_t ByteSource::read(void* out, std::size_t bytes) {
   while (done < bytes) {
     if (pos_ >= buf_.size()) {
       if (eof_) break;
+      if (bytes - done >= kChunk) {
+        // Nothing buffered and a whole chunk wanted: straight into `out` (zlib reads a plain file there too).
+        const std::size_t got = pull(dst + done, kChunk);
+        if (got == 0U) {
+          eof_ = true;
+          break;
+        }
+        done += got;
+        continue;
+      }
       fill();
       continue;
     }

@@ -30,6 +30,8 @@
 //
 // Limits and memory: a line longer than ByteSource::kDefaultMaxLineBytes (1 MiB) is an error naming
 // FILE:LINE (byte_source.hpp), so input without line ends (a decompression bomb) is refused after 1 MiB.
+// read_text holds the record (io/sf_stream.hpp streams a text column from a regular file instead, through
+// scan_text and read_text_blocks below, in memory independent of its length).
 // A selected text column is held while it is read as exact int64 multiples of its finest decimal place,
 // assembled into the counts: 9 bytes per sample and column (8 count + 1 status; the values are appended
 // in 64 MiB chunks, so growth never copies the whole record), or 16 + 1 + 8 bytes for a column spanning
@@ -42,12 +44,14 @@
 // too few cells, the error adds that the file may be cut short.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include "fixed/wide_arith.hpp"
 #include "sf/estimator.hpp"
 
 namespace driftwatch::io {
@@ -58,6 +62,9 @@ struct TextOptions {
   std::vector<std::string> columns;
   bool integrate = false;     // the counts are rates the estimator integrates (headroom covers the sum)
   unsigned max_order = 4;     // highest structure-function order the counts will feed
+  // A column of timestamps read beside them into Recording::time (exact counts under the LSB rule for angle
+  // input of order 1: every interval exact); empty: none. io/time_axis.hpp turns it into the sample period.
+  std::string time_column;
 };
 
 struct Quantisation {
@@ -90,6 +97,7 @@ struct Recording {
   std::vector<std::string> header;   // column names; empty when the file has no header row
   std::size_t field_count = 0;       // cells per row
   std::vector<Column> columns;       // in the order requested
+  std::vector<Column> time;          // TextOptions::time_column's column (one), or empty
   // Notes the tools print on stderr (the input is read, but something may be wrong): the last data row
   // without a newline. A row cut short that does not parse or has too few cells is an error instead.
   std::vector<std::string> warnings;
@@ -104,10 +112,48 @@ bool noise_free(const Column& col, bool rate_kind);
 // Throws InputError with "what and where" for every problem listed above.
 Recording read_text(const std::string& path, const TextOptions& options);
 
+// Streaming a text column (io/sf_stream.hpp), one column: the record is read twice (or, when the LSB rule
+// must coarsen, a few times) and never held.
+// scan_text, pass 1: every row parsed and checked (the errors of read_text, so a malformed row fails before
+// any output), with the LSB rule's statistics gathered as the values go by (exact multiples of the finest
+// place seen so far: the usual case, no coarsening, is decided in this pass; otherwise the file is read
+// again per attempt, as read_text iterates its held values). `rec` is read_text's recording without counts
+// and status; `rate_bias_counts` (integrate) is rate_bias_counts() of the counts read_text would give.
+struct TextScan {
+  Recording rec;
+  int lsb_exp10 = 0;
+  wide::I128 offset_counts{};          // the angle offset in LSB counts (0 for rate input)
+  std::int64_t rate_bias_counts = 0;
+  unsigned passes = 1;                 // passes over the file so far
+};
+TextScan scan_text(const std::string& path, const TextOptions& options);
+// Pass 2: the column's counts and status, exactly read_text's, handed to `block` in order, up to 16384 at
+// a time (`status` nullptr: all valid). Throws InputError when the file no longer holds the rows it held.
+void read_text_blocks(const std::string& path, const TextOptions& options, const TextScan& scan,
+                      const std::function<void(const std::int64_t*, const sf::SampleStatus*, std::size_t)>& block);
+
+// The rms of int32 counts in input units, as read_binary_i32le and scan_binary_i32le (io/sf_stream.hpp) both
+// compute it (the same order, the same bits): the squared counts summed in double, scaled by lsb at the end.
+class I32Rms {
+ public:
+  void add(const std::int32_t* counts, std::size_t n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double c = counts[i];
+      sumsq_ += c * c;
+    }
+    n_ += n;
+  }
+  double rms(double lsb) const { return n_ == 0U ? 0.0 : std::sqrt(sumsq_ / static_cast<double>(n_)) * lsb; }
+
+ private:
+  double sumsq_ = 0.0;
+  std::uint64_t n_ = 0;
+};
+
 // Raw little-endian int32 counts; `lsb` (> 0) is the input unit per count. Throws InputError.
 Recording read_binary_i32le(const std::string& path, double lsb);
 
-// The same counts handed to `block` in order, up to 16384 at a time, as they are read (memory: one 64 KiB
+// The same counts handed to `block` in order, up to 65536 at a time, as they are read (memory: one 256 KiB
 // buffer; io/sf_stream.hpp reads a file twice this way instead of holding it). `source` (if given) gets the
 // input's name before the first block. Throws the errors of read_binary_i32le (empty, not a whole number of
 // samples, cannot open or read).

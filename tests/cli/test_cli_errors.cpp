@@ -23,7 +23,7 @@ struct Scratch : driftwatch::testing::Scratch {
   Scratch() : driftwatch::testing::Scratch("driftlab_cli", DRIFTLAB_EXE) {}
 };
 
-bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+using driftwatch::testing::contains;
 
 void expect_error(const Outcome& o, std::initializer_list<std::string> fragments) {
   INFO("stderr: " << o.err);
