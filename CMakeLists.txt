@@ -42,7 +42,7 @@ target_include_directories(driftwatch_version INTERFACE ${PROJECT_BINARY_DIR}/ge
 enable_testing()
 add_subdirectory(core)
 if(NOT DRIFTWATCH_BARE_METAL)
-  foreach(dir hal host-sim firmware)
+  foreach(dir common hal host-sim firmware)
     add_subdirectory(${dir})
   endforeach()
   if(DRIFTWATCH_TESTS)

@@ -23,7 +23,7 @@ void take(const modelio::ModelFile& f, model::Params& out, ReferenceQuality* qua
 
 }  // namespace
 
-// The one model-file reader of the project (host-sim/modelio); its exceptions stop here and become a message.
+// The one model-file reader of the project (common/modelio); its exceptions stop here and become a message.
 std::string parse_reference_model(const std::string& text, const std::string& where, model::Params& out, ReferenceQuality* quality) {
   try {
     take(modelio::parse_model(text, where), out, quality);

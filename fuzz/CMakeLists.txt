@@ -36,8 +36,8 @@ driftwatch_fuzz(fuzz_state_validator SOURCES fuzz_state_validator.cpp ${PROJECT_
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_fw}/reference_model.cpp ${_fz_fw}/regular_file.cpp
-                ${PROJECT_SOURCE_DIR}/core/model/structure_function.cpp ${PROJECT_SOURCE_DIR}/host-sim/modelio/model_file.cpp
-                INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/host-sim
+                ${PROJECT_SOURCE_DIR}/core/model/structure_function.cpp ${PROJECT_SOURCE_DIR}/common/modelio/model_file.cpp
+                INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/common
                 LIBS CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The monitor itself, with the core it runs on compiled in (fuzz flags on all of it).
 file(GLOB _fz_core_src ${PROJECT_SOURCE_DIR}/core/sf/*.cpp ${PROJECT_SOURCE_DIR}/core/model/*.cpp ${PROJECT_SOURCE_DIR}/core/stats/*.cpp)

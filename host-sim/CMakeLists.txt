@@ -1,6 +1,6 @@
 # Host tools: driftsim (synthesis, CAN feeder) and driftlab (offline analysis). Libraries first.
-# Every library subfolder with a CMakeLists.txt (io, modelio, sim, explain, ...); tools are below.
-foreach(d io modelio sim feed explain)
+# Every library subfolder with a CMakeLists.txt (io, sim, explain, ...); tools are below.
+foreach(d io sim feed explain)
   add_subdirectory(${d})
 endforeach()
 

@@ -1,7 +1,7 @@
 // driftlab fit: fits drift-model components (core/model) to the multi-order structure functions of a
 // recording (weighted Levenberg-Marquardt, core/fit), and identifies the polynomial order (Eq. 16-17).
 // Input reading and SF estimation are io/recording.hpp and io/sf_batch.hpp (the same as `driftlab sf`).
-// Output: a model file (host-sim/modelio, SI units) with --json, or a table in IEEE Std 952 units.
+// Output: a model file (common/modelio, SI units) with --json, or a table in IEEE Std 952 units.
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>

@@ -160,7 +160,7 @@ std::uint64_t parse_u64(const std::string& opt, const std::string& s) {
 }
 
 // ---------------------------------------------------------------------------------------------------------------
-// Model file: host-sim/modelio reads both shapes (plain and `driftlab fit --json`) with what-and-where errors.
+// Model file: common/modelio reads both shapes (plain and `driftlab fit --json`) with what-and-where errors.
 Params load_model(const std::string& path, std::string& summary) {
   const driftwatch::modelio::ModelFile mf = driftwatch::modelio::read_model_file(path);
   for (const ComponentInfo& ci : model::kComponents) {

@@ -1,5 +1,5 @@
 // driftlab fit / driftlab loop end to end: a simulated record (host-sim/sim) written as a CSV in deg/s, fitted
-// with --json; the output must be a valid model file (host-sim/modelio) near the truth, and driftlab loop
+// with --json; the output must be a valid model file (common/modelio) near the truth, and driftlab loop
 // on it must give m_YD = a1 H0(0) of the fitted a1. Bad arguments exit non-zero with a message.
 #include <catch2/catch.hpp>
 #include <cmath>

@@ -1,4 +1,4 @@
-// host-sim/modelio: both shapes read, the full shape round-trips, every bad input is a clear error.
+// common/modelio: both shapes read, the full shape round-trips, every bad input is a clear error.
 #include <catch2/catch.hpp>
 #include <string>
 

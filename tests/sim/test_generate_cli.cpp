@@ -178,7 +178,7 @@ TEST_CASE("generate: --duration rounds to whole samples; candump writes one fram
 }
 
 TEST_CASE("generate: bad model files and options give one clear message and a non-zero exit", "[sim][cli][errors]") {
-  // The messages come from host-sim/modelio (what and where); the test pins the parts a user needs: the
+  // The messages come from common/modelio (what and where); the test pins the parts a user needs: the
   // file, the component.parameter and the reason.
   struct Bad {
     const char* json;

@@ -11,7 +11,7 @@
 #include <sstream>
 #include <vector>
 
-#include "io/input_error.hpp"  // io::printable (header only)
+#include "text/printable.hpp"
 
 namespace driftwatch::modelio {
 namespace {
@@ -71,8 +71,8 @@ class DuplicateKeyCheck {
         Object& o = objects_.back();
         const std::string key = parsed.get<std::string>();
         if (std::find(o.keys.begin(), o.keys.end(), key) != o.keys.end()) {
-          throw ModelError(source_ + ": key \"" + io::printable(key) + "\" appears twice in " +
-                           (o.name == "the top level" ? o.name : "\"" + io::printable(o.name) + "\""));
+          throw ModelError(source_ + ": key \"" + text::printable(key) + "\" appears twice in " +
+                           (o.name == "the top level" ? o.name : "\"" + text::printable(o.name) + "\""));
         }
         o.keys.push_back(key);
         o.last = key;
@@ -100,7 +100,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
   try {
     j = json::parse(text, DuplicateKeyCheck(source));
   } catch (const json::parse_error& e) {
-    throw ModelError(source + ": not valid JSON (byte " + std::to_string(e.byte) + "): " + io::printable(e.what(), 200));
+    throw ModelError(source + ": not valid JSON (byte " + std::to_string(e.byte) + "): " + text::printable(e.what(), 200));
   }
   if (!j.is_object()) throw ModelError(source + ": a model file must be a JSON object, got " + std::string(j.type_name()));
   ModelFile m;
@@ -116,13 +116,13 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
       const json& u = j["units"];
       if (u.is_string()) {
         if (u.get<std::string>() != "SI") {
-          throw ModelError(source + ": units: '" + io::printable(u.get<std::string>()) + "' — model files are in SI units (\"SI\")");
+          throw ModelError(source + ": units: '" + text::printable(u.get<std::string>()) + "' — model files are in SI units (\"SI\")");
         }
       } else if (u.is_object()) {
         for (auto it = u.begin(); it != u.end(); ++it) {
           model::Component c{};
           if (!model::component_from_name(it.key().c_str(), c)) {
-            throw ModelError(source + ": units: unknown component '" + io::printable(it.key()) + "'");
+            throw ModelError(source + ": units: unknown component '" + text::printable(it.key()) + "'");
           }
           if (!it.value().is_object()) throw ModelError(source + ": units." + it.key() + ": expected an object");
           const model::ComponentInfo& ci = model::info(c);
@@ -132,12 +132,12 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
               if (p.key() == ci.params[k].name) {
                 ok = p.value().is_string() && p.value().get<std::string>() == ci.params[k].unit;
                 if (!ok) {
-                  throw ModelError(source + ": units." + io::printable(it.key()) + "." + io::printable(p.key()) + ": expected \"" + ci.params[k].unit +
+                  throw ModelError(source + ": units." + text::printable(it.key()) + "." + text::printable(p.key()) + ": expected \"" + ci.params[k].unit +
                                    "\" (model files are SI)");
                 }
               }
             }
-            if (!ok) throw ModelError(source + ": units." + io::printable(it.key()) + ": unknown parameter '" + io::printable(p.key()) + "'");
+            if (!ok) throw ModelError(source + ": units." + text::printable(it.key()) + ": unknown parameter '" + text::printable(p.key()) + "'");
           }
         }
       } else {
@@ -148,7 +148,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
   for (auto it = comps.begin(); it != comps.end(); ++it) {
     model::Component c{};
     if (!model::component_from_name(it.key().c_str(), c)) {
-      throw ModelError(source + ": unknown component '" + io::printable(it.key()) + "' (known: " + known_components() + ")");
+      throw ModelError(source + ": unknown component '" + text::printable(it.key()) + "' (known: " + known_components() + ")");
     }
     const model::ComponentInfo& ci = model::info(c);
     const auto cidx = static_cast<std::size_t>(c);
@@ -160,7 +160,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
     for (auto p = it.value().begin(); p != it.value().end(); ++p) {
       bool known = false;
       for (std::size_t k = 0; k < ci.param_count; ++k) known = known || p.key() == ci.params[k].name;
-      if (!known) throw ModelError(where + ": unknown parameter '" + io::printable(p.key()) + "' (expected: " + expected_params(ci) + ")");
+      if (!known) throw ModelError(where + ": unknown parameter '" + text::printable(p.key()) + "' (expected: " + expected_params(ci) + ")");
     }
     double v[model::kMaxParams] = {};
     for (std::size_t k = 0; k < ci.param_count; ++k) {
@@ -172,7 +172,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
       if (pv.is_object()) {
         for (auto f = pv.begin(); f != pv.end(); ++f) {
           if (f.key() != "value" && f.key() != "stderr" && f.key() != "unit" && f.key() != "unresolved") {
-            throw ModelError(pw + ": unknown field '" + io::printable(f.key()) + "' (expected value, stderr, unit, unresolved)");
+            throw ModelError(pw + ": unknown field '" + text::printable(f.key()) + "' (expected value, stderr, unit, unresolved)");
           }
         }
         if (!pv.contains("value")) throw ModelError(pw + ": missing \"value\"");
@@ -209,10 +209,10 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
       if (!n.is_string()) throw ModelError(source + ": components: expected names, got " + std::string(n.type_name()));
       model::Component c{};
       if (!model::component_from_name(n.get<std::string>().c_str(), c)) {
-        throw ModelError(source + ": components: unknown component '" + io::printable(n.get<std::string>()) + "' (known: " +
+        throw ModelError(source + ": components: unknown component '" + text::printable(n.get<std::string>()) + "' (known: " +
                          known_components() + ")");
       }
-      if (!m.params.has(c)) throw ModelError(source + ": components lists '" + io::printable(n.get<std::string>()) + "' but params has none");
+      if (!m.params.has(c)) throw ModelError(source + ": components lists '" + text::printable(n.get<std::string>()) + "' but params has none");
       listed[static_cast<std::size_t>(c)] = true;
     }
     for (std::size_t i = 0; i < model::kComponentCount; ++i) {
