@@ -5,7 +5,7 @@ find_package(nlohmann_json REQUIRED)
 
 add_library(driftwatch_daemon_lib STATIC config.cpp state_file.cpp monitor.cpp reference_model.cpp regular_file.cpp replay.cpp)
 target_include_directories(driftwatch_daemon_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(driftwatch_daemon_lib PUBLIC driftwatch_health driftwatch_sf driftwatch_model driftwatch_stats
+target_link_libraries(driftwatch_daemon_lib PUBLIC driftwatch_monitor driftwatch_health driftwatch_sf driftwatch_model driftwatch_stats
                       driftwatch_protocol driftwatch_hal_gpio driftwatch_hal_candump CLI11::CLI11 PRIVATE driftwatch_modelio)
 target_compile_options(driftwatch_daemon_lib PRIVATE ${DRIFTWATCH_WARNINGS})
 

@@ -1,6 +1,6 @@
 #include "config.hpp"
 
-#include "period.hpp"
+#include "monitor/period.hpp"
 #include "regular_file.hpp"
 
 #include <CLI/CLI.hpp>

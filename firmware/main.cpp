@@ -28,7 +28,7 @@
 #include "event_loop.hpp"
 #include "health_line.hpp"
 #include "monitor.hpp"
-#include "period.hpp"
+#include "monitor/period.hpp"
 #include "protocol/pgn.hpp"
 #include "regular_file.hpp"
 #include "reference_model.hpp"
@@ -281,18 +281,21 @@ int run(const firmware::DaemonConfig& config, bool check_only) {
             link_down = false;
             monitor.set_link(true);
           }
+          // The data frames of one read go to the monitor as one batch (error frames first: bus state).
+          protocol::CanFrame frames[hal::CanSocket::kMaxBatch];
+          std::size_t nframes = 0;
           for (std::size_t j = 0; j < got; ++j) {
             if (rx[j].error_frame) {
               monitor.on_error_frame(rx[j].id, rx[j].data[1]);
               continue;
             }
-            protocol::CanFrame f;
+            protocol::CanFrame& f = frames[nframes++];
             f.id = rx[j].id;
             f.extended = rx[j].extended;
             f.dlc = rx[j].dlc;
             std::memcpy(f.data, rx[j].data, 8);
-            monitor.on_frame(f, now);
           }
+          monitor.on_frames(frames, nframes, now);
           if (rs == hal::CanStatus::kOk && got == hal::CanSocket::kMaxBatch) continue;
           if (rs == hal::CanStatus::kOk || rs == hal::CanStatus::kWouldBlock) break;
           if (rs == hal::CanStatus::kDown) {

@@ -8,16 +8,12 @@
 #include <string>
 
 #include "model/components.hpp"
+#include "monitor/config.hpp"
 
 namespace driftwatch::firmware {
 
-// How well the file says each parameter is known; sent in the state field of the model-parameter frames
-// (PGN 0xFF31). A parameter is poorly constrained when the fit marked it "unresolved" or its standard error
-// is not below its magnitude (|value| <= 1 sigma: the data cannot tell it from zero). A plain-shape file
-// carries no uncertainty, so nothing in it is poorly constrained.
-struct ReferenceQuality {
-  bool poorly_constrained[model::kComponentCount][model::kMaxParams] = {};
-};
+// How well the file says each parameter is known (core/monitor/config.hpp).
+using monitor::ReferenceQuality;
 
 // The largest model file read (a `driftlab fit --json` output is a few KiB).
 inline constexpr std::size_t kMaxModelBytes = 4U << 20;

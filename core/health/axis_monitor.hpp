@@ -105,11 +105,11 @@ struct AttributedReference {
 
 // The live estimates of one evaluation, as confidence intervals for the true values.
 struct ModelObservation {
-  Interval arw_sf;
-  Interval bias_instability_sf;
-  Interval rrw_sf;
-  Interval ramp_rad_s2;
-  Interval bias_rad_s;
+  stats::Interval arw_sf;
+  stats::Interval bias_instability_sf;
+  stats::Interval rrw_sf;
+  stats::Interval ramp_rad_s2;
+  stats::Interval bias_rad_s;
   // This block's increments and the live totals at the bias_instability and rrw checks (level shifts).
   LevelShiftInput bias_instability_shift;
   LevelShiftInput rrw_shift;
@@ -120,16 +120,16 @@ inline AttributedReference attribute(const Reference& r, const ModelObservation&
   a.bias_instability_sf = r.bias_instability_sf;
   a.rrw_sf = r.rrw_sf;
   double white_lo = 1.0;
-  if (obs.arw_sf.valid && r.arw_white_sf > 0.0) {
+  if (stats::interval_valid(obs.arw_sf) && r.arw_white_sf > 0.0) {
     const double rest = r.arw_sf - r.arw_white_sf;
-    const double hi = (obs.arw_sf.hi - rest) / r.arw_white_sf;
-    const double lo = (obs.arw_sf.lo - rest) / r.arw_white_sf;
+    const double hi = (obs.arw_sf.high - rest) / r.arw_white_sf;
+    const double lo = (obs.arw_sf.low - rest) / r.arw_white_sf;
     a.white_ratio_hi = hi > 1.0 ? hi : 1.0;
     white_lo = lo > 0.0 ? lo : 0.0;
   }
-  if (obs.bias_instability_sf.valid && r.bias_instability_flicker_sf > 0.0) {
+  if (stats::interval_valid(obs.bias_instability_sf) && r.bias_instability_flicker_sf > 0.0) {
     const double rest = r.bias_instability_sf - r.bias_instability_white_sf - r.bias_instability_flicker_sf;
-    const double hi = (obs.bias_instability_sf.hi - rest - white_lo * r.bias_instability_white_sf) / r.bias_instability_flicker_sf;
+    const double hi = (obs.bias_instability_sf.high - rest - white_lo * r.bias_instability_white_sf) / r.bias_instability_flicker_sf;
     a.flicker_ratio_hi = hi > 1.0 ? hi : 1.0;
   }
   a.bias_instability_sf += (a.white_ratio_hi - 1.0) * r.bias_instability_white_sf;

@@ -1,19 +1,12 @@
 // The comparison rules: a live estimate, given as its confidence interval, against the reference model.
 // Pure functions of numbers; the caller computes the interval (core/stats: EDF of the structure-function
-// estimate, chi-square interval) and the model value (core/model: D^N(tau) of the reference fit).
+// estimate, chi-square interval, stats::Interval) and the model value (core/model: D^N(tau) of the reference fit).
 #pragma once
 
 #include "health/flags.hpp"
+#include "stats/interval.hpp"
 
 namespace driftwatch::health {
-
-// A two-sided confidence interval for the TRUE value of a quantity (lo <= value <= hi).
-struct Interval {
-  double value = 0.0;
-  double lo = 0.0;
-  double hi = 0.0;
-  bool valid = false;  // false: not enough data yet; never raises a flag
-};
 
 // For a structure function (a variance-like, positive quantity): how many times larger than the reference
 // the true value must be, with the whole confidence interval above it, to be degraded / a fault.
@@ -31,19 +24,20 @@ struct AbsBand {
 
 // Excess of a variance-like estimate over the reference: the interval's LOWER bound is compared, so a
 // flag is raised only when the data prove the excess at the interval's confidence.
-inline Level classify_excess(const Interval& ci, double reference, const RatioBand& band) {
-  if (!ci.valid || !(reference > 0.0)) return Level::kNominal;
-  if (ci.lo > band.fault_ratio * reference) return Level::kFault;
-  if (ci.lo > band.degraded_ratio * reference) return Level::kDegraded;
+// An invalid interval (not enough data yet) never raises.
+inline Level classify_excess(const stats::Interval& ci, double reference, const RatioBand& band) {
+  if (!stats::interval_valid(ci) || !(reference > 0.0)) return Level::kNominal;
+  if (ci.low > band.fault_ratio * reference) return Level::kFault;
+  if (ci.low > band.degraded_ratio * reference) return Level::kDegraded;
   return Level::kNominal;
 }
 
 // Distance of the interval from the reference (0 when the interval contains it), against the band.
-inline Level classify_offset(const Interval& ci, double reference, const AbsBand& band) {
-  if (!ci.valid) return Level::kNominal;
+inline Level classify_offset(const stats::Interval& ci, double reference, const AbsBand& band) {
+  if (!stats::interval_valid(ci)) return Level::kNominal;
   double distance = 0.0;
-  if (ci.lo > reference) distance = ci.lo - reference;
-  if (ci.hi < reference) distance = reference - ci.hi;
+  if (ci.low > reference) distance = ci.low - reference;
+  if (ci.high < reference) distance = reference - ci.high;
   if (distance > band.fault) return Level::kFault;
   if (distance > band.degraded) return Level::kDegraded;
   return Level::kNominal;

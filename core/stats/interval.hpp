@@ -21,10 +21,14 @@ namespace driftwatch::stats {
 
 inline constexpr double kOneSigma = 0.68268949213708589717;  // erf(1/sqrt(2))
 
+// The one interval type of the project: the estimate and the two-sided bounds for the TRUE value
+// (low <= value <= high). Not valid (NaN bounds) until there is enough data; the health rules never raise a
+// flag on an invalid interval.
 struct Interval {
   double edf = 0.0;
   double low = std::numeric_limits<double>::quiet_NaN();
   double high = std::numeric_limits<double>::quiet_NaN();
+  double value = 0.0;  // the estimate the bounds are about (0 when the input was invalid)
 };
 
 inline bool interval_valid(const Interval& i) { return std::isfinite(i.low) && std::isfinite(i.high); }
@@ -37,6 +41,7 @@ inline Interval sf_interval(double sf, double edf, double confidence) {
       !std::isfinite(sf)) {
     return out;
   }
+  out.value = sf;
   const double chi_hi = chi2_quantile(0.5 * (1.0 + confidence), edf);
   const double chi_lo = chi2_quantile(0.5 * (1.0 - confidence), edf);
   if (!(chi_hi > 0.0) || !(chi_lo > 0.0)) return out;
@@ -56,6 +61,22 @@ inline Interval dev_interval(double dev, double edf, double confidence) {
     out.low = std::sqrt(out.low);
     out.high = std::sqrt(out.high);
   }
+  return out;
+}
+
+// Normal CI of a mean `mean` with sample variance `var` over `n_eff` independent terms:
+// mean -+ z_{(1+c)/2} sqrt(var / n_eff). For the mean of overlapping increments d^N at m, the monitor passes
+// n_eff = count / (N m) (disjoint spans: conservative). n_eff < 1, a non-finite mean or variance, or c outside
+// (0, 1) give NaN bounds. A negative variance (rounding of an exact zero) counts as 0.
+inline Interval mean_interval(double mean, double var, double n_eff, double confidence) {
+  Interval out;
+  out.edf = n_eff;
+  if (!(n_eff >= 1.0) || !std::isfinite(mean) || !std::isfinite(var) || !(confidence > 0.0 && confidence < 1.0)) return out;
+  const double z = normal_quantile(1.0 - (1.0 - confidence) / 2.0);
+  const double half = z * std::sqrt((var < 0.0 ? 0.0 : var) / n_eff);
+  out.value = mean;
+  out.low = mean - half;
+  out.high = mean + half;
   return out;
 }
 

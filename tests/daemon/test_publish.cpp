@@ -11,7 +11,7 @@
 #include "protocol/health.hpp"
 #include "protocol/message.hpp"
 #include "protocol/native.hpp"
-#include "publish_grid.hpp"
+#include "monitor/publish_grid.hpp"
 #include "sim/synth.hpp"
 
 using namespace driftwatch;
@@ -159,7 +159,7 @@ TEST_CASE("a flag change is published at its tick, off the grid, and the grid ke
 }
 
 TEST_CASE("PublishGrid: exactly one frame per period on average, and a stalled loop restarts the grid", "[monitor][publish]") {
-  firmware::PublishGrid g;
+  monitor::PublishGrid g;
   g.configure(100, 50);
   CHECK(g.due(1000));  // the first tick anchors the grid
   // Ticks at 50-unit steps, alternately 0 and 20 late: exactly every other tick publishes.
@@ -168,7 +168,7 @@ TEST_CASE("PublishGrid: exactly one frame per period on average, and a stalled l
     if (g.due(1000 + 50 * k + ((k % 2) != 0 ? 20 : 0))) ++n;
   CHECK(n == 100U);
   // A tick 10 units before its grid instant (jitter of the other sign) still publishes that instant.
-  firmware::PublishGrid h;
+  monitor::PublishGrid h;
   h.configure(100, 50);
   CHECK(h.due(0));
   CHECK_FALSE(h.due(50));

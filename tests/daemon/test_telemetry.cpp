@@ -23,7 +23,7 @@
 #include "protocol/native.hpp"
 #include "protocol/pgn.hpp"
 #include "protocol/telemetry.hpp"
-#include "report_pacer.hpp"
+#include "monitor/report_pacer.hpp"
 
 using namespace driftwatch;
 
@@ -499,7 +499,7 @@ TEST_CASE("ReportPacer: the even spread and the bucket bound hold for jittered t
     const std::int64_t period = 1'000'000'000LL * static_cast<std::int64_t>(1U + g() % 10U);
     const double rate = static_cast<double>(frames) / (static_cast<double>(period) * 1e-9) * (1.0 + static_cast<double>(g() % 100U) / 50.0);
     const double depth = std::max(1.0, rate * 0.05);
-    firmware::ReportPacer p;
+    monitor::ReportPacer p;
     p.configure(period, rate, depth);
     p.start(0, frames);
     std::vector<std::int64_t> when;

@@ -14,7 +14,10 @@ using namespace driftwatch::health;
 
 namespace {
 
-Interval ci(double lo, double hi) { return Interval{(lo + hi) / 2, lo, hi, true}; }
+using driftwatch::stats::Interval;
+
+// A valid interval [lo, hi] around its midpoint (the edf does not enter the rules).
+Interval ci(double lo, double hi) { return Interval{10.0, lo, hi, (lo + hi) / 2}; }
 
 }  // namespace
 

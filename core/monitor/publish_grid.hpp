@@ -14,7 +14,7 @@
 
 #include <cstdint>
 
-namespace driftwatch::firmware {
+namespace driftwatch::monitor {
 
 class PublishGrid {
  public:
@@ -48,4 +48,4 @@ class PublishGrid {
   bool started_ = false;
 };
 
-}  // namespace driftwatch::firmware
+}  // namespace driftwatch::monitor

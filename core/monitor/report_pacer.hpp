@@ -14,7 +14,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace driftwatch::firmware {
+namespace driftwatch::monitor {
 
 class ReportPacer {
  public:
@@ -85,4 +85,4 @@ class ReportPacer {
   std::size_t sent_ = 0;
 };
 
-}  // namespace driftwatch::firmware
+}  // namespace driftwatch::monitor

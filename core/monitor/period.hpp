@@ -6,10 +6,10 @@
 
 #include <cstdint>
 
-namespace driftwatch::firmware {
+namespace driftwatch::monitor {
 
 inline constexpr double kMaxPeriodS = 7.0 * 86400.0;  // one week
 
 constexpr std::int64_t period_ns(double s) { return s >= 0.0 && s <= kMaxPeriodS ? static_cast<std::int64_t>(s * 1e9) : -1; }
 
-}  // namespace driftwatch::firmware
+}  // namespace driftwatch::monitor
