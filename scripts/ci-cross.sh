@@ -4,7 +4,8 @@
 #                   through ctest; the golden-digest test (tests/cross) proves the estimates bit-identical to
 #                   x86-64
 #   cortex-m4       the fixed-point core and the bare-metal images (post-link heap/new/__cxa_* check), run
-#                   under qemu-system-arm -M mps2-an386: the example, the golden digests, the check's control
+#                   under qemu-system-arm -M mps2-an386: the example, the golden digests, the whole monitor's
+#                   output frames against the host's (monitor_cm4), the check's control
 #   host, host-asan also accepted (scripts/test.sh already covers the host Release build in .ci/run)
 # Usage: scripts/ci-cross.sh [preset ...]       (default: aarch64 armhf cortex-m4)
 # Environment: DRIFTWATCH_CROSS_BUILD_ROOT (default <repo>/build; builds go to <root>/<preset>),
@@ -157,8 +158,10 @@ run_baremetal() {
   grep -E 'image check:|^ +[0-9]+\s+[0-9]+\s+[0-9]+\s+[0-9]+\s+[0-9a-f]+\s' "$log" | sed 's/^/   /'
   echo "== $preset: ctest (under qemu-system-arm -M mps2-an386 -icount shift=0)"
   if ! ctest --test-dir "$dir" --output-on-failure --no-tests=error; then failures+=("$preset: tests failed"); fi
-  # The example's figures (state bytes per axis, instructions per sample).
-  grep -E '^(state bytes|levels|per-sample|calibration)' "$dir/Testing/Temporary/LastTest.log" 2>/dev/null | sed 's/^/   /'
+  # The example's figures (state bytes per axis, instructions per sample) and the whole monitor's (state bytes
+  # for 3 axes, instructions per sample of the pipeline, CPU share at 168 MHz).
+  grep -E '^(state bytes|levels|per-sample|calibration|monitor on cortex-m4|whole pipeline|CPU at 168)' \
+    "$dir/Testing/Temporary/LastTest.log" 2>/dev/null | sed 's/^/   /'
   summary+=("$preset: $((SECONDS - t0)) s")
 }
 

@@ -1,10 +1,12 @@
 # Bare-metal Cortex-M4F example (configure with toolchains/arm-none-eabi-cortex-m4.cmake and
-# -DDRIFTWATCH_BARE_METAL=ON, or `cmake --preset cortex-m4`). Three images, each linked with startup.cpp
+# -DDRIFTWATCH_BARE_METAL=ON, or `cmake --preset cortex-m4`). Four images, each linked with startup.cpp
 # and mps2_an386.ld, each checked after the link for heap/new/__cxa_* symbols (the build fails if found):
 #   driftwatch_baremetal  the example: 3 axes streamed through the estimator in static storage
 #   golden_cm4            tests/cross' golden workload, compared with the digests checked in from x86-64
+#   monitor_cm4           the whole core monitor on tests/cross' golden frame stream: its output frames'
+#                         digest against the one recorded on x86-64, state bytes, instructions per sample
 #   alloc_probe           a negative control that uses malloc/new (its check is a test expected to fail)
-# Under qemu-system-arm (Debian package), ctest runs the first two and the negative control:
+# Under qemu-system-arm (Debian package), ctest runs the example, golden_cm4, monitor_cm4 and the negative control:
 #   ctest --test-dir <build>/firmware/baremetal
 if(NOT CMAKE_CROSSCOMPILING OR NOT CMAKE_SYSTEM_PROCESSOR STREQUAL "cortex-m4")
   message(STATUS "firmware/baremetal: needs toolchains/arm-none-eabi-cortex-m4.cmake; skipped")
@@ -65,6 +67,8 @@ message(STATUS "firmware/baremetal: bare-metal core libraries checked for heap/n
 driftwatch_baremetal_image(driftwatch_baremetal SOURCES main.cpp LIBS driftwatch_sf)
 driftwatch_baremetal_image(golden_cm4 SOURCES golden_cm4.cpp LIBS driftwatch_sf
   INCLUDES ${PROJECT_SOURCE_DIR}/tests/cross)
+driftwatch_baremetal_image(monitor_cm4 SOURCES monitor_cm4.cpp LIBS driftwatch_monitor
+  INCLUDES ${PROJECT_SOURCE_DIR}/tests/cross)
 driftwatch_baremetal_image(alloc_probe SOURCES alloc_probe.cpp NO_CHECK)
 
 if(DRIFTWATCH_OBJDUMP)
@@ -93,6 +97,9 @@ if(DRIFTWATCH_QEMU_SYSTEM_ARM)
   add_test(NAME baremetal_golden_digests_match_x86_64 COMMAND ${_dw_qemu} $<TARGET_FILE:golden_cm4>)
   set_tests_properties(baremetal_golden_digests_match_x86_64 PROPERTIES TIMEOUT 120 LABELS unit
     PASS_REGULAR_EXPRESSION "golden: all digests match" FAIL_REGULAR_EXPRESSION "FAILED|DIFFER|fault")
+  add_test(NAME baremetal_monitor_frames_match_host COMMAND ${_dw_qemu} $<TARGET_FILE:monitor_cm4>)
+  set_tests_properties(baremetal_monitor_frames_match_host PROPERTIES TIMEOUT 120 LABELS unit
+    PASS_REGULAR_EXPRESSION "monitor golden: output frames match the host" FAIL_REGULAR_EXPRESSION "FAILED|DIFFER|fault")
 else()
   message(STATUS "firmware/baremetal: qemu-system-arm not found; the images build but do not run")
 endif()

@@ -43,6 +43,21 @@ inline void ticks_start() {
 // Ticks elapsed since ticks_start() (the counter counts down).
 inline std::uint32_t ticks() { return 0xFFFFFFFFU - timer0().value; }
 
+// Instructions per timer tick (x 1000) from a loop of exactly 2 instructions per iteration (with qemu's
+// -icount shift=0: 1 ns of virtual time per instruction, so 40 per tick of the 25 MHz timer).
+inline std::uint32_t calibrate_milli() {
+  constexpr std::uint32_t kIterations = 1000000;
+  ticks_start();
+  const std::uint32_t t0 = ticks();
+  std::uint32_t n = kIterations;
+  __asm volatile(
+      "1: subs %0, %0, #1\n\t"
+      "bne 1b"
+      : "+r"(n)::"cc");
+  const std::uint32_t dt = ticks() - t0;
+  return dt == 0U ? 0U : static_cast<std::uint32_t>(2ULL * kIterations * 1000U / dt);
+}
+
 // Number formatting without printf (newlib's printf family can pull in malloc).
 class Line {
  public:

@@ -70,20 +70,6 @@ sf::Config deployed_config(std::uint32_t m_max, std::uint32_t overlap_p, std::ui
   return c;
 }
 
-// Instructions per timer tick (x 1000) from a loop of exactly 2 instructions per iteration.
-std::uint32_t calibrate_milli() {
-  constexpr std::uint32_t kIterations = 1000000;
-  board::ticks_start();
-  const std::uint32_t t0 = board::ticks();
-  std::uint32_t n = kIterations;
-  __asm volatile(
-      "1: subs %0, %0, #1\n\t"
-      "bne 1b"
-      : "+r"(n)::"cc");
-  const std::uint32_t dt = board::ticks() - t0;
-  return dt == 0U ? 0U : static_cast<std::uint32_t>(2ULL * kIterations * 1000U / dt);
-}
-
 __attribute__((noinline)) void push_none(sf::Estimator&, std::int64_t) { __asm volatile("" ::: "memory"); }
 __attribute__((noinline)) void push_one(sf::Estimator& e, std::int64_t v) { e.push(v); }
 
@@ -220,7 +206,7 @@ int main() {
 
   // Per-sample cost on this core.
   for (std::int16_t& v : g_batch) v = gyro[0].next();
-  const std::uint32_t milli = calibrate_milli();
+  const std::uint32_t milli = board::calibrate_milli();
   board::Line().str("calibration: ").dec(milli / 1000U).str(".").dec((milli % 1000U) / 100U)
       .str(" instructions per timer tick (40.0 expected under -icount shift=0)\n").print();
   bool ok = measure("deployed (m to 2^24, P=16)", c, milli);

@@ -14,3 +14,7 @@ catch_discover_tests(test_cross_golden_portable TEST_PREFIX "portable128: "
 # The same identity on the reference records, through the host reader and driver (host-sim/io): counts,
 # exact sums and readouts against digests computed on x86-64 (test_reference_digest.cpp).
 driftwatch_add_test(test_cross_reference SOURCES test_reference_digest.cpp LIBS driftwatch_io LABELS reference)
+
+# The whole core monitor on a fixed frame stream: its output frames against the digest recorded on x86-64
+# (the Cortex-M4 image firmware/baremetal/monitor_cm4.cpp checks the same digest).
+driftwatch_add_test(test_cross_golden_monitor SOURCES test_golden_monitor.cpp LIBS driftwatch_monitor)
