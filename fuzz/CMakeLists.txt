@@ -40,7 +40,8 @@ driftwatch_fuzz(fuzz_config SOURCES fuzz_config.cpp ${_fz_fw}/config.cpp ${_fz_f
                 INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal ${PROJECT_SOURCE_DIR}/common
                 LIBS CLI11::CLI11 nlohmann_json::nlohmann_json)
 # The monitor itself, with the core it runs on compiled in (fuzz flags on all of it).
-file(GLOB _fz_core_src ${PROJECT_SOURCE_DIR}/core/sf/*.cpp ${PROJECT_SOURCE_DIR}/core/model/*.cpp ${PROJECT_SOURCE_DIR}/core/stats/*.cpp)
+file(GLOB _fz_core_src ${PROJECT_SOURCE_DIR}/core/sf/*.cpp ${PROJECT_SOURCE_DIR}/core/model/*.cpp ${PROJECT_SOURCE_DIR}/core/stats/*.cpp
+     ${PROJECT_SOURCE_DIR}/core/monitor/*.cpp)
 driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_fz_fw}/state_file.cpp ${_fz_fw}/regular_file.cpp ${_fz_protocol_src} ${_fz_core_src}
                 INCLUDES ${_fz_fw} ${PROJECT_SOURCE_DIR}/hal)
 # The recording reader of driftlab/driftsim (host-sim/io): text and gzip input, the line cap.

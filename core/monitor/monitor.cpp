@@ -389,14 +389,17 @@ bool value_usable(const protocol::NativeSample& s) { return !s.invalid && !s.ini
 }  // namespace
 
 bool Monitor::beyond_full_scale(const protocol::NativeSample& s) const {
-  return full_scale_counts_ > 0 && value_usable(s) && std::fabs(static_cast<double>(s.rate_counts)) > static_cast<double>(full_scale_counts_);
+  // Integers throughout (|counts| < 2^23, bounds < 2^24): no double arithmetic per frame (soft-float on an M4).
+  const std::int64_t v = s.rate_counts;
+  return full_scale_counts_ > 0 && value_usable(s) && (v < 0 ? -v : v) > full_scale_counts_;
 }
 
 // A step of more than max_step_rad_s per sample between two usable values `samples` apart.
 bool Monitor::steps_too_far(const protocol::NativeSample& from, const protocol::NativeSample& to, std::uint32_t samples) const {
   if (max_step_counts_ <= 0 || !value_usable(from) || !value_usable(to)) return false;
-  const std::int64_t step = std::llabs(static_cast<std::int64_t>(to.rate_counts) - static_cast<std::int64_t>(from.rate_counts));
-  return static_cast<double>(step) > static_cast<double>(max_step_counts_) * static_cast<double>(samples);
+  const std::int64_t d = static_cast<std::int64_t>(to.rate_counts) - static_cast<std::int64_t>(from.rate_counts);
+  // |d| < 2^25, max_step_counts_ < 2^24, samples < 2^24: the product fits int64 exactly.
+  return (d < 0 ? -d : d) > max_step_counts_ * static_cast<std::int64_t>(samples);
 }
 
 bool Monitor::conflicts(const Axis& a, const protocol::NativeSample& s) {
