@@ -61,12 +61,21 @@
 //   live_window_points; report_frames: model parameters of the reference (per axis, when model_params) plus
 //   axes * windows * orders * levels SF frames (0 without telemetry). Plus sizeof(Monitor) for the object
 //   itself (three Axis slots whatever `axes` is). Figures for the daemon's defaults (3 axes, max_m 4096,
-//   N = 1..2, full overlap, W = 8192, telemetry of D^1, D^2 both windows): docs/benchmarks.md.
+//   N = 1..2, full overlap, W = 8192, telemetry of D^1, D^2 both windows, a reference with arw and rrw):
+//   storage_bytes() = 212 352 B, sizeof(Monitor) = 23 104 B on x86-64 (22 888 B on the M4; 17 520 B of
+//   storage for the M4 image's configuration, docs/benchmarks.md).
 //
 // Cost per frame: a sample's share of one push_block() (sf/estimator.hpp) plus O(1) for decoding, the
 // sequence policy and the health monitor's counters; every block_samples samples of an axis one evaluation
 // (five estimate readouts, their EDF and chi-square quantiles, level-shift runs: O(n k), level_shift.hpp);
-// per tick O(axes) plus the due telemetry frames. Measured figures: docs/benchmarks.md.
+// per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 738
+// instructions per frame inclusive, evaluations included (20 s driftwatch --replay at the daemon's defaults,
+// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 10 151 per frame for the whole pipeline
+// on the golden stream of tests/cross/monitor_scenario.hpp, most of it the evaluations' software double
+// arithmetic (docs/benchmarks.md).
+//
+// Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
+// sf/estimator.hpp; a socket read's batch is any length (on_frames() takes its frames in order, one time).
 #pragma once
 
 #include <cstddef>
