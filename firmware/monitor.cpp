@@ -59,6 +59,7 @@ std::string init_error_text(const monitor::InitResult& r, const DaemonConfig& co
       return msg;
     }
     case InitStatus::kStorage: return "monitor storage: " + std::to_string(r.report_frames) + " bytes needed";
+    case InitStatus::kAlreadyInitialised: return "monitor: initialised twice";
   }
   return "monitor init: unknown status";
 }

@@ -99,6 +99,8 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
     res.status = s;
     return res;
   };
+  if (init_called_) return fail(InitStatus::kAlreadyInitialised);
+  init_called_ = true;
   config_ = config;
   sink_ = sink;
   sink_context_ = sink_context;
@@ -687,6 +689,7 @@ void Monitor::publish(Axis& a) {
 }
 
 void Monitor::tick(std::int64_t now_ns) {
+  if (axis_count_ == 0U) return;  // not initialised (or refused): nothing to publish
   const health::Level bus = bus_.verdict();
   const bool periodic = publish_grid_.due(now_ns);
   for (unsigned i = 0; i < axis_count_; ++i) {

@@ -143,6 +143,7 @@ enum class InitStatus : std::uint8_t {
   kTelemetryRate,     // a report needs more than max_frames_per_s (report_frames, value = frames/s needed)
   kStorage,           // storage too small or misaligned (report_frames = bytes needed)
   kEstimatorInit,     // sf::Estimator::init refused (estimator)
+  kAlreadyInitialised,  // init() is once per object (a new configuration takes a new Monitor)
 };
 
 struct InitResult {
@@ -221,7 +222,8 @@ class Monitor {
 
   // Checks the configuration against the reference model and takes `storage` (storage_bytes(), aligned to
   // kStorageAlign). `quality` (optional) marks poorly constrained parameters in the model-parameter frames;
-  // `sink` (optional) receives every frame sent. Nothing is sent from init().
+  // `sink` (optional) receives every frame sent. Nothing is sent from init(). Once per object: a refused
+  // configuration leaves the monitor without axes (every call below is then a no-op or reports nothing).
   [[nodiscard]] InitResult init(const Config& config, const model::Params& reference, const ReferenceQuality* quality,
                                 void* storage, std::size_t storage_size, FrameSink sink, void* sink_context);
 
@@ -242,6 +244,7 @@ class Monitor {
   // Wall-clock tick: silence, bus, publishing (health frames, then heartbeat and telemetry).
   void tick(std::int64_t now_ns);
 
+  // The per-axis accessors below take axis < axes().
   // Healthy overall (every axis nominal): drives the GPIO line.
   bool healthy() const;
   health::AxisFlags flags(unsigned axis) const { return axes_[axis].monitor.flags(); }
@@ -394,6 +397,7 @@ class Monitor {
   std::size_t event_count_ = 0;
   std::uint64_t events_dropped_ = 0;
   std::size_t push_batch_ = kPushBatchMax;
+  bool init_called_ = false;
 };
 
 }  // namespace driftwatch::monitor

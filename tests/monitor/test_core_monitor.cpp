@@ -62,6 +62,8 @@ TEST_CASE("storage_bytes() is exactly what init() needs: one byte less or a misa
     CHECK(r.status == monitor::InitStatus::kStorage);
     CHECK(r.report_frames == need);
     CHECK(m.axes() == 0U);
+    m.tick(50'000'000);  // a refused monitor publishes nothing
+    CHECK(sink.frames.empty());
   }
   {
     monitor::Monitor m;
@@ -88,6 +90,10 @@ TEST_CASE("storage_bytes() is exactly what init() needs: one byte less or a misa
   CHECK(protocol::identify(sink.frames[0]) == protocol::MessageKind::kHealth);
   CHECK(protocol::identify(sink.frames[1]) == protocol::MessageKind::kHealth);
   CHECK(protocol::identify(sink.frames[2]) == protocol::MessageKind::kHeartbeat);
+  CHECK(m.counters().samples == 2U);
+  // init() is once per object: a second one is refused and leaves the running monitor as it was.
+  CHECK(m.init(c, ref, nullptr, st.at(0), need, &Sink::take, &sink).status == monitor::InitStatus::kAlreadyInitialised);
+  CHECK(m.axes() == 2U);
   CHECK(m.counters().samples == 2U);
 }
 
