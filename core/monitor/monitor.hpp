@@ -129,7 +129,7 @@ inline constexpr double kMinIndependentTerms = 10.0;
 inline constexpr std::int64_t kHeartbeatPeriodNs = 1'000'000'000;
 
 // Why init() refused a configuration; the fields after `status` say what and where (the daemon turns them
-// into one message naming the key, firmware/monitor.cpp).
+// into one message naming the key).
 enum class InitStatus : std::uint8_t {
   kOk = 0,
   kAxes,              // axes outside 1..kMaxAxes

@@ -97,3 +97,25 @@ TEST_CASE("estimate_ci composes the EDF and both intervals", "[stats][interval]"
   CHECK_FALSE(interval_valid(none.sf));
   CHECK_FALSE(interval_valid(none.dev));
 }
+
+TEST_CASE("mean_interval is mean -+ z sqrt(var / n) with z the normal quantile, NaN for invalid input", "[stats][interval]") {
+  // Reference: Python's statistics.NormalDist().inv_cdf(0.975) = 1.9599639845400536; 1 -+ z * sqrt(4 / 16).
+  const Interval i = mean_interval(1.0, 4.0, 16.0, 0.95);
+  REQUIRE(interval_valid(i));
+  CHECK(i.value == 1.0);
+  CHECK(i.edf == 16.0);
+  CHECK(i.low == Approx(0.020018007729973197).epsilon(1e-12));
+  CHECK(i.high == Approx(1.9799819922700268).epsilon(1e-12));
+  // A rounding-negative variance is a zero-width interval, not NaN.
+  const Interval z = mean_interval(2.0, -1e-30, 3.0, 0.95);
+  REQUIRE(interval_valid(z));
+  CHECK(z.low == 2.0);
+  CHECK(z.high == 2.0);
+  CHECK_FALSE(interval_valid(mean_interval(1.0, 1.0, 0.5, 0.95)));  // fewer than one effective term
+  CHECK_FALSE(interval_valid(mean_interval(std::nan(""), 1.0, 10.0, 0.95)));
+  CHECK_FALSE(interval_valid(mean_interval(1.0, std::numeric_limits<double>::infinity(), 10.0, 0.95)));
+  CHECK_FALSE(interval_valid(mean_interval(1.0, 1.0, 10.0, 1.0)));
+  // sf_interval carries its estimate; an invalid input carries none.
+  CHECK(sf_interval(2.5, 10.0, 0.95).value == 2.5);
+  CHECK(sf_interval(2.5, 0.0, 0.95).value == 0.0);
+}
