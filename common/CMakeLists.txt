@@ -1,3 +1,4 @@
-# Libraries that both sides use: the daemon (firmware/) and the host tools (host-sim/). Hosted only.
-add_subdirectory(text)
+# common/: host-side code the daemon (firmware/) and the host tools (host-sim/) both depend on. Host only
+# (std::string, exceptions); never linked into core/.
+add_subdirectory(cli)
 add_subdirectory(modelio)

@@ -2,12 +2,10 @@
 // ("file:line:column: ..."). Host tools catch it at their edge, print what() and exit non-zero.
 #pragma once
 
-#include <cstddef>
 #include <stdexcept>
 #include <string>
-#include <string_view>
 
-#include "text/printable.hpp"
+#include "cli/printable.hpp"
 
 namespace driftwatch::io {
 
@@ -16,7 +14,7 @@ class InputError : public std::runtime_error {
   explicit InputError(const std::string& message) : std::runtime_error(message) {}
 };
 
-// io::printable: common/text/printable.hpp (the model-file reader in common/ uses it too).
-using text::printable;
+// Text from the input or the command line as it may appear in a message (common/cli/printable.hpp).
+using cli::printable;
 
 }  // namespace driftwatch::io

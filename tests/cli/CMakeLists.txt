@@ -1,6 +1,8 @@
 # driftlab sf at its edge: the recording reader's rules (decimal parsing, the LSB rule, cells) as unit tests,
 # and the built binary's error messages and exit codes.
 driftwatch_add_test(test_io_reader SOURCES test_reader.cpp LIBS driftwatch_io LABELS cli)
+# The one option parser (common/cli), every error form.
+driftwatch_add_test(test_cli_argv SOURCES test_argv.cpp LIBS driftwatch_cli LABELS cli)
 driftwatch_add_test(test_input_options SOURCES test_input_options.cpp LIBS driftwatch_io LABELS cli)
 driftwatch_add_test(test_cli_errors SOURCES test_cli_errors.cpp LABELS cli)
 target_compile_definitions(test_cli_errors PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
@@ -17,3 +19,7 @@ target_compile_definitions(test_cli_exit_codes PRIVATE DRIFTLAB_EXE="$<TARGET_FI
                            DRIFTSIM_EXE="$<TARGET_FILE:driftsim>" DRIFTWATCH_EXE="$<TARGET_FILE:driftwatch>"
                            EXPECTED_VERSION="${PROJECT_VERSION}")
 add_dependencies(test_cli_exit_codes driftlab driftsim driftwatch)
+# The shared input options on every command that reads a recording (explain's --kind and --binary, replay).
+driftwatch_add_test(test_cli_shared_inputs SOURCES test_shared_inputs.cpp LABELS cli)
+target_compile_definitions(test_cli_shared_inputs PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>" DRIFTSIM_EXE="$<TARGET_FILE:driftsim>")
+add_dependencies(test_cli_shared_inputs driftlab driftsim)

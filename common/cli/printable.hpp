@@ -1,16 +1,15 @@
-// Text from a file or the command line as it may appear in a message (one line, no byte the input chose).
+// Text from the input or the command line as it may appear in a message: bytes outside printable ASCII
+// (control characters, escape sequences, NUL, binary garbage) and the backslash become \xHH, and more than
+// `max_chars` characters are cut with "..." (a message stays one line, and a terminal never receives a byte
+// the input chose).
 #pragma once
 
 #include <cstddef>
 #include <string>
 #include <string_view>
 
-namespace driftwatch::text {
+namespace driftwatch::cli {
 
-// Text from the input or the command line as it may appear in a message: bytes outside printable ASCII
-// (control characters, escape sequences, NUL, binary garbage) and the backslash become \xHH, and more than
-// `max_chars` characters are cut with "..." (a message stays one line, and a terminal never receives a byte
-// the input chose).
 inline std::string printable(std::string_view text, std::size_t max_chars = 60) {
   static const char kHex[] = "0123456789abcdef";
   std::string out;
@@ -33,4 +32,4 @@ inline std::string printable(std::string_view text, std::size_t max_chars = 60) 
   return out;
 }
 
-}  // namespace driftwatch::text
+}  // namespace driftwatch::cli
