@@ -14,6 +14,7 @@
 #include "command.hpp"
 #include "explain/explain.hpp"
 #include "explain/report.hpp"
+#include "explain/sensor_grid.hpp"
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/output_file.hpp"
@@ -144,10 +145,7 @@ int run(int argc, char** argv) {
   in.name = input + " column '" + col.name + "'";
   if (col.missing == col.counts.size()) throw std::runtime_error(in.name + ": every sample is missing");
   // The sensor's own LSB: the greatest common divisor of the counts (ADIS16405: 0.05 deg/s on a 0.01 grid).
-  std::int64_t gcd = 0;
-  for (std::size_t k = 0; k < col.counts.size(); ++k)
-    if (col.status[k] == sf::SampleStatus::kValid) gcd = std::gcd(gcd, col.counts[k] < 0 ? -col.counts[k] : col.counts[k]);
-  if (gcd <= 0) gcd = 1;
+  const std::int64_t gcd = explain::sensor_lsb_counts(col);
   in.counts.resize(col.counts.size());
   for (std::size_t k = 0; k < col.counts.size(); ++k) in.counts[k] = col.counts[k] / gcd;
   in.status = col.status;

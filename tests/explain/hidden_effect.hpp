@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "explain/effect_size.hpp"
 #include "explain/expected_sf.hpp"
 #include "explain/record_sf.hpp"
 #include "model/components.hpp"
@@ -44,34 +45,17 @@ struct HiddenCase {
   model::Params truth;
 };
 
-// Effect size: the largest z over the record's points, z = ln(1 + E_c / E_base) / s, s = sqrt(2 / edf) with
-// edf ~ count / (N m) (the rough EDF of explain.cpp): by how many standard deviations of its estimate the
-// hidden component lifts D^N at its most visible point. z = 3: barely detectable; z = 100: dominant.
+// Effect size (explain/effect_size.hpp): the largest z over the record's points of
+// z = ln(1 + E_c / E_base) / s, s = sqrt(2 / edf), edf ~ count / (N m), the base being the paper model's
+// expected D^N on this record: by how many standard deviations of its estimate the hidden component lifts
+// D^N at its most visible point. z = 3: barely detectable; z = 100: dominant.
 inline double effect_ratio(Component c, const double* p, const model::Params& base) {
-  const explain::RecordShape shape{1.0 / kRateHz, static_cast<double>(kSamples) / kRateHz};
-  double best = 0.0;
-  for (std::uint32_t m : explain::half_octave_ladder(kSamples)) {
-    const double tau = m / kRateHz;
-    for (unsigned n = 1; n <= explain::kOrders; ++n) {
-      const double e = explain::expected_component_sf(c, p, n, tau, shape);
-      const double b = explain::expected_sf(base, n, tau, shape);
-      const double count = static_cast<double>(kSamples + 1U - n * m);
-      const double sd = std::sqrt(2.0 / std::max(1.0, count / (n * m)));
-      if (e > 0.0 && b > 0.0) best = std::max(best, std::log1p(e / b) / sd);
-    }
-  }
-  return best;
+  return explain::effect_size(c, p, explain::expected_record_sf(base, kSamples, 1.0 / kRateHz));
 }
 
 // Amplitude whose effect size is z (z scales like ln(1 + k amp^2): bisection in ln amp).
 inline double amplitude_for(Component c, double shape_param, double z, const model::Params& base) {
-  double lo = -40.0, hi = 10.0;
-  for (int it = 0; it < 80; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    double p[2] = {std::exp(mid), shape_param};
-    if (effect_ratio(c, p, base) < z) lo = mid; else hi = mid;
-  }
-  return std::exp(0.5 * (lo + hi));
+  return explain::amplitude_for_effect(c, shape_param, z, explain::expected_record_sf(base, kSamples, 1.0 / kRateHz));
 }
 
 // splitmix64 (Steele, Lea & Flood 2014): every call advances a Weyl sequence and mixes it. (The suite first
