@@ -15,6 +15,7 @@ import gzip
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -78,8 +79,8 @@ def cut_stretch(data_dir, rec, axis, start, n, path):
         f.write("\n".join(out) + "\n")
 
 
-def run_explain(args, path):
-    cmd = [args.driftlab, "explain", path, "--rate", str(RATE_HZ), "--json", "--max-causes", str(args.max_causes),
+def run_explain(args, path, column):
+    cmd = [args.driftlab, "explain", path, "--column", column, "--rate", str(RATE_HZ), "--json", "--max-causes", str(args.max_causes),
            "--runs", str(args.runs), "--threads", "1"]
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode not in (0, 3, 4):
@@ -178,7 +179,7 @@ def main():
         cut_stretch(args.data, rec, axis, start, args.stretch, path)
         stretches[(rec, axis)] = path
     with ThreadPoolExecutor(args.jobs) as ex:
-        bases = dict(zip(stretches, ex.map(lambda k: run_explain(args, stretches[k]), stretches)))
+        bases = dict(zip(stretches, ex.map(lambda k: run_explain(args, stretches[k], "gyro_%s_dps" % k[1]), stretches)))
 
     jobs = []
     for (rec, axis), path in stretches.items():
@@ -191,7 +192,7 @@ def main():
         rec, axis, path, kind, z, seed = job
         dst = os.path.join(tmp, "%s_%s_%s_%g_%d.csv" % (rec, axis, kind, z, seed))
         truth = inject(args, path, dst, kind, z, seed, duration)
-        res = run_explain(args, dst)
+        res = run_explain(args, dst, "gyro_%s_dps" % axis)
         os.remove(dst)
         base = bases[(rec, axis)]
         named, ok, gain_ok, note = score(kind, truth, duration, base, res)
@@ -205,6 +206,7 @@ def main():
 
     with ThreadPoolExecutor(args.jobs) as ex:
         results = list(ex.map(one, jobs))
+    shutil.rmtree(tmp)
     if args.cases:
         with open(args.cases, "a") as f:
             for r in results:

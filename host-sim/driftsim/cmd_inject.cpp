@@ -33,7 +33,8 @@ const char kUsage[] =
     "usage: driftsim inject INPUT [--column NAME|INDEX] (--rate HZ | --tau0 S) [--unit U]\n"
     "                       --add KIND[:P=V,...] [--z Z] [--negative] [--seed K] [--grid sensor|none]\n"
     "                       [--flicker-low HZ] --out FILE|-\n"
-    "Adds one model component to a measured rate column and writes the column (CSV, one column, same name).\n"
+    "Adds one model component to a measured rate column and writes it as CSV: the column (same name) and\n"
+    "`sample`, the 0-based sample index (so that a missing sample stays an empty cell, never a skipped line).\n"
     "  INPUT          text file of rate samples (as driftlab explain reads it), .gz ok\n"
     "  --unit U       unit of the rate values (rad/s, mrad/s, deg/s, deg/h), else the column name's suffix\n"
     "  --add KIND     ramp, white_angle, gm_rate, bias_instability, rrw, sinusoid or bias_step, with its\n"
@@ -51,7 +52,7 @@ const char kUsage[] =
     "                 as the sensor would have quantised it; none: the exact sum, shortest round-trip decimals\n"
     "  --flicker-low HZ  lowest flicker pole of bias_instability (default 1e-7 Hz)\n"
     "  --out FILE|-   output; written to a temporary and renamed when complete\n"
-    "Missing samples stay missing (empty cells). The header comments name the component, its parameters with\n"
+    "Missing samples stay missing. The header comments name the component, its parameters with\n"
     "units, the seed and z.\n";
 
 // The suite's kinds: every component explain names as a cause.
@@ -214,8 +215,14 @@ int run(int argc, char** argv) {
     // The record's own D^N in (U s)^2: the base over which the component's lift is measured.
     const explain::RecordSf base = explain::record_sf(col.counts, col.status, col.quant.lsb, tau0);
     a.p[0] = explain::amplitude_for_effect(a.c, a.p[1], z, base);
+    const double lift = explain::effect_size(a.c, a.p, base);
+    // The bisection's bracket (amplitudes e^-40..e^10 U) holds every effect a record of this kind can show;
+    // outside it (an absurd z, a unit like deg/h with huge values) say so rather than write another size.
+    if (!(std::fabs(lift - z) <= 1e-6 * z))
+      throw UsageError("--z " + fmt(z) + ": no " + ci.name + " amplitude in e^-40..e^10 " +
+                       record_unit(ci.params[0].unit, u) + " gives it (reached " + fmt(lift) + ")");
     if (negative) a.p[0] = -a.p[0];
-    sizing = "z " + fmt(z) + " over the record's own D^N (lift " + fmt(explain::effect_size(a.c, a.p, base)) + ")";
+    sizing = "z " + fmt(z) + " over the record's own D^N (lift " + fmt(lift) + ")";
   }
   model::Params params;
   params.set(a.c, a.p[0], a.p[1]);
@@ -238,7 +245,7 @@ int run(int argc, char** argv) {
             ", sized by " + sizing + "\n# grid: " +
             (on_grid ? "sensor LSB " + fmt(sensor_lsb) + " " + u + " (the sum rounded to it, half to even)"
                      : std::string("none (the exact sum)")) +
-            "\n" + col.name + "\n");
+            "\n" + col.name + ",sample\n");
   std::string line;
   for (std::size_t k = 0; k < col.counts.size(); ++k) {
     const double add = syn.next_rate_rad_s();
@@ -254,6 +261,8 @@ int run(int argc, char** argv) {
         line = fmt(col.value(k) + add);
       }
     }
+    line += ',';
+    line += std::to_string(k);
     line += '\n';
     out.write(line);
   }
