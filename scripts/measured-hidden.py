@@ -147,6 +147,19 @@ def score(kind, truth, duration_s, base, res):
     return named, ok, gain_ok, "p " + " ".join("%s=%.4g" % kv for kv in p.items())
 
 
+def print_table(results, kinds, sizes):
+    """Correct / cases per kind and size, the untouched causes kept, and an all-kinds row."""
+    print("| added component | " + " | ".join("z = %g" % z for z in sizes) + " | untouched causes kept |")
+    print("|---|" + "---|" * len(sizes) + "---|")
+    for kind in kinds + ["**all kinds**"]:
+        row = [r for r in results if r["kind"] == kind or kind == "**all kinds**"]
+        cells = []
+        for z in sizes:
+            cell = [r for r in row if r["z"] == z]
+            cells.append("%d/%d" % (sum(r["correct"] for r in cell), len(cell)))
+        print("| %s | %s | %d/%d |" % (kind, " | ".join(cells), sum(r["base_kept"] for r in row), len(row)))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     here = os.path.dirname(os.path.abspath(__file__))
@@ -165,9 +178,15 @@ def main():
     ap.add_argument("--max-causes", type=int, default=4)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--cases", default="", help="append every case as a JSON line to this file")
+    ap.add_argument("--tabulate", nargs="*", default=None, metavar="CASES",
+                    help="only print the table of earlier --cases files (no runs)")
     args = ap.parse_args()
     kinds = args.kinds.split(",")
     sizes = [float(z) for z in args.sizes.split(",")]
+    if args.tabulate is not None:
+        results = [json.loads(line) for path in args.tabulate for line in open(path) if line.strip()]
+        print_table(results, kinds, sorted({r["z"] for r in results}))
+        return
     recs = [r.split(":") for r in args.records.split(",")]
     tmp = tempfile.mkdtemp(prefix="measured-hidden-")
     duration = args.stretch / RATE_HZ
@@ -217,15 +236,7 @@ def main():
         print("- %s %s: %s" % (rec, axis, ", ".join(
             "%s (%s)" % (c["component"], ", ".join("%s %.3g" % kv for kv in c["params"].items())) for c in b["causes"])))
     print()
-    print("| added component | " + " | ".join("z = %g" % z for z in sizes) + " | untouched causes kept |")
-    print("|---|" + "---|" * len(sizes) + "---|")
-    for kind in kinds:
-        row = [r for r in results if r["kind"] == kind]
-        cells = []
-        for z in sizes:
-            cell = [r for r in row if r["z"] == z]
-            cells.append("%d/%d" % (sum(r["correct"] for r in cell), len(cell)))
-        print("| %s | %s | %d/%d |" % (kind, " | ".join(cells), sum(r["base_kept"] for r in row), len(row)))
+    print_table(results, kinds, sizes)
     print()
     print("Cases (named / parameters / gain, causes named):")
     for r in results:
