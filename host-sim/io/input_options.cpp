@@ -134,8 +134,11 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
       if (a == "-h") throw UsageError("");
       throw UsageError("unknown option '" + printable(a) + "'");
     } else {
-      if (have_input) throw UsageError("more than one INPUT ('" + printable(o.input) + "' and '" + printable(a) + "')");
-      o.input = a;
+      if (have_input && !accepted.many_inputs) {
+        throw UsageError("more than one INPUT ('" + printable(o.input) + "' and '" + printable(a) + "')");
+      }
+      if (!have_input) o.input = a;
+      o.inputs.push_back(a);
       have_input = true;
       continue;
     }

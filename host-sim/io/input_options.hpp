@@ -14,7 +14,7 @@
 //   unknown option '--bogus'           --rate needs a value          --timing takes no value
 //   --rate given more than once (every option, shared or the command's own, takes one value)
 //   --orders does not apply to this command (a shared option outside the command's InputOptionSet)
-//   more than one INPUT ('a' and 'b')  missing INPUT (a file name, or - for standard input)
+//   more than one INPUT ('a' and 'b') (unless many_inputs)   missing INPUT (a file name, or - for standard input)
 //   --rate expects a positive finite number, got 'abc'   --orders expects an integer in 1..4, got '5'
 //   give either --rate HZ or --tau0 S, not both          missing --rate HZ or --tau0 S (the sample period)
 //   --binary i32le needs --lsb VALUE ...   --lsb applies to --binary input only ...
@@ -41,10 +41,12 @@ struct InputOptionSet {
   bool taus = true;     // --taus
   bool overlap = true;  // --overlap
   bool binary = true;   // --binary i32le --lsb V
+  bool many_inputs = false;  // INPUT... (every one in InputOptions::inputs); else one INPUT
 };
 
 struct InputOptions {
-  std::string input;                      // file name, or "-"
+  std::string input;                      // file name, or "-" (the first one with many_inputs)
+  std::vector<std::string> inputs;        // every INPUT in command-line order (one without many_inputs)
   std::string column;                     // empty: the reader's rule (the only column)
   bool rate_kind = true;                  // --kind rate (default) or angle
   double tau0_s = 0.0;                    // from --tau0, or 1 / --rate

@@ -1,0 +1,193 @@
+#include "driftlab/characterise.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "io/input_error.hpp"
+#include "io/sf_batch.hpp"
+#include "model/structure_function.hpp"
+
+namespace driftwatch::host {
+namespace {
+
+using model::Component;
+
+// sqrt(2 ln 2 / pi) rounded as IEEE Std 952 prints it: the flicker floor sigma_min = 0.664 B.
+constexpr double kFlickerFloor = 0.664;
+// A component "rests" on the taus where it holds at least this share of the model's sigma^2.
+constexpr double kRestShare = 1.0 / 3.0;
+
+std::size_t idx(Component c) { return static_cast<std::size_t>(c); }
+
+Parameter parameter_of(const fit::FitResult& fr, Component c, std::size_t k) {
+  Parameter p;
+  if (!fr.params.has(c)) return p;
+  p.present = true;
+  p.value = fr.params.value[idx(c)][k];
+  p.stderr_si = fr.stderr_si[idx(c)][k];
+  p.unresolved = fr.unresolved[idx(c)][k];
+  return p;
+}
+
+// The tau range where component c holds >= kRestShare of the model's D^2 (Allan variance) on the table.
+void rest_range(const model::Params& params, Component c, const std::vector<AllanPoint>& table, Parameter& p) {
+  if (!p.present || p.unresolved) return;
+  double best = 0.0;
+  double best_tau = 0.0;
+  for (const AllanPoint& a : table) {
+    const model::SfValue all = model::model_sf(params, 2U, a.tau_s);
+    const model::SfValue own = model::component_sf(c, params.value[idx(c)], 2U, a.tau_s);
+    if (!all.ok() || !own.ok() || !(all.value > 0.0)) continue;
+    const double share = own.value / all.value;
+    if (share > best) {
+      best = share;
+      best_tau = a.tau_s;
+    }
+    if (share >= kRestShare) {
+      if (p.tau_lo_s == 0.0) p.tau_lo_s = a.tau_s;
+      p.tau_hi_s = a.tau_s;
+    }
+  }
+  p.peak_share = best;
+  if (p.tau_lo_s == 0.0) p.tau_lo_s = p.tau_hi_s = best_tau;
+}
+
+std::vector<AllanPoint> allan_table(const io::Column& col, const io::InputOptions& o, double factor) {
+  io::SfRequest req = io::sf_request(o, col);
+  req.orders = {2U};
+  req.ladder = io::TauLadder::kList;
+  req.m_list = allan_m_grid(col.counts.size(), o.tau0_s);
+  req.overlap_p = 0;
+  const io::SfResult res = io::run_sf(col.counts, col.status, req);
+  std::vector<AllanPoint> out;
+  for (const io::SfEstimate& e : res.estimates) {
+    const sf::Readout& r = e.readout;
+    if (r.order != 2U || !r.valid || r.count < 1U) continue;
+    AllanPoint a;
+    a.tau_s = r.tau_s;
+    a.adev = r.dev * factor;
+    a.lo = e.have_stats ? e.dev_low * factor : std::numeric_limits<double>::quiet_NaN();
+    a.hi = e.have_stats ? e.dev_high * factor : std::numeric_limits<double>::quiet_NaN();
+    a.edf = e.edf;
+    a.count = r.count;
+    out.push_back(a);
+  }
+  return out;
+}
+
+Classic classic_of(const std::vector<AllanPoint>& t, double tau0_s, std::size_t samples) {
+  Classic c;
+  const double m1 = std::round(1.0 / tau0_s);
+  const double t_max = static_cast<double>(samples) * tau0_s / 9.0;
+  c.sigma_min = std::numeric_limits<double>::infinity();
+  for (const AllanPoint& a : t) {
+    if (m1 >= 1.0 && std::fabs(a.tau_s - m1 * tau0_s) < 0.5 * tau0_s) {
+      c.have_sigma_1s = true;
+      c.sigma_1s = a.adev;  // N = sigma(1 s) * sqrt(1 s)
+    }
+    if (a.tau_s >= m1 * tau0_s - 0.5 * tau0_s && a.tau_s <= t_max && a.adev < c.sigma_min) {
+      c.sigma_min = a.adev;
+      c.tau_min_s = a.tau_s;
+    }
+  }
+  if (!std::isfinite(c.sigma_min)) {
+    c.sigma_min = 0.0;
+    return c;
+  }
+  c.bias_instability = c.sigma_min / kFlickerFloor;
+  double last_tau = 0.0;
+  double last = 0.0;
+  for (const AllanPoint& a : t) {
+    if (a.tau_s <= c.tau_min_s || a.tau_s > t_max) continue;
+    const double k = a.adev * std::sqrt(3.0 / a.tau_s);
+    if (!c.have_rw || k < c.rw) {
+      c.rw = k;
+      c.rw_tau_s = a.tau_s;
+      c.have_rw = true;
+    }
+    last_tau = a.tau_s;
+    last = a.adev;
+  }
+  // No rise after the floor: the line through the last point bounds K from above, nothing more.
+  c.rw_bound_only = !c.have_rw || !(last > c.sigma_min * std::sqrt(std::sqrt(last_tau / c.tau_min_s)));
+  return c;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> allan_m_grid(std::size_t samples, double tau0_s) {
+  std::vector<std::uint32_t> m;
+  const double m_max = std::floor(static_cast<double>(samples) / 4.0);
+  for (int j = 0;; ++j) {
+    const double v = std::round(std::pow(10.0, j / 10.0));
+    if (v > m_max || v > 4.0e9) break;
+    m.push_back(static_cast<std::uint32_t>(v));
+  }
+  for (const double t : {1.0, 3.0}) {
+    const double v = std::round(t / tau0_s);
+    if (v >= 1.0 && v <= m_max) m.push_back(static_cast<std::uint32_t>(v));
+  }
+  std::sort(m.begin(), m.end());
+  m.erase(std::unique(m.begin(), m.end()), m.end());
+  return m;
+}
+
+double model_adev(const model::Params& params, double tau_s) {
+  const model::SfValue v = model::model_sf(params, 2U, tau_s);
+  if (!v.ok() || !(v.value >= 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  return std::sqrt(v.value / (2.0 * tau_s * tau_s));
+}
+
+AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, const fit::ComponentSet& set) {
+  const io::Recording& rec = *job.recording;
+  const io::Column& col = rec.columns[job.column];
+  AxisResult r;
+  r.source = rec.source;
+  r.column = col.name;
+  r.kind = job.kind;
+  r.samples = rec.rows;
+  r.missing = col.missing;
+  r.tau0_s = o.tau0_s;
+  const io::Quantity q = job.kind == SensorKind::kGyro ? io::Quantity::kRate : io::Quantity::kAcceleration;
+  r.unit = &io::resolve_unit(job.unit_option, col.name, q, r.unit_from);
+  const std::string where = rec.source + " column '" + col.name + "'";
+  if (io::noise_free(col, true)) {
+    throw io::InputError(where + ": no noise: every sample is the same value; there is nothing to characterise");
+  }
+  const double factor = r.unit->to_si;
+
+  const io::SfResult res = io::run_sf(col.counts, col.status, io::sf_request(o, col));
+  std::size_t dropped = 0;
+  const std::vector<model::SfPoint> pts = fit_points(res, factor, where, dropped);
+  r.fit_status = fit_or_throw(pts, set, where, r.fit);
+  r.verdict = verdict_of(r.fit);
+
+  r.allan = allan_table(col, o, factor);
+  r.classic = classic_of(r.allan, o.tau0_s, rec.rows);
+
+  const fit::FitResult& fr = r.fit;
+  const Component white = fr.params.has(Component::kFilteredArw) ? Component::kFilteredArw : Component::kArw;
+  r.white = parameter_of(fr, white, 0);
+  r.flicker = parameter_of(fr, Component::kBiasInstability, 0);
+  r.walk = parameter_of(fr, Component::kRrw, 0);
+  r.ramp = parameter_of(fr, Component::kRamp, 0);
+  r.quant = parameter_of(fr, Component::kWhiteAngle, 0);
+  r.bias = parameter_of(fr, Component::kBias, 0);
+  rest_range(fr.params, white, r.allan, r.white);
+  rest_range(fr.params, Component::kBiasInstability, r.allan, r.flicker);
+  rest_range(fr.params, Component::kRrw, r.allan, r.walk);
+  rest_range(fr.params, Component::kRamp, r.allan, r.ramp);
+  rest_range(fr.params, Component::kWhiteAngle, r.allan, r.quant);
+  if (fr.params.has(Component::kFilteredArw)) {
+    const Parameter inv = parameter_of(fr, Component::kFilteredArw, 1);
+    r.filter_window = inv;
+    r.filter_window.value = inv.value > 0.0 ? 1.0 / inv.value : 0.0;
+    r.filter_window.stderr_si = inv.value > 0.0 ? inv.stderr_si / (inv.value * inv.value) : 0.0;  // delta method
+    r.filter_window.tau_lo_s = o.tau0_s;
+    r.filter_window.tau_hi_s = 4.0 * o.tau0_s;  // the first octaves, where the window bends D^N
+  }
+  return r;
+}
+
+}  // namespace driftwatch::host

@@ -1,0 +1,106 @@
+// driftlab characterise, the analysis of one axis: the overlapping Allan deviation with Greenhall-Riley
+// intervals (io/sf_batch.hpp, core/stats), the IEEE Std 952 parameters from the fit of a model set (default
+// `sensor`: filtered_arw + bias_instability + rrw + bias, so the sensor's output filter takes the first
+// octaves instead of biasing the white noise), the classic slope read-offs of the same Allan deviation, the
+// filter found and the verdict (fit/verdict.hpp). Gyro axes (rate, rad/s) and accelerometer axes
+// (acceleration, m/s^2) go through the same steps: the structure functions of the integrated quantity (angle,
+// velocity) and the same fit; only names and display units differ (docs/characterise.md).
+//
+// The classic read-offs (IEEE Std 952 Annex C slope lines on sigma(tau)):
+//   white noise    N = sigma(1 s)                         (the -1/2 line read at tau = 1 s)
+//   flicker floor  B = sigma_min / sqrt(2 ln 2 / pi) = sigma_min / 0.664, sigma_min on the table from 1 s to T/9
+//   random walk    K = min over tau >= tau_min of sigma(tau) sqrt(3 / tau)   (the +1/2 line sigma = K sqrt(tau/3)
+//                  read at tau = 3 s, tangent from below: every point lies on or above it; an upper bound
+//                  when sigma never rises after tau_min, flagged `bound_only`)
+// Host code (std::vector, exceptions); pure apart from its arguments, so axes run on several threads.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "driftlab/fit_run.hpp"
+#include "fit/fit.hpp"
+#include "io/input_options.hpp"
+#include "io/recording.hpp"
+#include "io/units.hpp"
+#include "model/components.hpp"
+
+namespace driftwatch::host {
+
+enum class SensorKind { kGyro, kAccelerometer };
+
+// One row of the Allan table, SI (rad/s or m/s^2); lo/hi the 68.3 % Greenhall-Riley interval.
+struct AllanPoint {
+  double tau_s = 0.0;
+  double adev = 0.0;
+  double lo = 0.0;
+  double hi = 0.0;
+  double edf = 0.0;
+  std::uint64_t count = 0;
+};
+
+// A fitted IEEE Std 952 parameter, SI, with the tau range it rests on: the taus of the Allan table where its
+// component holds at least a third of the model's sigma^2 (else the tau of its largest share, `peak_share`).
+struct Parameter {
+  bool present = false;      // its component is in the model set
+  bool unresolved = false;   // the data cannot tell it from 0 (value 0, stderr inf)
+  double value = 0.0;
+  double stderr_si = 0.0;
+  double tau_lo_s = 0.0;
+  double tau_hi_s = 0.0;
+  double peak_share = 0.0;
+};
+
+struct Classic {
+  bool have_sigma_1s = false;
+  double sigma_1s = 0.0;        // N read-off, SI unit * sqrt(s) (= sigma(1 s) in SI units)
+  double tau_min_s = 0.0;
+  double sigma_min = 0.0;
+  double bias_instability = 0.0;  // sigma_min / 0.664
+  bool have_rw = false;
+  bool rw_bound_only = false;
+  double rw = 0.0;              // K read-off, SI / sqrt(s)
+  double rw_tau_s = 0.0;        // where the +1/2 line touches
+};
+
+struct AxisResult {
+  std::string source;
+  std::string column;
+  SensorKind kind = SensorKind::kGyro;
+  const io::Unit* unit = nullptr;
+  std::string unit_from;
+  std::size_t samples = 0;
+  std::size_t missing = 0;
+  double tau0_s = 0.0;
+  std::vector<AllanPoint> allan;
+  fit::FitResult fit;
+  fit::FitStatus fit_status = fit::FitStatus::kOk;
+  FitVerdict verdict;
+  // The parameters by role, SI: white noise N (filtered_arw or arw), flicker B, random walk K, ramp a2,
+  // quantisation q, bias a1; the filter's window T = 1 / inv_T.
+  Parameter white, flicker, walk, ramp, quant, bias;
+  Parameter filter_window;  // T_s, from filtered_arw's inv_T (its stderr by the delta method)
+  Classic classic;
+};
+
+// What characterise needs for one axis (the shared input options give tau0, orders, taus, overlap).
+struct AxisJob {
+  const io::Recording* recording = nullptr;
+  std::size_t column = 0;      // index into recording->columns
+  SensorKind kind = SensorKind::kGyro;
+  std::string unit_option;     // --unit or --accel-unit ("" = from the column name)
+};
+
+// Throws InputError / UsageError naming the source and column.
+AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& options, const fit::ComponentSet& set);
+
+// The model's Allan deviation at tau (SI): sqrt(D^2 / (2 tau^2)) of the fitted parameters; NaN where the model
+// has no stationary D^2.
+double model_adev(const model::Params& params, double tau_s);
+
+// The Allan table's taus, as multiples m of tau0: 10 per decade from 1 sample, the samples nearest 1 s and 3 s
+// (the classic read-offs), up to a quarter of the record.
+std::vector<std::uint32_t> allan_m_grid(std::size_t samples, double tau0_s);
+
+}  // namespace driftwatch::host
