@@ -17,6 +17,7 @@ using model::Component;
 constexpr double kFlickerFloor = 0.664;
 // A component "rests" on the taus where it holds at least this share of the model's sigma^2.
 constexpr double kRestShare = 1.0 / 3.0;
+constexpr std::size_t kMinSamples = 256;
 
 std::size_t idx(Component c) { return static_cast<std::size_t>(c); }
 
@@ -154,6 +155,10 @@ AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, cons
   const std::string where = rec.source + " column '" + col.name + "'";
   if (io::noise_free(col, true)) {
     throw io::InputError(where + ": no noise: every sample is the same value; there is nothing to characterise");
+  }
+  if (rec.rows < kMinSamples) {
+    throw io::InputError(where + ": " + std::to_string(rec.rows) + " samples; characterise needs at least " +
+                         std::to_string(kMinSamples) + " (six octaves of tau at order 3 for the fit)");
   }
   const double factor = r.unit->to_si;
 

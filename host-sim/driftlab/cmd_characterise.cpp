@@ -192,7 +192,15 @@ int run(int argc, char** argv) {
   // A unit that is not a unit, or of the wrong quantity, stops before any record is read.
   std::string from;
   if (!o.in.unit.empty()) (void)io::resolve_unit(o.in.unit, "", io::Quantity::kRate, from);
-  if (!o.accel_unit.empty()) (void)io::resolve_unit(o.accel_unit, "", io::Quantity::kAcceleration, from);
+  if (!o.accel_unit.empty()) {
+    try {
+      (void)io::resolve_unit(o.accel_unit, "", io::Quantity::kAcceleration, from);
+    } catch (const io::UsageError& e) {
+      std::string m = e.what();  // the unit table names the option --unit
+      if (m.compare(0, 6, "--unit") == 0) m = "--accel-unit" + m.substr(6);
+      throw io::UsageError(m);
+    }
+  }
   if (!o.report.empty()) {
     if (!io::have_gnuplot()) throw io::InputError("--report needs gnuplot on PATH (Debian: gnuplot-nox); nothing was written");
   }

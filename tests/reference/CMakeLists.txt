@@ -10,3 +10,7 @@ add_dependencies(test_reference_driftlab driftlab)
 driftwatch_add_test(test_reference_adis_fit SOURCES test_adis_fit.cpp LIBS nlohmann_json::nlohmann_json LABELS reference)
 target_compile_definitions(test_reference_adis_fit PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
 add_dependencies(test_reference_adis_fit driftlab)
+# driftlab characterise on ADIS16405 imu1 x against the classic reading (one 10^6-sample fit, ~50 s).
+driftwatch_add_test(test_reference_adis_characterise SOURCES test_adis_characterise.cpp LIBS nlohmann_json::nlohmann_json LABELS reference)
+target_compile_definitions(test_reference_adis_characterise PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>")
+add_dependencies(test_reference_adis_characterise driftlab)

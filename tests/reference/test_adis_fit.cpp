@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "classic_allan.hpp"
 #include "run_driftlab.hpp"
 #include "test_data.hpp"
 #include "tool_command.hpp"
@@ -38,52 +39,6 @@ TEST_CASE("driftlab fit on an ADIS16405 axis: the paper model and the IEEE 952 s
   }
 }
 
-namespace {
-// The classic Allan read-offs of one column, computed here from the raw file (gzip -dc, not driftwatch's
-// reader or estimator), as scripts/classic-allan.py does: sigma(1 s) with every overlapping term, sigma_min on
-// a 10-per-decade tau grid from 1 s to T/9 with terms at a stride of max(1, m/16).
-struct Classic {
-  double sigma_1s = 0.0;   // input unit (deg/s)
-  double sigma_min = 0.0;
-};
-Classic classic_allan(const std::string& gz, std::size_t column, double tau0) {
-  FILE* p = ::popen(("gzip -dc '" + gz + "'").c_str(), "r");
-  REQUIRE(p != nullptr);
-  std::vector<double> x{0.0};
-  char line[512];
-  bool header = true;
-  while (std::fgets(line, sizeof line, p) != nullptr) {
-    if (header) {
-      header = false;
-      continue;
-    }
-    const char* c = line;
-    for (std::size_t k = 0; k < column; ++k) c = std::strchr(c, ',') + 1;
-    x.push_back(x.back() + std::strtod(c, nullptr) * tau0);
-  }
-  ::pclose(p);
-  auto adev = [&](std::size_t m, std::size_t stride) {
-    double acc = 0.0;
-    std::size_t n = 0;
-    for (std::size_t k = 0; k + 2 * m < x.size(); k += stride) {
-      const double d = x[k + 2 * m] - 2.0 * x[k + m] + x[k];
-      acc += d * d;
-      ++n;
-    }
-    const double tau = static_cast<double>(m) * tau0;
-    return std::sqrt(acc / (2.0 * tau * tau * static_cast<double>(n)));
-  };
-  Classic c;
-  c.sigma_1s = adev(static_cast<std::size_t>(std::lround(1.0 / tau0)), 1);
-  c.sigma_min = HUGE_VAL;
-  const double t_max = static_cast<double>(x.size() - 1U) * tau0 / 9.0;
-  for (int j = 0; std::pow(10.0, j / 10.0) <= t_max; ++j) {
-    const auto m = static_cast<std::size_t>(std::lround(std::pow(10.0, j / 10.0) / tau0));
-    c.sigma_min = std::fmin(c.sigma_min, adev(m, std::max<std::size_t>(1, m / 16)));
-  }
-  return c;
-}
-}  // namespace
 
 TEST_CASE("driftlab fit --model sensor on every ADIS16405 gyro axis: ARW agrees with the classic sigma(1 s) "
           "read-off, or the fit says misfit",
@@ -137,7 +92,7 @@ TEST_CASE("driftlab fit --model sensor on every ADIS16405 gyro axis: ARW agrees 
       }
       CHECK(code == 0);
       ++fitted;
-      const Classic c = classic_allan(file, axis, 0.01);
+      const driftwatch::testing::Classic c = driftwatch::testing::classic_allan(file, axis, 0.01);
       const double n_si = j.at("params").at("filtered_arw").at("N").at("value").get<double>();
       const double b_si = j.at("params").at("bias_instability").at("B").at("value").get<double>();
       const double arw_deg_sqrt_h = n_si * 180.0 / kPiRef * 60.0;

@@ -1,0 +1,216 @@
+// driftlab characterise end to end on a simulated record with known noise (driftsim generate): the fitted
+// white noise, bias instability, random walk and output-filter window recovered within stated tolerances; the
+// display units and Kalibr's imu.yaml (parsed by python3-yaml, not by our code) against values computed here;
+// and bad input: a clear message, a non-zero exit and no output file.
+#include <catch2/catch.hpp>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "tool_command.hpp"
+
+#ifndef DRIFTLAB_EXE
+#error "DRIFTLAB_EXE (path of the driftlab binary) must be defined"
+#endif
+#ifndef DRIFTSIM_EXE
+#error "DRIFTSIM_EXE (path of the driftsim binary) must be defined"
+#endif
+
+namespace {
+
+using driftwatch::testing::tool_command;
+using nlohmann::json;
+
+constexpr double kPiRef = 3.14159265358979323846;
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+// A scratch directory for one test case, removed with its files at the end.
+struct Scratch {
+  std::string dir;
+  Scratch() {
+    char t[] = "/tmp/driftlab_characterise_XXXXXX";
+    REQUIRE(::mkdtemp(t) != nullptr);
+    dir = t;
+  }
+  ~Scratch() { (void)std::system(("rm -rf '" + dir + "'").c_str()); }
+  std::string path(const std::string& name) const { return dir + "/" + name; }
+};
+
+struct Run {
+  int code = -1;
+  std::string out;
+  std::string err;
+};
+
+Run driftlab(const Scratch& s, const std::string& args) {
+  const std::string cmd = tool_command(DRIFTLAB_EXE) + " characterise " + args + " > '" + s.path("stdout") + "' 2> '" +
+                          s.path("stderr") + "'";
+  const int st = std::system(cmd.c_str());
+  Run r;
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  r.out = slurp(s.path("stdout"));
+  r.err = slurp(s.path("stderr"));
+  return r;
+}
+
+// The simulated sensor: white rate through a moving average of T = 0.75 tau0 (filtered_arw), flicker and rate
+// random walk, at 50 Hz for 2000 s, two axes (rate_x as the gyro in rad/s, rate_y read as an accelerometer in
+// m/s^2: the same model in other units).
+constexpr double kN = 1e-4;        // rad/s/sqrt(Hz)
+constexpr double kInvT = 1.0 / 0.015;
+constexpr double kB = 1e-4;        // rad/s
+constexpr double kK = 2e-5;        // rad/s^2/sqrt(Hz)
+constexpr double kRateHz = 50.0;
+
+std::string simulate(const Scratch& s) {
+  std::ofstream(s.path("model.json")) << "{\"filtered_arw\":{\"N\":" << kN << ",\"inv_T\":" << kInvT
+                                      << "},\"bias_instability\":{\"B\":" << kB << "},\"rrw\":{\"K\":" << kK << "}}";
+  const std::string csv = s.path("sim.csv");
+  const std::string cmd = tool_command(DRIFTSIM_EXE) + " generate --model '" + s.path("model.json") +
+                          "' --rate 50 --duration 2000 --axes 2 --seed 11 --out '" + csv + "' 2>/dev/null";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  return csv;
+}
+
+// {"key": value} of a YAML file, parsed by python3-yaml and handed over as JSON.
+json load_yaml(const Scratch& s, const std::string& path) {
+  const std::string cmd = "python3 -c \"import json,sys,yaml; json.dump(yaml.safe_load(open(sys.argv[1])), sys.stdout)\" '" +
+                          path + "' > '" + s.path("yaml.json") + "'";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  return json::parse(slurp(s.path("yaml.json")));
+}
+
+}  // namespace
+
+TEST_CASE("characterise recovers a simulated sensor's white noise, flicker, random walk and filter", "[cli][characterise]") {
+  Scratch s;
+  const std::string csv = simulate(s);
+  const Run r = driftlab(s, "'" + csv + "' --rate 50 --columns rate_x --unit rad/s --accel-columns rate_y --accel-unit m/s^2 "
+                            "--json '" + s.path("out.json") + "' --csv '" + s.path("out.csv") + "' --imu-yaml '" +
+                            s.path("imu.yaml") + "' --threads 2");
+  INFO(r.out << r.err);
+  REQUIRE((r.code == 0 || r.code == 4));  // 4: a weakly determined parameter may stop the iteration (flagged)
+  const json axes = json::parse(slurp(s.path("out.json")));
+  REQUIRE(axes.size() == 2U);
+  const json& gy = axes[0];
+  const json& ac = axes[1];
+  CHECK(gy.at("sensor") == "gyro");
+  CHECK(ac.at("sensor") == "accelerometer");
+  CHECK(gy.at("rate_hz").get<double>() == kRateHz);
+  for (const json* a : {&gy, &ac}) {
+    const json& p = a->at("parameters");
+    const bool gyro = a->at("sensor") == "gyro";
+    const json& n = p.at(gyro ? "arw" : "vrw");
+    const json& b = p.at("bias_instability");
+    const json& k = p.at(gyro ? "rrw" : "acceleration_random_walk");
+    CAPTURE(a->at("column"), n, b, k);
+    // Tolerances: ARW 3 % (stderr ~0.4 %), bias instability 20 % (stderr ~3 %), random walk 50 % (stderr
+    // ~20 % from a 2000 s record), and each within 4 stderr of the truth.
+    CHECK(std::fabs(n.at("value_si").get<double>() / kN - 1.0) < 0.03);
+    CHECK(std::fabs(b.at("value_si").get<double>() / kB - 1.0) < 0.20);
+    CHECK(std::fabs(k.at("value_si").get<double>() / kK - 1.0) < 0.50);
+    for (const json* q : {&n, &b, &k}) {
+      const double v = q->at("value_si").get<double>();
+      const double truth = q == &n ? kN : (q == &b ? kB : kK);
+      CHECK(std::fabs(v - truth) < 4.0 * q->at("stderr_si").get<double>());
+    }
+    // The filter window: T = 0.75 tau0 = 15 ms within 25 %.
+    const json& f = a->at("filter");
+    REQUIRE(f.at("window_s").is_number());
+    CHECK(std::fabs(f.at("window_s").get<double>() / 0.015 - 1.0) < 0.25);
+    // The tau range the white noise rests on starts at tau0; the random walk's lies above the flicker's.
+    CHECK(n.at("tau_range_s")[0].get<double>() == Approx(1.0 / kRateHz));
+    CHECK(k.at("tau_range_s")[0].get<double>() > b.at("tau_range_s")[0].get<double>());
+    // Allan table: sigma(tau) inside a sane interval at every tau.
+    for (const json& row : a->at("allan").at("rows")) {
+      CHECK(row[2].get<double>() < row[1].get<double>());
+      CHECK(row[1].get<double>() < row[3].get<double>());
+    }
+  }
+  // Display units from SI by factors computed here: deg/sqrt(h) = rad/sqrt(s) * 180/pi * 60, deg/h = rad/s *
+  // 180/pi * 3600, m/s/sqrt(h) = m/s^2/sqrt(Hz) * 60, mg = m/s^2 / 9.80665e-3.
+  const json& gp = gy.at("parameters");
+  CHECK(gp.at("arw").at("value").get<double>() == Approx(gp.at("arw").at("value_si").get<double>() * 180.0 / kPiRef * 60.0));
+  CHECK(gp.at("arw").at("unit") == "deg/sqrt(h)");
+  CHECK(gp.at("bias_instability").at("value").get<double>() ==
+        Approx(gp.at("bias_instability").at("value_si").get<double>() * 180.0 / kPiRef * 3600.0));
+  const json& ap = ac.at("parameters");
+  CHECK(ap.at("vrw").at("value").get<double>() == Approx(ap.at("vrw").at("value_si").get<double>() * 60.0));
+  CHECK(ap.at("bias_instability").at("value").get<double>() ==
+        Approx(ap.at("bias_instability").at("value_si").get<double>() / 9.80665e-3));
+  CHECK(ap.at("bias_instability").at("unit") == "mg");
+  // imu.yaml, parsed by python3-yaml: the four noise numbers in SI against the simulated truth, update_rate.
+  const json y = load_yaml(s, s.path("imu.yaml"));
+  CHECK(y.at("update_rate").get<double>() == kRateHz);
+  CHECK(std::fabs(y.at("gyroscope_noise_density").get<double>() / kN - 1.0) < 0.03);
+  CHECK(std::fabs(y.at("accelerometer_noise_density").get<double>() / kN - 1.0) < 0.03);
+  CHECK(std::fabs(y.at("gyroscope_random_walk").get<double>() / kK - 1.0) < 0.5);
+  CHECK(std::fabs(y.at("accelerometer_random_walk").get<double>() / kK - 1.0) < 0.5);
+  CHECK(y.at("gyroscope_noise_density").get<double>() ==
+        Approx(gp.at("arw").at("value_si").get<double>()).epsilon(1e-6));
+  // CSV: a header and one row per axis.
+  const std::string c = slurp(s.path("out.csv"));
+  CHECK(std::count(c.begin(), c.end(), '\n') == 3);
+}
+
+TEST_CASE("characterise: bad input is a clear message, a non-zero exit and no output file", "[cli][characterise]") {
+  Scratch s;
+  std::ofstream(s.path("ok.csv")) << "gyro_x_dps,acc_x_g\n0.05,1\n0.1,1.01\n0,0.99\n0.05,1\n";
+  std::ofstream(s.path("nogyro.csv")) << "temp_c,acc_x_g\n20,1\n21,1\n";
+  const std::string json_out = s.path("out.json");
+  std::ofstream(s.path("keep.json")) << "previous";
+  struct Case {
+    std::string args;
+    int code;
+    std::string message;
+  };
+  const Case cases[] = {
+      {"'" + s.path("ok.csv") + "' --rate 100 --columns gyro_q_dps", 1, "unknown column 'gyro_q_dps'"},
+      {"'" + s.path("nogyro.csv") + "' --rate 100", 1, "no gyro columns"},
+      {"'" + s.path("ok.csv") + "' '" + s.path("nogyro.csv") + "' --rate 100", 1, "no gyro columns"},
+      {"'" + s.path("ok.csv") + "' --rate 100 --columns gyro_x_dps --accel-columns acc_x_g --accel-unit deg/s", 2,
+       "--accel-unit deg/s is a unit of rate"},
+      {"'" + s.path("ok.csv") + "' --rate 100 --columns 0 --unit furlong/s", 2, "not a known unit"},
+      {"'" + s.path("ok.csv") + "' --rate 100 --columns gyro_x_dps --columns gyro_x_dps", 2, "more than once"},
+      {"'" + s.path("ok.csv") + "' --rate 100 --columns gyro_x_dps --all-gyro", 2, "not both"},
+      {"'" + s.path("ok.csv") + "' '" + s.path("ok.csv") + "' --rate 100 --accel-columns acc_x_g --imu-yaml x.yaml", 2,
+       "one INPUT"},
+      {"'" + s.path("ok.csv") + "' --rate 100 --imu-yaml x.yaml", 2, "--accel-columns"},
+      {"'" + s.path("ok.csv") + "' --rate 100 --orders 1", 2, "must include 2"},
+      {"'" + s.path("ok.csv") + "' --rate 100 --threads 0", 2, "--threads"},
+      {"'" + s.path("ok.csv") + "' --columns gyro_x_dps", 2, "--rate"},
+      {"'" + s.path("missing.csv") + "' --rate 100", 1, "missing.csv"},
+      // A record far too short to fit: an input error after reading, still nothing written.
+      {"'" + s.path("ok.csv") + "' --rate 100", 1, "4 samples; characterise needs at least 256"},
+  };
+  for (const Case& c : cases) {
+    INFO(c.args);
+    const Run r = driftlab(s, c.args + " --json '" + json_out + "' --csv '" + s.path("keep.json") + "'");
+    INFO(r.err);
+    CHECK(r.code == c.code);
+    CHECK_THAT(r.err, Catch::Contains(c.message));
+    CHECK(r.out.empty());
+    CHECK(!exists(json_out));
+    CHECK(slurp(s.path("keep.json")) == "previous");
+  }
+}

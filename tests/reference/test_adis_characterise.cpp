@@ -1,0 +1,72 @@
+// driftlab characterise on the real ADIS16405 imu1 record (10^6 samples at 100 Hz): the gyro x axis against
+// the classic Allan reading of the same axis, computed here from the raw file (classic_allan.hpp), and imu.yaml
+// (parsed by python3-yaml) against it in SI. One fit of a 10^6-sample axis is the cost (~50 s on the host, the
+// reason this test is over 20 s); docs/characterise.md has every axis of imu1-3
+// (scripts/characterise-table.py). Skips with a message when the data set is absent.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+#include "classic_allan.hpp"
+#include "run_driftlab.hpp"
+#include "test_data.hpp"
+
+using driftwatch::testing::run_json;
+
+TEST_CASE("characterise on ADIS16405 imu1 gyro x: ARW within 5 % of sigma(1 s), bias instability within 1.3x of "
+          "sigma_min/0.664, imu.yaml in SI",
+          "[reference][e2e][characterise]") {
+  DRIFTWATCH_REQUIRE_DATA(data, "imudata-adis16405/adis16405_imu1.csv.gz");
+  constexpr double kPiRef = 3.14159265358979323846;
+  char dir_tmpl[] = "/tmp/driftlab_adis_char_XXXXXX";
+  REQUIRE(::mkdtemp(dir_tmpl) != nullptr);
+  const std::string dir = dir_tmpl;
+  const std::string yaml = dir + "/imu.yaml";
+  int code = -1;
+  const std::string out = run_json("characterise '" + data + "' --rate 100 --columns gyro_x_dps --accel-columns acc_x_g "
+                                   "--imu-yaml '" + yaml + "' --json - 2>/dev/null", code);
+  INFO(out);
+  CHECK(code == 0);  // ok or unresolved (the bias is not resolved with bias_instability and rrw fitted)
+  const nlohmann::json axes = nlohmann::json::parse(out);
+  REQUIRE(axes.size() == 2U);
+  const nlohmann::json& g = axes[0];
+  CHECK(g.at("unit") == "deg/s");
+  CHECK(g.at("status").get<std::string>().rfind("misfit", 0) != 0);
+  const driftwatch::testing::Classic c = driftwatch::testing::classic_allan(data, 0, 0.01);
+  const double arw_classic = c.sigma_1s * 60.0;             // deg/sqrt(h)
+  const double bi_classic = c.sigma_min * 3600.0 / 0.664;   // deg/h
+  const double arw = g.at("parameters").at("arw").at("value").get<double>();
+  const double bi = g.at("parameters").at("bias_instability").at("value").get<double>();
+  CAPTURE(arw, arw_classic, bi, bi_classic);
+  CHECK(std::fabs(arw / arw_classic - 1.0) <= 0.05);
+  CHECK(bi / bi_classic <= 1.3);
+  CHECK(bi / bi_classic >= 1.0 / 1.3);
+  // The classic read-offs characterise prints beside the fit are the same reading (deg/h on the plot axis).
+  CHECK(g.at("parameters").at("arw").at("classic").get<double>() == Approx(arw_classic).epsilon(1e-6));
+  CHECK(g.at("parameters").at("bias_instability").at("classic").get<double>() == Approx(bi_classic).epsilon(1e-6));
+  // The filter found: a window near tau0 (docs/model.md: 0.75 tau0 on imu1 x).
+  CHECK(g.at("filter").at("window_over_tau0").get<double>() > 0.3);
+  CHECK(g.at("filter").at("window_over_tau0").get<double>() < 2.0);
+  // imu.yaml: gyroscope_noise_density in rad/s/sqrt(Hz) = the classic sigma(1 s) in rad/s within 5 %.
+  const std::string cmd = "python3 -c \"import json,sys,yaml; json.dump(yaml.safe_load(open(sys.argv[1])), sys.stdout)\" '" +
+                          yaml + "' > '" + dir + "/yaml.json'";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  std::ifstream in(dir + "/yaml.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const nlohmann::json y = nlohmann::json::parse(ss.str());
+  CHECK(y.at("update_rate").get<double>() == 100.0);
+  CHECK(std::fabs(y.at("gyroscope_noise_density").get<double>() / (c.sigma_1s * kPiRef / 180.0) - 1.0) <= 0.05);
+  CHECK(y.at("gyroscope_random_walk").get<double>() > 0.0);
+  CHECK(y.at("accelerometer_noise_density").get<double>() > 0.0);
+  CHECK(y.at("accelerometer_random_walk").get<double>() > 0.0);
+  std::remove(yaml.c_str());
+  std::remove((dir + "/yaml.json").c_str());
+  ::rmdir(dir.c_str());
+}
