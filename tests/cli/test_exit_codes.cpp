@@ -132,6 +132,7 @@ TEST_CASE("exit codes: every driftlab command", "[cli][exit]") {
       {"sf", "'" + bad + "' --rate 10"},
       {"fit", "'" + bad + "' --rate 10 --unit rad/s"},
       {"explain", "'" + bad + "' --rate 10 --unit rad/s"},
+      {"characterise", "'" + bad + "' --rate 10 --columns 0 --unit rad/s"},
       {"loop", "--model '" + s.missing() + "' --num 1 --den '1 1'"},
   };
   for (const Case& c : cases) {
