@@ -115,6 +115,40 @@ Classic classic_of(const std::vector<AllanPoint>& t, double tau0_s, std::size_t 
   return c;
 }
 
+// Minimum of the model's sigma(tau) on 50 taus a decade over [lo, hi], and its stderr (see characterise.hpp).
+Parameter model_floor(const fit::FitResult& fr, double lo_s, double hi_s) {
+  Parameter p;
+  if (!(hi_s > lo_s)) return p;
+  double best = std::numeric_limits<double>::infinity();
+  double best_tau = 0.0;
+  const int steps = static_cast<int>(std::ceil(50.0 * std::log10(hi_s / lo_s)));
+  for (int j = 0; j <= steps; ++j) {
+    const double t = lo_s * std::pow(hi_s / lo_s, static_cast<double>(j) / steps);
+    const double v = model_adev(fr.params, t);
+    if (std::isfinite(v) && v < best) {
+      best = v;
+      best_tau = t;
+    }
+  }
+  if (!std::isfinite(best)) return p;
+  const model::SfValue all = model::model_sf(fr.params, 2U, best_tau);
+  double rel_var = 0.0;
+  for (std::size_t i = 0; i < model::kComponentCount; ++i) {
+    const auto c = static_cast<Component>(i);
+    if (!fr.params.present[i] || c == Component::kBias || fr.unresolved[i][0]) continue;
+    const model::SfValue own = model::component_sf(c, fr.params.value[i], 2U, best_tau);
+    const double amp = fr.params.value[i][0];
+    if (!own.ok() || !all.ok() || !(all.value > 0.0) || !(amp > 0.0)) continue;
+    const double share = own.value / all.value;
+    rel_var += share * share * (fr.stderr_si[i][0] / amp) * (fr.stderr_si[i][0] / amp);
+  }
+  p.present = true;
+  p.value = best / kFlickerFloor;
+  p.stderr_si = p.value * std::sqrt(rel_var);
+  p.tau_lo_s = p.tau_hi_s = best_tau;
+  return p;
+}
+
 }  // namespace
 
 std::vector<std::uint32_t> allan_m_grid(std::size_t samples, double tau0_s) {
@@ -184,6 +218,8 @@ AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, cons
   rest_range(fr.params, Component::kRrw, r.allan, r.walk);
   rest_range(fr.params, Component::kRamp, r.allan, r.ramp);
   rest_range(fr.params, Component::kWhiteAngle, r.allan, r.quant);
+  r.floor = model_floor(fr, std::max(o.tau0_s, std::round(1.0 / o.tau0_s) * o.tau0_s),
+                        static_cast<double>(rec.rows) * o.tau0_s / 9.0);
   if (fr.params.has(Component::kFilteredArw)) {
     const Parameter inv = parameter_of(fr, Component::kFilteredArw, 1);
     r.filter_window = inv;

@@ -81,6 +81,10 @@ struct AxisResult {
   // quantisation q, bias a1; the filter's window T = 1 / inv_T.
   Parameter white, flicker, walk, ramp, quant, bias;
   Parameter filter_window;  // T_s, from filtered_arw's inv_T (its stderr by the delta method)
+  // The IEEE Std 952 read-off applied to the fitted curve: the minimum of the model's sigma(tau) over the
+  // classic range (1 s to T/9) divided by 0.664, at tau_lo_s = tau_hi_s. Its stderr from the components' shares
+  // of sigma^2 there and their relative stderrs (d ln sigma / d ln p = share_p), correlations ignored.
+  Parameter floor;
   Classic classic;
 };
 

@@ -127,6 +127,16 @@ json axis_json(const AxisResult& a) {
   j["fit"]["components"] = comps;
   json params;
   for (const RoleInfo& ri : kRoles) params[role_name(a.kind, ri)] = param_json(a, ri);
+  if (a.floor.present) {
+    const ShownUnit u = shown_unit(a.kind, Role::kFlicker);
+    params["bias_instability_floor"] = {
+        {"value_si", number(a.floor.value)}, {"stderr_si", number(a.floor.stderr_si)},
+        {"unit_si", a.kind == SensorKind::kGyro ? "rad/s" : "m/s^2"}, {"value", number(a.floor.value * u.scale)},
+        {"stderr", number(a.floor.stderr_si * u.scale)}, {"unit", u.unit}, {"tau_s", number(a.floor.tau_lo_s)},
+        {"classic", std::isfinite(classic_value(a, Role::kFlicker)) ? number(classic_value(a, Role::kFlicker) * u.scale) : json()},
+        {"meaning", "IEEE Std 952 read-off of the fitted curve: min model sigma(tau) over 1 s..T/9 / 0.664 (the "
+                    "classic reading without the data's scatter); bias_instability is the flicker coefficient B alone"}};
+  }
   j["parameters"] = params;
   json filt;
   filt["fitted"] = a.filter_window.present;
@@ -231,6 +241,10 @@ std::string text_table(const std::vector<AxisResult>& axes) {
       };
       row(gyro ? "ARW              " : "VRW              ", a.white, w.scale, classic_value(a, Role::kWhite));
       row("bias instability ", a.flicker, b.scale, classic_value(a, Role::kFlicker));
+      if (a.floor.present) {
+        s << "    BI, fitted floor  " << g(a.floor.value * b.scale) << " +- " << g(a.floor.stderr_si * b.scale, 2)
+          << " (min of the model's sigma / 0.664, at " << g(a.floor.tau_lo_s, 3) << " s)\n";
+      }
       row(gyro ? "RRW              " : "accel random walk", a.walk, k.scale, classic_value(a, Role::kWalk));
       if (a.ramp.present) row("ramp             ", a.ramp, shown_unit(kind, Role::kRamp).scale, NAN);
       if (a.quant.present) row("quantisation     ", a.quant, shown_unit(kind, Role::kQuant).scale, NAN);
@@ -260,7 +274,7 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
     s << "," << r << "_name," << r << "," << r << "_stderr," << r << "_unit," << r << "_classic," << r << "_tau_lo_s," << r
       << "_tau_hi_s";
   }
-  s << ",filter_window_s\n";
+  s << ",bias_instability_floor,bias_instability_floor_stderr,bias_instability_floor_tau_s,filter_window_s\n";
   for (const AxisResult& a : axes) {
     s << csv_cell(a.source) << "," << csv_cell(a.column) << "," << sensor_name(a.kind) << "," << a.unit->name << ","
       << a.samples << "," << g(1.0 / a.tau0_s, 10) << "," << csv_cell(a.verdict.text) << "," << g(a.fit.chi2_dof, 6) << ","
@@ -279,6 +293,12 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
         << (p.unresolved ? std::string("inf") : g(p.stderr_si * u.scale, 3)) << "," << u.unit << ","
         << (std::isfinite(c) ? g(c * u.scale, 6) : std::string()) << "," << (p.unresolved ? std::string() : g(p.tau_lo_s, 4))
         << "," << (p.unresolved ? std::string() : g(p.tau_hi_s, 4));
+    }
+    const ShownUnit fu = shown_unit(a.kind, Role::kFlicker);
+    if (a.floor.present) {
+      s << "," << g(a.floor.value * fu.scale, 6) << "," << g(a.floor.stderr_si * fu.scale, 3) << "," << g(a.floor.tau_lo_s, 4);
+    } else {
+      s << ",,,";
     }
     s << "," << (a.filter_window.present && !a.filter_window.unresolved ? g(a.filter_window.value, 6) : std::string()) << "\n";
   }
@@ -301,12 +321,17 @@ std::string imu_yaml_text(const std::vector<AxisResult>& axes, const OutputConte
   };
   std::ostringstream s;
   s << "# Kalibr IMU noise parameters (continuous time, SI), written by driftlab characterise\n";
-  s << "# each value: the largest over the axes of the fitted white-noise / random-walk amplitude\n";
+  s << "# each value: the largest over the axes of the fitted white-noise / random-walk amplitude (misfit axes\n"
+    << "# left out unless every axis of the sensor is one)\n";
   for (const Key& k : keys) {
     double best = 0.0;
     std::string from;
+    // A misfit axis's numbers are those of the wrong model: used only when every axis of the kind is one.
+    const bool all_misfit = std::none_of(axes.begin(), axes.end(), [&](const AxisResult& a) {
+      return a.kind == k.kind && a.verdict.verdict != fit::Verdict::kMisfit;
+    });
     for (const AxisResult& a : axes) {
-      if (a.kind != k.kind) continue;
+      if (a.kind != k.kind || (!all_misfit && a.verdict.verdict == fit::Verdict::kMisfit)) continue;
       const Parameter& p = param(a, k.role);
       double v = p.present && !p.unresolved ? p.value : 0.0;
       std::string why = a.column + (a.verdict.verdict == fit::Verdict::kMisfit ? " (a misfit axis)" : "");

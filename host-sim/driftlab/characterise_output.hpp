@@ -36,7 +36,7 @@ std::string csv_text(const std::vector<AxisResult>& axes);
 // accelerometer_noise_density [m/s^2/sqrt(Hz)], accelerometer_random_walk [m/s^3/sqrt(Hz)] (the white-noise and
 // random-walk amplitudes of the fit: Kalibr's continuous-time sigma_g, sigma_bg with E[n(t)n(t')] =
 // sigma^2 delta(t - t'), the two-sided PSD convention of model/components.hpp), update_rate [Hz]. One value per
-// key: the largest over the axes. A random walk the fit leaves unresolved is taken from the classic +1/2 line
+// key: the largest over the axes that are not a misfit (over all when every axis is). A random walk the fit leaves unresolved is taken from the classic +1/2 line
 // (an upper bound, said in a comment). Throws InputError when an amplitude is 0 on every axis.
 std::string imu_yaml_text(const std::vector<AxisResult>& axes, const OutputContext& ctx);
 

@@ -134,6 +134,13 @@ TEST_CASE("characterise recovers a simulated sensor's white noise, flicker, rand
       const double truth = q == &n ? kN : (q == &b ? kB : kK);
       CHECK(std::fabs(v - truth) < 4.0 * q->at("stderr_si").get<double>());
     }
+    // The IEEE 952 read-off of the fitted curve, against the truth's: sigma^2 = N^2/tau + (2 ln 2/pi) B^2 +
+    // K^2 tau/3 is smallest at tau* = sqrt(3) N/K, where sigma^2 = 2 N K/sqrt(3) + (2 ln 2/pi) B^2 (the filter's
+    // share at tau >= 1 s is below 1e-3); floor = sigma(tau*)/0.664, within 10 %.
+    const double floor_truth = std::sqrt(2.0 * kN * kK / std::sqrt(3.0) + 2.0 * std::log(2.0) / kPiRef * kB * kB) / 0.664;
+    const json& fl = p.at("bias_instability_floor");
+    CHECK(std::fabs(fl.at("value_si").get<double>() / floor_truth - 1.0) < 0.10);
+    CHECK(fl.at("tau_s").get<double>() == Approx(std::sqrt(3.0) * kN / kK).epsilon(0.5));
     // The filter window: T = 0.75 tau0 = 15 ms within 25 %.
     const json& f = a->at("filter");
     REQUIRE(f.at("window_s").is_number());

@@ -47,9 +47,16 @@ TEST_CASE("characterise on ADIS16405 imu1 gyro x: ARW within 5 % of sigma(1 s), 
   CHECK(std::fabs(arw / arw_classic - 1.0) <= 0.05);
   CHECK(bi / bi_classic <= 1.3);
   CHECK(bi / bi_classic >= 1.0 / 1.3);
+  // The same read-off on the fitted curve (min model sigma / 0.664) agrees with the data's.
+  const double floor = g.at("parameters").at("bias_instability_floor").at("value").get<double>();
+  CAPTURE(floor);
+  CHECK(floor / bi_classic <= 1.3);
+  CHECK(floor / bi_classic >= 1.0 / 1.3);
   // The classic read-offs characterise prints beside the fit are the same reading (deg/h on the plot axis).
   CHECK(g.at("parameters").at("arw").at("classic").get<double>() == Approx(arw_classic).epsilon(1e-6));
-  CHECK(g.at("parameters").at("bias_instability").at("classic").get<double>() == Approx(bi_classic).epsilon(1e-6));
+  // sigma_min: characterise takes every overlapping term, classic_allan a stride of m/16 (the same expectation;
+  // ~2 % apart at tau = 1000 s on this axis).
+  CHECK(g.at("parameters").at("bias_instability").at("classic").get<double>() == Approx(bi_classic).epsilon(0.05));
   // The filter found: a window near tau0 (docs/model.md: 0.75 tau0 on imu1 x).
   CHECK(g.at("filter").at("window_over_tau0").get<double>() > 0.3);
   CHECK(g.at("filter").at("window_over_tau0").get<double>() < 2.0);
