@@ -32,10 +32,13 @@ TEST_CASE("characterise on ADIS16405 imu1 gyro x: ARW within 5 % of sigma(1 s), 
   const std::string out = run_json("characterise '" + data + "' --rate 100 --columns gyro_x_dps --accel-columns acc_x_g "
                                    "--imu-yaml '" + yaml + "' --json - 2>/dev/null", code);
   INFO(out);
-  CHECK(code == 0);  // ok or unresolved (the bias is not resolved with bias_instability and rrw fitted)
   const nlohmann::json axes = nlohmann::json::parse(out);
   REQUIRE(axes.size() == 2U);
   const nlohmann::json& g = axes[0];
+  // Exit 3 exactly when an axis is a misfit: the accelerometer's vibration bump near 0.5 s is not in the sensor
+  // set (docs/characterise.md); the gyro axis is ok or unresolved (the bias, with bias_instability and rrw).
+  const bool accel_misfit = axes[1].at("status") == "misfit";
+  CHECK(code == (accel_misfit ? 3 : 0));
   CHECK(g.at("unit") == "deg/s");
   CHECK(g.at("status").get<std::string>().rfind("misfit", 0) != 0);
   const driftwatch::testing::Classic c = driftwatch::testing::classic_allan(data, 0, 0.01);
