@@ -21,7 +21,7 @@ target_compile_definitions(test_cli_exit_codes PRIVATE DRIFTLAB_EXE="$<TARGET_FI
 add_dependencies(test_cli_exit_codes driftlab driftsim driftwatch)
 find_package(nlohmann_json 3 REQUIRED)
 # driftlab characterise end to end: a simulated sensor (driftsim) recovered, imu.yaml parsed by python3-yaml,
-# bad input refused with nothing written (~10-20 s: two short fits).
+# bad input refused with nothing written (two fits of 10^5 samples: ~10-90 s of CPU, the fit's cost varies).
 driftwatch_add_test(test_cli_characterise SOURCES test_characterise.cpp LIBS nlohmann_json::nlohmann_json LABELS cli)
 target_compile_definitions(test_cli_characterise PRIVATE DRIFTLAB_EXE="$<TARGET_FILE:driftlab>" DRIFTSIM_EXE="$<TARGET_FILE:driftsim>")
 add_dependencies(test_cli_characterise driftlab driftsim)
