@@ -116,8 +116,11 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
                                 false, {}});
   }
   cli::parse(argc, argv, table, [&](const std::string& a) {
-    if (have_input) throw UsageError("more than one INPUT ('" + printable(o.input) + "' and '" + printable(a) + "')");
-    o.input = a;
+    if (have_input && !accepted.many_inputs) {
+      throw UsageError("more than one INPUT ('" + printable(o.input) + "' and '" + printable(a) + "')");
+    }
+    if (!have_input) o.input = a;
+    o.inputs.push_back(a);
     have_input = true;
   });
   if (!have_input) throw UsageError("missing INPUT (a file name, or - for standard input)");
