@@ -6,7 +6,7 @@ endforeach()
 
 # driftlab: one file per subcommand (cmd_*.cpp), registered through driftlab/command.hpp.
 file(GLOB _driftlab_cmds ${CMAKE_CURRENT_SOURCE_DIR}/driftlab/cmd_*.cpp)
-add_executable(driftlab driftlab/main.cpp driftlab/fit_run.cpp driftlab/characterise.cpp driftlab/characterise_output.cpp
+add_executable(driftlab driftlab/main.cpp driftlab/fit_run.cpp driftlab/characterise.cpp driftlab/characterise_output.cpp driftlab/time_axis_json.cpp
                ${_driftlab_cmds})
 target_compile_options(driftlab PRIVATE ${DRIFTWATCH_WARNINGS})
 target_include_directories(driftlab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -184,6 +184,10 @@ AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, cons
   r.samples = rec.rows;
   r.missing = col.missing;
   r.tau0_s = o.tau0_s;
+  if (job.time_axis != nullptr) {
+    r.timed = true;
+    r.time_axis = *job.time_axis;
+  }
   const io::Quantity q = job.kind == SensorKind::kGyro ? io::Quantity::kRate : io::Quantity::kAcceleration;
   r.unit = &io::resolve_unit(job.unit_option, col.name, q, r.unit_from);
   const std::string where = rec.source + " column '" + col.name + "'";

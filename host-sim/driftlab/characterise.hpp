@@ -23,6 +23,7 @@
 #include "fit/fit.hpp"
 #include "io/input_options.hpp"
 #include "io/recording.hpp"
+#include "io/time_axis.hpp"
 #include "io/units.hpp"
 #include "model/components.hpp"
 
@@ -73,6 +74,8 @@ struct AxisResult {
   std::size_t samples = 0;
   std::size_t missing = 0;
   double tau0_s = 0.0;
+  bool timed = false;       // the rate came from a time column (--time-column): time_axis holds it, gaps, jitter
+  io::TimeAxis time_axis;
   std::vector<AllanPoint> allan;
   fit::FitResult fit;
   fit::FitStatus fit_status = fit::FitStatus::kOk;
@@ -94,6 +97,8 @@ struct AxisJob {
   std::size_t column = 0;      // index into recording->columns
   SensorKind kind = SensorKind::kGyro;
   std::string unit_option;     // --unit or --accel-unit ("" = from the column name)
+  std::size_t input = 0;       // index of its INPUT on the command line
+  const io::TimeAxis* time_axis = nullptr;  // the recording's, with --time-column (options.tau0_s is its tau0)
 };
 
 // Throws InputError / UsageError naming the source and column.

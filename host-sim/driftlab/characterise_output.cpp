@@ -6,9 +6,11 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "driftlab/time_axis_json.hpp"
 #include "io/gnuplot.hpp"
 #include "io/input_error.hpp"
 #include "io/output_file.hpp"
+#include "io/time_axis.hpp"
 #include "math_constants.hpp"
 
 namespace driftwatch::host {
@@ -112,6 +114,7 @@ json axis_json(const AxisResult& a) {
   j["missing"] = a.missing;
   j["tau0_s"] = a.tau0_s;
   j["rate_hz"] = 1.0 / a.tau0_s;
+  if (a.timed) j["time_axis"] = time_axis_json(a.time_axis);
   j["status"] = a.verdict.text;
   j["hint"] = a.verdict.hint;
   j["fit"] = {{"fit_status", fit::to_string(a.fit_status)},
@@ -234,6 +237,7 @@ std::string text_table(const std::vector<AxisResult>& axes) {
       s << "  " << basename_of(a.source) << " " << a.column << " (" << a.unit->name << " from the " << a.unit_from << ", "
         << a.samples << " samples, " << g(1.0 / a.tau0_s) << " Hz): status " << a.verdict.text << ", chi2/dof "
         << g(a.fit.chi2_dof, 3) << " (misfit above " << g(a.verdict.limit, 3) << ")\n";
+      if (a.timed) s << "    " << io::time_axis_line(a.time_axis) << "\n";
       auto row = [&](const char* name, const Parameter& p, double scale, double classic) {
         s << "    " << name << " " << pm(p, scale) << " [" << (std::isfinite(classic) ? g(classic * scale) : std::string("-")) << "]";
         if (p.present && !p.unresolved) s << " (" << g(p.tau_lo_s, 3) << "-" << g(p.tau_hi_s, 3) << ")";

@@ -26,16 +26,22 @@
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/output_file.hpp"
+#include "io/progress.hpp"
+#include "io/time_axis.hpp"
 #include "io/units.hpp"
 
 namespace driftwatch::host {
 namespace {
 
 const char* const kUsage =
-    "usage: driftlab characterise INPUT... (--rate HZ | --tau0 S) [--columns A,B,C | --all-gyro] [--unit U]\n"
+    "usage: driftlab characterise INPUT... (--rate HZ | --tau0 S | --time-column T [--time-unit s|ms|us|ns])\n"
+    "                   [--columns A,B,C | --all-gyro] [--unit U]\n"
     "                   [--accel-columns A,B,C] [--accel-unit U] [--model sensor|M] [--json F] [--csv F]\n"
-    "                   [--report DIR] [--imu-yaml F] [--threads N] [--orders 1,2,3] [--taus ...] [--overlap ...]\n"
+    "                   [--report DIR] [--imu-yaml F] [--threads N] [--quiet] [--orders 1,2,3] [--taus ...] [--overlap ...]\n"
     "  INPUT...        text recordings (as for driftlab sf; '-' for standard input), one table for all of them\n"
+    "  --time-column T the rate of each INPUT from its timestamps in column T (unit from the name's suffix _s,\n"
+    "                  _ms, _us, _ns or --time-unit); gaps become missing samples (counted, never\n"
+    "                  interpolated), the rate, gaps and jitter are reported per axis\n"
     "  --columns L     gyro columns (names or 0-based indices); --all-gyro (the default): every column whose\n"
     "                  name carries a rate unit (_dps, _rad_s, _dph, ...) or starts with 'gyro'\n"
     "  --unit U        gyro unit (rad/s, mrad/s, deg/s, deg/h); required unless the column names carry it\n"
@@ -49,6 +55,8 @@ const char* const kUsage =
     "  --imu-yaml F    Kalibr's imu.yaml (SI; the largest value over the axes; one INPUT with gyro and\n"
     "                  accelerometer columns)\n"
     "  --threads N     axes analysed at once (default: the hardware's threads)\n"
+    "  --quiet         no progress on stderr (shown only when stderr is a terminal; DRIFTWATCH_PROGRESS=always|never\n"
+    "                  overrides that test)\n"
     "status per axis: ok | misfit | not_converged | not_separable | unresolved:<param>,... (docs/model.md)\n"
     "exit status: 0 every axis ok or unresolved; 3 an axis is a misfit (results printed, warning on stderr);\n"
     "             4 an axis did not converge; 1 input error (nothing written); 2 usage\n";
@@ -62,6 +70,7 @@ struct Options {
   std::string model = "sensor";
   std::string json, csv, report, imu_yaml;
   unsigned threads = 0;
+  bool quiet = false;
 };
 
 std::vector<std::string> column_list(const std::string& opt, const std::string& v) {
@@ -77,11 +86,13 @@ Options parse(int argc, char** argv) {
   const std::vector<io::CommandOption> own = {{"--columns", true},    {"--all-gyro", false}, {"--accel-columns", true},
                                               {"--accel-unit", true}, {"--model", true},     {"--json", true},
                                               {"--csv", true},        {"--report", true},    {"--imu-yaml", true},
-                                              {"--threads", true}};
+                                              {"--threads", true},    {"--quiet", false}};
   io::InputOptionSet set;
   set.kind = false;
   set.binary = false;
   set.many_inputs = true;
+  set.time = true;
+  set.own_columns = true;
   o.in = io::parse_input_options(argc, argv, set, own, [&](const std::string& a, const std::string& v) {
     if (a == "--columns") o.columns = column_list(a, v);
     if (a == "--all-gyro") o.all_gyro = true;
@@ -93,6 +104,7 @@ Options parse(int argc, char** argv) {
     if (a == "--report") o.report = v;
     if (a == "--imu-yaml") o.imu_yaml = v;
     if (a == "--threads") o.threads = static_cast<unsigned>(io::parse_count(a, v, 256));
+    if (a == "--quiet") o.quiet = true;
   });
   if (o.all_gyro && !o.columns.empty()) throw io::UsageError("give either --columns or --all-gyro, not both");
   if (o.columns.empty()) o.all_gyro = true;
@@ -206,14 +218,26 @@ int run(int argc, char** argv) {
   }
   const unsigned threads = o.threads > 0U ? o.threads : std::max(1U, std::thread::hardware_concurrency());
 
+  // Progress on stderr (io/progress.hpp): the inputs read, then the axes done.
+  io::Progress progress("driftlab characterise", o.quiet);
+  std::atomic<std::size_t> done{0};
+
   // Read every INPUT (in parallel), each with its gyro and accelerometer columns.
   const std::size_t n_in = o.in.inputs.size();
+  progress.update("reading inputs", 0.0);
   std::vector<io::Recording> recs(n_in);
+  std::vector<io::TimeAxis> time_axes(n_in);
+  std::vector<io::InputOptions> in_opts(n_in, o.in);  // each INPUT's tau0 (its own with --time-column)
+  const bool timed = !o.in.time_column.empty();
   std::vector<std::size_t> n_gyro(n_in);
   parallel_for(n_in, threads, [&](std::size_t i) {
     const std::string& path = o.in.inputs[i];
     io::TextOptions t;
     t.columns = o.all_gyro ? gyro_columns(path) : o.columns;
+    if (o.all_gyro) {
+      t.columns.erase(std::remove(t.columns.begin(), t.columns.end(), o.in.time_column), t.columns.end());
+      if (t.columns.empty()) throw io::InputError(path + ": no gyro columns besides the time column '" + o.in.time_column + "': give --columns");
+    }
     n_gyro[i] = t.columns.size();
     for (const std::string& a : o.accel_columns) {
       if (std::find(t.columns.begin(), t.columns.end(), a) != t.columns.end()) {
@@ -223,17 +247,29 @@ int run(int argc, char** argv) {
     }
     t.integrate = true;
     t.max_order = o.in.orders.back();
+    t.time_column = o.in.time_column;
     recs[i] = io::read_text(path, t);
+    if (timed) {
+      time_axes[i] = io::apply_time_axis(recs[i], o.in.time_unit, o.in.time_unit_from);
+      in_opts[i].tau0_s = time_axes[i].tau0_s;
+    }
+    progress.update("reading inputs", static_cast<double>(++done) / static_cast<double>(n_in));
   });
+  progress.finish();  // the line is cleared before any warning is printed
   std::vector<AxisJob> jobs;
   for (std::size_t i = 0; i < n_in; ++i) {
     for (const std::string& w : recs[i].warnings) std::fprintf(stderr, "driftlab characterise: %s: %s\n", recs[i].source.c_str(), w.c_str());
+    if (timed && time_axes[i].gaps > 0U) {
+      std::fprintf(stderr, "driftlab characterise: note: %s: %s\n", recs[i].source.c_str(), io::gap_note(time_axes[i]).c_str());
+    }
     for (std::size_t c = 0; c < recs[i].columns.size(); ++c) {
       AxisJob j;
       j.recording = &recs[i];
       j.column = c;
       j.kind = c < n_gyro[i] ? SensorKind::kGyro : SensorKind::kAccelerometer;
       j.unit_option = j.kind == SensorKind::kGyro ? o.in.unit : o.accel_unit;
+      j.input = i;
+      if (timed) j.time_axis = &time_axes[i];
       jobs.push_back(j);
     }
   }
@@ -243,11 +279,17 @@ int run(int argc, char** argv) {
     (void)io::resolve_unit(j.unit_option, j.recording->columns[j.column].name, q, from);
   }
   std::vector<AxisResult> axes(jobs.size());
-  parallel_for(jobs.size(), threads, [&](std::size_t i) { axes[i] = characterise_axis(jobs[i], o.in, set); });
+  done = 0;
+  progress.update("fitting axes", 0.0);
+  parallel_for(jobs.size(), threads, [&](std::size_t i) {
+    axes[i] = characterise_axis(jobs[i], in_opts[jobs[i].input], set);
+    progress.update("fitting axes", static_cast<double>(++done) / static_cast<double>(jobs.size()));
+  });
+  progress.finish();
 
   // Every output is made in memory first: a failure here leaves no file behind.
   OutputContext ctx;
-  ctx.rate_hz = 1.0 / o.in.tau0_s;
+  ctx.rate_hz = 1.0 / in_opts.front().tau0_s;  // imu.yaml: one INPUT
   const std::string table = text_table(axes);
   const std::string json = o.json.empty() ? std::string() : json_text(axes);
   const std::string csv = o.csv.empty() ? std::string() : csv_text(axes);

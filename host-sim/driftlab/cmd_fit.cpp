@@ -12,6 +12,7 @@
 
 #include "command.hpp"
 #include "driftlab/fit_run.hpp"
+#include "driftlab/time_axis_json.hpp"
 #include "fit/fit.hpp"
 #include "fit/verdict.hpp"
 #include "io/input_error.hpp"
@@ -19,6 +20,7 @@
 #include "io/output_file.hpp"
 #include "io/recording.hpp"
 #include "io/sf_batch.hpp"
+#include "io/time_axis.hpp"
 #include "io/units.hpp"
 #include "model/components.hpp"
 #include "model/poly_order.hpp"
@@ -28,7 +30,8 @@ namespace driftwatch::host {
 namespace {
 
 const char* const kUsage =
-    "usage: driftlab fit INPUT [--column NAME|INDEX] [--kind rate|angle] (--rate HZ | --tau0 S) [--unit U]\n"
+    "usage: driftlab fit INPUT [--column NAME|INDEX] [--kind rate|angle]\n"
+    "                   (--rate HZ | --tau0 S | --time-column NAME [--time-unit s|ms|us|ns]) [--unit U]\n"
     "                   [--orders 1,2,3] [--taus octave|decade|all|M1,M2,...] [--overlap full|P]\n"
     "                   [--binary i32le --lsb VALUE] [--model paper|all|sensor|c1,c2,...] [--json]\n"
     "  INPUT          text recording (as for driftlab sf), '-' for standard input, or --binary i32le counts\n"
@@ -38,6 +41,8 @@ const char* const kUsage =
     "                 rrw, bias, ramp), sensor (filtered_arw, bias_instability, rrw, bias: the white rate through\n"
     "                 the sensor's output filter) or a comma-separated list of components (bias, ramp, poly,\n"
     "                 white_angle, arw, gm_angle, gm_rate, bias_instability, rrw, sinusoid, filtered_arw)\n"
+    "  --time-column T  the rate from the timestamps of column T (unit from its name's suffix _s, _ms, _us, _ns\n"
+    "                 or --time-unit); gaps become missing samples (counted, never interpolated), jitter reported\n"
     "  --json         print the model file (SI units; valid input for driftsim and driftlab loop)\n"
     "  other options as for driftlab sf (--orders default 1,2,3; octave taus; full overlap)\n"
     "status: ok | misfit | not_converged | not_separable | unresolved:<param>,... (docs/model.md, Verdict)\n"
@@ -54,7 +59,9 @@ struct Options {
 Options parse(int argc, char** argv) {
   Options o;
   const std::vector<io::CommandOption> own = {{"--model", true}, {"--json", false}};
-  o.in = io::parse_input_options(argc, argv, io::InputOptionSet{}, own, [&](const std::string& a, const std::string& v) {
+  io::InputOptionSet accepted;
+  accepted.time = true;
+  o.in = io::parse_input_options(argc, argv, accepted, own, [&](const std::string& a, const std::string& v) {
     if (a == "--model") o.model = v;
     if (a == "--json") o.json = true;
   });
@@ -126,8 +133,9 @@ void poly_order_json(const io::InputOptions& o, const io::Column& col, double fa
 nlohmann::ordered_json json_number(double x) { return std::isfinite(x) ? nlohmann::ordered_json(x) : nlohmann::ordered_json(); }
 
 int run(int argc, char** argv) {
-  const Options opts = parse(argc, argv);
+  Options opts = parse(argc, argv);
   const io::InputOptions& o = opts.in;
+  const bool timed = !o.time_column.empty();
   std::string unit_from;
   // A wrong --unit, or a named column without one, is reported before the record is read.
   if (!o.unit.empty() || (!o.column.empty() && o.column.find_first_not_of("0123456789") != std::string::npos)) {
@@ -135,7 +143,12 @@ int run(int argc, char** argv) {
   }
   const fit::ComponentSet set = parse_model(opts.model);
   const unsigned max_order = o.orders.back();
-  const io::Recording rec = io::read_input(o, max_order);
+  io::TimeAxis axis;
+  const io::Recording rec = io::read_input(o, max_order, &axis);
+  if (timed) {
+    opts.in.tau0_s = axis.tau0_s;  // o is opts.in
+    if (axis.gaps > 0U) std::fprintf(stderr, "driftlab fit: note: %s\n", io::gap_note(axis).c_str());
+  }
   const io::Column& col = rec.columns.front();
   if (io::noise_free(col, o.rate_kind)) {
     // Zero-variance increments: any fitted noise amplitude would be made up from the fit's floor.
@@ -197,6 +210,7 @@ int run(int argc, char** argv) {
   }
   extra["input"] = {{"source", rec.source}, {"column", col.name}, {"kind", o.rate_kind ? "rate" : "angle"},
                     {"unit", unit.name}, {"unit_from", unit_from}, {"tau0_s", o.tau0_s}, {"samples", rec.rows}};
+  if (timed) extra["input"]["time_axis"] = time_axis_json(axis);
   extra["poly_order"] = poly;
   const std::string body = extra.dump();
   mf.extra_json = body.substr(1, body.size() - 2);
@@ -210,6 +224,7 @@ int run(int argc, char** argv) {
     std::printf("  %zu estimates used, %zu skipped (not stationary for the model), chi2/dof %.4g (dof %u; misfit above "
                 "%.3g)\n",
                 fr.points_used, fr.points_skipped, fr.chi2_dof, fr.dof, verdict.limit);
+    if (timed) std::printf("  %s\n", io::time_axis_line(axis).c_str());
     if (!verdict.hint.empty()) std::printf("  %s\n", verdict.hint.c_str());
     std::printf("  %-17s %-6s %14s %12s %-10s %14s %12s %s\n", "component", "param", "value", "stderr", "SI unit",
                 "IEEE 952", "stderr", "unit");

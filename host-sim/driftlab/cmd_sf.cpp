@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "command.hpp"
+#include "driftlab/time_axis_json.hpp"
 #include "io/input_error.hpp"
 #include "io/input_options.hpp"
 #include "io/output_file.hpp"
@@ -159,13 +160,7 @@ int run(int argc, char** argv) {
   const io::Column& col = rec.columns.front();
   if (timed) {
     opts.in.tau0_s = axis.tau0_s;  // o is opts.in
-    if (axis.gaps > 0U) {
-      std::fprintf(stderr,
-                   "driftlab sf: note: %llu gap%s in time column '%s' (longest %.6g s): %llu samples inserted as "
-                   "missing (not interpolated; increments spanning them are skipped)\n",
-                   static_cast<unsigned long long>(axis.gaps), axis.gaps == 1U ? "" : "s", axis.column.c_str(),
-                   axis.longest_gap_s, static_cast<unsigned long long>(axis.missing_inserted));
-    }
+    if (axis.gaps > 0U) std::fprintf(stderr, "driftlab sf: note: %s\n", io::gap_note(axis).c_str());
   }
   for (const std::string& w : rec.warnings) std::fprintf(stderr, "driftlab sf: warning: %s\n", w.c_str());
 
@@ -249,21 +244,7 @@ int run(int argc, char** argv) {
     j["points"] = plan.points;
     j["missing"] = col.missing;
     if (timed) {
-      j["time_axis"] = {{"column", axis.column},
-                        {"unit", axis.unit},
-                        {"unit_from", axis.unit_from},
-                        {"timestamps", axis.rows},
-                        {"rate_hz", axis.rate_hz},
-                        {"tau0_s", axis.tau0_s},
-                        {"nominal_interval_s", axis.nominal_s},
-                        {"gaps", axis.gaps},
-                        {"missing_inserted", axis.missing_inserted},
-                        {"longest_gap_s", axis.longest_gap_s},
-                        {"jitter_rms_s", axis.jitter_rms_s},
-                        {"jitter_max_s", axis.jitter_max_s},
-                        {"timestamp_lsb_s", axis.time_lsb_s},
-                        {"gap_rule", "interval of k = round(dt / median interval) >= 2 periods: k - 1 missing "
-                                     "samples inserted, never interpolated"}};
+      j["time_axis"] = time_axis_json(axis);
     }
     j["lsb"] = col.quant.lsb;
     j["lsb_unit"] = u.input;

@@ -139,7 +139,7 @@ InputOptions parse_input_options(int argc, const char* const* argv, const InputO
   if (o.binary && !o.column.empty()) throw UsageError("--column does not apply to --binary input (one column)");
   if (timed) {
     if (o.binary) throw UsageError("--time-column does not apply to --binary input (counts only)");
-    if (o.column.empty()) throw UsageError("--time-column needs --column NAME|INDEX for the samples");
+    if (o.column.empty() && !accepted.own_columns) throw UsageError("--time-column needs --column NAME|INDEX for the samples");
     if (o.column == o.time_column) throw UsageError("--time-column and --column name the same column");
     o.time_unit = time_unit_for(o.time_column, o.time_unit, o.time_unit_from);
   }
@@ -166,11 +166,7 @@ Recording read_input(const InputOptions& o, unsigned max_order, TimeAxis* axis) 
   Recording rec = read_text(o.input, t);
   if (!o.time_column.empty()) {
     if (axis == nullptr) throw std::logic_error("read_input: --time-column without a TimeAxis");
-    std::vector<std::uint32_t> slots;
-    *axis = infer_time_axis(rec, rec.time.front(), o.time_unit, slots);
-    axis->unit_from = o.time_unit_from;
-    for (Column& c : rec.columns) insert_gaps(c, slots);
-    rec.rows += axis->missing_inserted;
+    *axis = apply_time_axis(rec, o.time_unit, o.time_unit_from);
   }
   return rec;
 }

@@ -48,6 +48,8 @@ struct InputOptionSet {
   std::string reason;   // why the groups left out do not apply, for their error ("" : none given)
   bool time = false;    // --time-column NAME [--time-unit U] (io/time_axis.hpp), instead of --rate / --tau0
   bool many_inputs = false;  // INPUT... (every one in InputOptions::inputs); else one INPUT
+  bool own_columns = false;  // the command names its sample columns itself (characterise's --columns), so
+                             // --time-column needs no --column
 };
 
 struct InputOptions {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "io/input_error.hpp"
 #include "io/usage_error.hpp"
@@ -124,6 +125,38 @@ void insert_gaps(Column& c, const std::vector<std::uint32_t>& slots) {
   c.counts = std::move(counts);
   c.status = std::move(status);
   c.missing += extra;
+}
+
+TimeAxis apply_time_axis(Recording& rec, const std::string& unit, const std::string& unit_from) {
+  std::vector<std::uint32_t> slots;
+  TimeAxis axis = infer_time_axis(rec, rec.time.front(), unit, slots);
+  axis.unit_from = unit_from;
+  for (Column& c : rec.columns) insert_gaps(c, slots);
+  rec.rows += axis.missing_inserted;
+  return axis;
+}
+
+std::string gap_note(const TimeAxis& axis) {
+  if (axis.gaps == 0U) return {};
+  char b[512];
+  std::snprintf(b, sizeof b,
+                "%llu gap%s in time column '%s' (longest %.6g s): %llu samples inserted as missing (not interpolated; "
+                "increments spanning them are skipped)",
+                static_cast<unsigned long long>(axis.gaps), axis.gaps == 1U ? "" : "s", axis.column.c_str(),
+                axis.longest_gap_s, static_cast<unsigned long long>(axis.missing_inserted));
+  return b;
+}
+
+std::string time_axis_line(const TimeAxis& axis) {
+  char b[640];
+  std::snprintf(b, sizeof b,
+                "time column '%s' (%s, from the %s): rate %.10g Hz (median interval %.6g s), %llu gap%s (%llu samples "
+                "inserted as missing, longest %.6g s), jitter rms %.3g s, max %.3g s",
+                axis.column.c_str(), axis.unit.c_str(), axis.unit_from.c_str(), axis.rate_hz, axis.nominal_s,
+                static_cast<unsigned long long>(axis.gaps), axis.gaps == 1U ? "" : "s",
+                static_cast<unsigned long long>(axis.missing_inserted), axis.longest_gap_s, axis.jitter_rms_s,
+                axis.jitter_max_s);
+  return b;
 }
 
 }  // namespace driftwatch::io

@@ -52,4 +52,17 @@ TimeAxis infer_time_axis(const Recording& rec, const Column& time, const std::st
 // Column `c` with the k - 1 missing samples of each gap inserted before the row that ends it.
 void insert_gaps(Column& c, const std::vector<std::uint32_t>& slots);
 
+// The time axis of a recording read with TextOptions::time_column: infer_time_axis on rec.time.front(), the
+// gaps' missing samples inserted into every sample column and counted in rec.rows. `unit_from` is copied
+// into the result. Throws InputError as infer_time_axis.
+TimeAxis apply_time_axis(Recording& rec, const std::string& unit, const std::string& unit_from);
+
+// The note a command prints on stderr when the time axis has gaps ("" without): "N gap(s) in time column
+// 'T' (longest X s): M samples inserted as missing (not interpolated; increments spanning them are skipped)".
+std::string gap_note(const TimeAxis& axis);
+
+// One line for a command's text output: "time column 'T' (s, from the column name): rate R Hz (median
+// interval X s), G gaps (M samples inserted as missing, longest L s), jitter rms J s, max K s".
+std::string time_axis_line(const TimeAxis& axis);
+
 }  // namespace driftwatch::io
