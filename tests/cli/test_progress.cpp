@@ -115,3 +115,27 @@ TEST_CASE("explain: no progress when stderr is not a terminal, --quiet accepted,
   CHECK(forced.out == plain.out);  // stdout untouched
   std::remove(rec.c_str());
 }
+
+TEST_CASE("characterise: progress per input and per axis only on stderr when forced, none with --quiet",
+          "[cli][progress]") {
+  const std::string rec = record();
+  const std::string args = "characterise '" + rec + "' --rate 100 --threads 1";
+  const Outcome plain = run_tool("DRIFTWATCH_PROGRESS=", args);
+  CAPTURE(plain.err);
+  REQUIRE(plain.out.find("gyro_dps") != std::string::npos);
+  CHECK(plain.err.find('\r') == std::string::npos);
+  const Outcome quiet = run_tool("DRIFTWATCH_PROGRESS=always", args + " --quiet");
+  CAPTURE(quiet.err);
+  CHECK(quiet.code == plain.code);
+  CHECK(quiet.err.find('\r') == std::string::npos);
+  CHECK(quiet.out == plain.out);
+  const Outcome forced = run_tool("DRIFTWATCH_PROGRESS=always", args);
+  CAPTURE(forced.err);
+  CHECK(forced.code == plain.code);
+  CHECK_THAT(forced.err, Catch::Contains("\rdriftlab characterise: reading inputs   0%\033[K") &&
+                             Catch::Contains("\rdriftlab characterise: fitting axes   0%\033[K") &&
+                             Catch::EndsWith("%\033[K\r\033[K"));  // the line cleared at the end
+  CHECK(forced.out == plain.out);  // stdout untouched
+  CHECK(forced.out.find('\r') == std::string::npos);
+  std::remove(rec.c_str());
+}

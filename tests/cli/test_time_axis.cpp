@@ -175,3 +175,69 @@ TEST_CASE("time column: repeated, decreasing or empty timestamps and option mist
   CHECK(unit.code == 2);
   CHECK(contains(unit.err, "--time-unit applies with --time-column only"));
 }
+
+TEST_CASE("time column in fit and characterise: the gap as missing samples, rate, gaps and jitter reported",
+          "[cli][time]") {
+  Scratch s;
+  const Built b = build(2000, 1.0, "t_s");
+  std::ofstream(s.path("timed.csv")) << b.timed;
+  std::ofstream(s.path("gapped.csv")) << b.gapped;
+  // fit: the same model as from the record with empty cells at the known rate, and the time axis reported.
+  const Outcome ft = s.run("fit '" + s.path("timed.csv") + "' --column w --unit deg/s --model sensor --time-column t_s --json");
+  const Outcome fg = s.run("fit '" + s.path("gapped.csv") + "' --column w --unit deg/s --model sensor --rate 100 --json");
+  INFO(ft.err << fg.err);
+  REQUIRE(ft.code == fg.code);
+  CHECK(contains(ft.err, "driftlab fit: note: 1 gap in time column 't_s'"));
+  const auto jft = nlohmann::json::parse(ft.out);
+  const auto jfg = nlohmann::json::parse(fg.out);
+  const auto& fax = jft["input"]["time_axis"];
+  CHECK(fax["gaps"] == 1);
+  CHECK(fax["missing_inserted"] == 3);
+  CHECK(fax["jitter_rms_s"].get<double>() == Approx(b.jitter_rms).epsilon(1e-9));
+  CHECK(jft["input"]["samples"] == 2000);
+  CHECK(jft["input"]["tau0_s"].get<double>() == Approx(0.01).epsilon(1e-13));
+  CHECK(jft["fit"]["status"] == jfg["fit"]["status"]);
+  CHECK(jft["fit"]["chi2"].get<double>() == Approx(jfg["fit"]["chi2"].get<double>()).epsilon(1e-9));
+  const double n_fit = jft["params"]["filtered_arw"]["N"]["value"].get<double>();
+  CHECK(n_fit > 0.0);
+  CHECK(n_fit == Approx(jfg["params"]["filtered_arw"]["N"]["value"].get<double>()).epsilon(1e-9));
+  const Outcome text = s.run("fit '" + s.path("timed.csv") + "' --column w --unit deg/s --model sensor --time-column t_s");
+  CHECK(contains(text.out, "time column 't_s' (s, from the column name): rate 100 Hz"));
+  CHECK(contains(text.out, "1 gap (3 samples inserted as missing, longest 0.04 s)"));
+
+  // characterise: each INPUT's time axis in its JSON object and table; the numbers as at the known rate.
+  const Outcome ct = s.run("characterise '" + s.path("timed.csv") + "' --columns w --unit deg/s --time-column t_s --json '" +
+                           s.path("t.json") + "'");
+  const Outcome cg = s.run("characterise '" + s.path("gapped.csv") + "' --columns w --unit deg/s --rate 100 --json '" +
+                           s.path("g.json") + "'");
+  INFO(ct.out << ct.err << cg.err);
+  REQUIRE(ct.code == cg.code);
+  CHECK(contains(ct.err, "driftlab characterise: note: "));
+  CHECK(contains(ct.err, "1 gap in time column 't_s' (longest 0.04 s): 3 samples inserted as missing"));
+  CHECK(contains(ct.out, "1 gap (3 samples inserted as missing, longest 0.04 s), jitter rms"));
+  std::ifstream tf(s.path("t.json")), gf(s.path("g.json"));
+  const auto jct = nlohmann::json::parse(tf);
+  const auto jcg = nlohmann::json::parse(gf);
+  REQUIRE(jct.size() == 1U);
+  const auto& a = jct[0];
+  const auto& g = jcg[0];
+  CHECK(a["time_axis"]["gaps"] == 1);
+  CHECK(a["time_axis"]["missing_inserted"] == 3);
+  CHECK(a["time_axis"]["jitter_max_s"].get<double>() == Approx(b.jitter_max).epsilon(1e-9));
+  CHECK(a["rate_hz"].get<double>() == Approx(100.0).epsilon(1e-13));
+  CHECK(a["samples"] == 2000);
+  CHECK(a["missing"] == 3);
+  CHECK(a["status"] == g["status"]);
+  const double n_t = a["parameters"]["arw"]["value_si"].get<double>();
+  CHECK(n_t > 0.0);
+  CHECK(n_t == Approx(g["parameters"]["arw"]["value_si"].get<double>()).epsilon(1e-9));
+  REQUIRE(a["allan"]["rows"].size() == g["allan"]["rows"].size());
+  for (std::size_t k = 0; k < a["allan"]["rows"].size(); ++k) {
+    CHECK(a["allan"]["rows"][k][1].get<double>() == Approx(g["allan"]["rows"][k][1].get<double>()).epsilon(1e-9));
+  }
+  CHECK(!g.contains("time_axis"));
+  // --time-column with --rate is refused.
+  const Outcome both = s.run("characterise '" + s.path("timed.csv") + "' --columns w --unit deg/s --time-column t_s --rate 100");
+  CHECK(both.code == 2);
+  CHECK(contains(both.err, "not both"));
+}
