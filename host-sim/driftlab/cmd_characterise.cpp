@@ -245,6 +245,10 @@ int run(int argc, char** argv) {
       }
       t.columns.push_back(a);
     }
+    if (timed && std::find(t.columns.begin(), t.columns.end(), o.in.time_column) != t.columns.end()) {
+      throw io::UsageError("column '" + io::printable(o.in.time_column) +
+                           "' is the time column (--time-column): it cannot be a gyro or accelerometer column too");
+    }
     t.integrate = true;
     t.max_order = o.in.orders.back();
     t.time_column = o.in.time_column;

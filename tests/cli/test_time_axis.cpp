@@ -236,7 +236,11 @@ TEST_CASE("time column in fit and characterise: the gap as missing samples, rate
     CHECK(a["allan"]["rows"][k][1].get<double>() == Approx(g["allan"]["rows"][k][1].get<double>()).epsilon(1e-9));
   }
   CHECK(!g.contains("time_axis"));
-  // --time-column with --rate is refused.
+  // --time-column with --rate is refused, and the time column cannot be a sample column too.
+  const Outcome twice = s.run("characterise '" + s.path("timed.csv") + "' --columns w --accel-columns t_s --unit deg/s "
+                              "--accel-unit g --time-column t_s");
+  CHECK(twice.code == 2);
+  CHECK(contains(twice.err, "column 't_s' is the time column"));
   const Outcome both = s.run("characterise '" + s.path("timed.csv") + "' --columns w --unit deg/s --time-column t_s --rate 100");
   CHECK(both.code == 2);
   CHECK(contains(both.err, "not both"));
