@@ -298,7 +298,11 @@ int run(int argc, char** argv) {
   const std::string json = o.json.empty() ? std::string() : json_text(axes);
   const std::string csv = o.csv.empty() ? std::string() : csv_text(axes);
   const std::string yaml = o.imu_yaml.empty() ? std::string() : imu_yaml_text(axes, ctx);
-  if (!o.report.empty()) write_report(axes, o.report);
+  if (!o.report.empty()) {
+    progress.update("plotting", 0.0);  // gnuplot, one PNG per axis and the all-axes figure
+    write_report(axes, o.report);
+    progress.finish();
+  }
   if (!o.json.empty()) io::write_file(o.json, json);
   if (!o.csv.empty()) io::write_file(o.csv, csv);
   if (!o.imu_yaml.empty()) io::write_file(o.imu_yaml, yaml);
