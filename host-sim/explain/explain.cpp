@@ -35,6 +35,14 @@ std::string g3(double v) { return fmt("%.3g", v); }
 
 bool has(const std::vector<Component>& cs, Component c) { return std::find(cs.begin(), cs.end(), c) != cs.end(); }
 
+// The model's components with `c` added. filtered_arw is the white rate seen through the sensor's output
+// filter, so it takes arw's place (both together are one white rate split in two, degenerate beyond T).
+std::vector<Component> with_component(std::vector<Component> cs, Component c) {
+  if (c == Component::kFilteredArw) cs.erase(std::remove(cs.begin(), cs.end(), Component::kArw), cs.end());
+  cs.push_back(c);
+  return cs;
+}
+
 // sd of ln D before any band exists: ln of a chi2_nu / nu variable has variance ~ 2 / nu, with the EDF of an
 // overlapping estimate roughly count / (N m) (white rate; Greenhall & Riley 2003 give the exact values).
 std::vector<double> rough_sd(const RecordSf& meas, double floor) {
@@ -266,6 +274,12 @@ std::string evidence_for(Component c, const double* p, const RecordSf& meas, con
         s += "; f is within a factor 5 of the Nyquist frequency, so this may stand for sampling or filter structure "
              "of the sensor rather than a physical oscillation";
       break;
+    case Component::kFilteredArw:
+      s = "the white rate seen through a moving average of width T = " + g3(1.0 / p[1]) + " s (" +
+          g3(1.0 / (p[1] * meas.tau0_s)) + " samples), the sensor's output filter, lowers D^N at the shortest taus (orders " +
+          orders_seen(base.misfit, false) + " below the baseline) and leaves N^2 tau beyond T, so N = " + g3(p[0]) +
+          " rad/s^0.5 is the white rate's own density (" + slopes + ")";
+      break;
     case Component::kBiasStep:
       s = "a bias step adds tau^3/T to D^2 and D^3 like a rate random walk (" + slopes +
           "), but the window means jump once at t = " + g3(p[1]) + " s (lnL single step " + fmt("%.1f", wt.lnl_step) +
@@ -441,6 +455,11 @@ constexpr std::size_t kStepWindows = 32;
 constexpr std::size_t kGmWindows = 64;
 // Records shorter than this are refused: too few structure-function points to tell a misfit from noise.
 constexpr std::size_t kMinSamples = 512;
+// The fraction of gm_rate's beta cap (kMaxRateTau0 / tau0, sf_fit.hpp) from which a gm_rate counts as "at
+// its cap" (1/beta within 4 samples), competing with the output filter for the first octaves; those
+// octaves end at kFirstOctavesTau0 tau0 (m = 1, 2, 3, 4 of the ladder).
+constexpr double kGmAtCapFraction = 0.5;
+constexpr double kFirstOctavesTau0 = 4.0;
 
 // What every stage reads: the record, its structure functions, the options and the band settings.
 struct Context {
@@ -554,8 +573,7 @@ BaselineStage fit_baseline(const Context& cx, ExplainResult& res) {
 // periodogram with f held (sinusoid_from_periodogram).
 Candidate fit_candidate(const Context& cx, Component c, const std::vector<Component>& model_cs,
                         const ModelFit& current, const FitData& dc) {
-  std::vector<Component> cs = model_cs;
-  cs.push_back(c);
+  const std::vector<Component> cs = with_component(model_cs, c);
   model::Params fx = cx.held_for(cs);
   Candidate cd;
   cd.component = c;
@@ -677,8 +695,7 @@ Candidate decide_gm_vs_rrw(const Context& cx, const std::vector<Candidate>& cand
   std::atomic<unsigned> bands_done{0};
   parallel_for(2, opt.threads > 1U ? 2U : 1U, [&](std::size_t w) {
     const Candidate& cd = *both[w];
-    std::vector<Component> cs = model_cs;
-    cs.push_back(cd.component);
+    const std::vector<Component> cs = with_component(model_cs, cd.component);
     OwnFit& out = own[w];
     out.params = cd.params;
     for (unsigned it = 0; it < 2U; ++it) {
@@ -727,6 +744,55 @@ Candidate decide_rrw_vs_step(const Context& cx, const std::vector<Candidate>& ca
   res.notes.push_back(std::string("rrw vs bias_step: window-mean lnL step ") + fmt("%.1f", ev.step_rrw.lnl_step) +
                       ", rrw " + fmt("%.1f", ev.step_rrw.lnl_rrw) + " -> " + model::info(out.component).name);
   return out;
+}
+
+// Decision rule 4, filtered_arw vs gm_rate at its beta cap (either chosen, both passing): a rate correlated
+// over about two samples and the output filter both lower the first octaves, but gm_rate does it by
+// trading arw against its own white-like long-tau part (ADIS16405 imu1 x: arw 0.24 +- 32 deg/sqrt(h)). The
+// one whose fit leaves the smaller chi2 over the first octaves (tau <= kFirstOctavesTau0 tau0, every
+// order, on the current model's band) is named; the two chi2, their difference and both dBIC are the
+// evidence (res.filter_vs_gm). A gm_rate below its cap is a correlation of its own and does not compete.
+Candidate decide_filter_vs_gm(const Context& cx, const std::vector<Candidate>& cands, const Candidate& chosen,
+                              const FitData& dc, ExplainResult& res) {
+  if (chosen.component != Component::kGmRate && chosen.component != Component::kFilteredArw) return chosen;
+  const Candidate* gm = passing(cands, Component::kGmRate, cx.opt.min_delta_bic);
+  const Candidate* fa = passing(cands, Component::kFilteredArw, cx.opt.min_delta_bic);
+  if (gm == nullptr || fa == nullptr) return chosen;
+  const double beta = gm->params.get(Component::kGmRate, 1);
+  if (beta * cx.in.tau0_s < kGmAtCapFraction * kMaxRateTau0) return chosen;
+  FilterVsGm fg;
+  fg.tested = true;
+  fg.first_octaves_tau_s = kFirstOctavesTau0 * cx.in.tau0_s;
+  const std::vector<double> r_fa = residuals(fa->params, dc), r_gm = residuals(gm->params, dc);
+  for (std::size_t i = 0; i < cx.meas.points.size(); ++i) {
+    if (cx.meas.points[i].tau_s > fg.first_octaves_tau_s * (1.0 + 1e-9)) continue;
+    fg.chi2_first_filter += r_fa[i] * r_fa[i];
+    fg.chi2_first_gm += r_gm[i] * r_gm[i];
+    ++fg.points;
+  }
+  fg.delta_bic_filter = fa->delta_bic;
+  fg.delta_bic_gm = gm->delta_bic;
+  fg.gm_beta = beta;
+  fg.filter_window_s = 1.0 / fa->params.get(Component::kFilteredArw, 1);
+  const Candidate& out = fg.chi2_first_filter <= fg.chi2_first_gm ? *fa : *gm;
+  fg.winner = out.component;
+  res.notes.push_back("filtered_arw vs gm_rate at its cap (beta " + g3(beta) + " 1/s): chi2 over the first octaves (tau <= " +
+                      g3(fg.first_octaves_tau_s) + " s, " + std::to_string(fg.points) + " points) filtered_arw " +
+                      g3(fg.chi2_first_filter) + ", gm_rate " + g3(fg.chi2_first_gm) + "; dBIC filtered_arw " +
+                      g3(fg.delta_bic_filter) + ", gm_rate " + g3(fg.delta_bic_gm) + " -> " + model::info(out.component).name);
+  if (!res.filter_vs_gm.tested) res.filter_vs_gm = fg;
+  return out;
+}
+
+// The sentence the filter decision adds to the named cause's evidence.
+std::string filter_vs_gm_evidence(const FilterVsGm& fg) {
+  const bool filter = fg.winner == Component::kFilteredArw;
+  const double mine = filter ? fg.chi2_first_filter : fg.chi2_first_gm;
+  const double other = filter ? fg.chi2_first_gm : fg.chi2_first_filter;
+  return std::string("; over the first octaves (tau <= ") + g3(fg.first_octaves_tau_s) + " s, " + std::to_string(fg.points) +
+         " points) it leaves chi2 " + g3(mine) + " against " + g3(other) + " for " +
+         (filter ? "gm_rate at its beta cap" : "filtered_arw") + " (delta chi2 " + g3(other - mine) + "; dBIC " +
+         g3(filter ? fg.delta_bic_filter : fg.delta_bic_gm) + " vs " + g3(filter ? fg.delta_bic_gm : fg.delta_bic_filter) + ")";
 }
 
 // The named cause's parameters and standard errors from the current fit: bias_step signed by the change
@@ -836,13 +902,16 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     DecisionEvidence ev;
     const double step_noise = window_noise(random_part_of(current.params), in.tau0_s, cx.n, kStepWindows);
     Candidate chosen = decide_step_vs_rrw(cx, cands, *best, step_noise, ev, res);
+    const bool filter_tested_before = res.filter_vs_gm.tested;
+    chosen = decide_filter_vs_gm(cx, cands, chosen, dc, res);
+    const bool filter_tested_now = res.filter_vs_gm.tested && !filter_tested_before;
     chosen = decide_gm_vs_rrw(cx, cands, chosen, model_cs, ev, res);
     chosen = decide_rrw_vs_step(cx, cands, chosen, step_noise, ev, res);
 
     Cause cause;
     cause.component = chosen.component;
     cause.delta_bic = chosen.delta_bic;
-    model_cs.push_back(chosen.component);
+    model_cs = with_component(model_cs, chosen.component);
     if (chosen.component == Component::kSinusoid && chosen.peak.found) {
       cx.sinusoid_peak = chosen.peak;
       res.notes.push_back("sinusoid f from the rate's periodogram: " + fmt("%.6g", cx.sinusoid_peak.f_hz) + " +- " +
@@ -860,6 +929,8 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       cause.evidence += "; refitted with each one's own Monte Carlo band, chi2 gm_rate " + g3(ev.own_chi2_gm) +
                         " vs rrw " + g3(ev.own_chi2_rrw) +
                         (chosen.component == Component::kGmRate ? " (the bend is needed)" : " (the bend is not needed)");
+    if (filter_tested_now && chosen.component == res.filter_vs_gm.winner)
+      cause.evidence += filter_vs_gm_evidence(res.filter_vs_gm);
     res.causes.push_back(cause);
     res.notes.push_back("cause " + std::to_string(round + 1) + ": " + model::info(chosen.component).name +
                         " (dBIC " + g3(chosen.delta_bic) + ")");

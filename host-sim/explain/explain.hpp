@@ -13,7 +13,9 @@
 //     separated by a likelihood test on window means (a single jump vs a random walk); gm_rate and rrw are
 //     refitted with their own Monte Carlo bands, and gm_rate is named only when that chi2 is gm_over_rrw_chi2
 //     below rrw's and beta T >= gm_min_correlation_times. A named sinusoid's f comes from the rate's
-//     periodogram (periodogram.hpp). Greedy: up to max_causes, stopping when the model with the
+//     periodogram (periodogram.hpp). filtered_arw (the sensor's output filter) replaces arw when added; when
+//     it and gm_rate at its beta cap both pass, the one with the lower chi2 over the first octaves is named
+//     (FilterVsGm). Greedy: up to max_causes, stopping when the model with the
 //     causes so far leaves no misfit in its own Monte Carlo band (the next candidates are fitted with that
 //     band's sd and bias).
 //  5. The extended model gets its own band; its remaining misfit is reported.
@@ -48,7 +50,7 @@ struct ExplainOptions {
   std::vector<model::Component> candidates{model::Component::kRamp,    model::Component::kWhiteAngle,
                                            model::Component::kGmRate,  model::Component::kBiasInstability,
                                            model::Component::kRrw,     model::Component::kSinusoid,
-                                           model::Component::kBiasStep};
+                                           model::Component::kBiasStep, model::Component::kFilteredArw};
   unsigned mc_runs = 50;
   unsigned threads = 2;
   std::uint64_t seed = 1;
@@ -139,6 +141,23 @@ struct StepEstimate {
   double size_rad_s = 0.0;
 };
 
+// Decision rule filtered_arw vs gm_rate at its beta cap (explain.cpp, decide_filter_vs_gm): both bend the
+// first octaves, the output filter by averaging the white rate, gm_rate by a correlation of about two
+// samples that trades against arw. The one whose fit leaves the smaller chi2 over the first octaves
+// (tau <= first_octaves_tau_s, every order) is named.
+struct FilterVsGm {
+  bool tested = false;
+  model::Component winner{};
+  double chi2_first_filter = 0.0;  // chi2 over the first octaves' points, filtered_arw candidate's fit
+  double chi2_first_gm = 0.0;      // the same for gm_rate's fit
+  std::size_t points = 0;          // points in the first octaves (all orders)
+  double first_octaves_tau_s = 0.0;
+  double delta_bic_filter = 0.0;   // each candidate's BIC drop against the current model
+  double delta_bic_gm = 0.0;
+  double gm_beta = 0.0;            // gm_rate's fitted beta [1/s] (at its cap: >= kGmAtCapFraction x 0.5/tau0)
+  double filter_window_s = 0.0;    // filtered_arw's T = 1 / inv_T [s]
+};
+
 struct ExplainResult {
   RecordSf meas;
   std::vector<double> meas_ci_lo_ln, meas_ci_hi_ln;  // the measurement's own 68 % interval (baseline band sd)
@@ -148,6 +167,7 @@ struct ExplainResult {
   std::vector<Cause> causes;
   Gain gain;
   StepEstimate change_point;
+  FilterVsGm filter_vs_gm;         // tested = false: the two did not compete
   std::vector<std::string> notes;  // what was decided and why, in order
   double rate_mean_rad_s = 0.0;
 };

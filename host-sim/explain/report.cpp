@@ -22,6 +22,22 @@ std::string g(double v, int digits = 3) {
   return b;
 }
 
+// The filtered_arw vs gm_rate decision (explain.hpp, FilterVsGm); {"tested": false} when they did not compete.
+json filter_json(const FilterVsGm& f) {
+  if (!f.tested) return {{"tested", false}};
+  return {{"tested", true},
+          {"winner", model::info(f.winner).name},
+          {"first_octaves_tau_max_s", f.first_octaves_tau_s},
+          {"points", f.points},
+          {"chi2_first_octaves_filtered_arw", f.chi2_first_filter},
+          {"chi2_first_octaves_gm_rate", f.chi2_first_gm},
+          {"delta_chi2", f.chi2_first_gm - f.chi2_first_filter},
+          {"delta_bic_filtered_arw", f.delta_bic_filter},
+          {"delta_bic_gm_rate", f.delta_bic_gm},
+          {"gm_rate_beta", f.gm_beta},
+          {"filter_window_s", f.filter_window_s}};
+}
+
 json params_json(const model::Params& p, const std::vector<Component>& cs, bool units) {
   json j = json::object();
   for (Component c : cs) {
@@ -166,6 +182,7 @@ json to_json(const ExplainResult& r, const ExplainOptions& o, const ReportContex
                {"aic_delta", r.gain.aic_delta},
                {"bic_delta", r.gain.bic_delta},
                {"candidates", cands},
+               {"filter_vs_gm_rate", filter_json(r.filter_vs_gm)},
                {"loop",
                 {{"h", h_text(l.spec)},
                  {"natural_hz", l.spec.natural_hz},
@@ -257,6 +274,15 @@ std::string write_report(const ExplainResult& r, const ExplainOptions& o, const 
   md << "\nCompeting explanations (each added alone to the baseline; dBIC > 0 is better than the baseline):\n\n| candidate | chi2 | dBIC |\n|---|---|---|\n";
   for (const Candidate& c : r.candidates)
     md << "| " << model::info(c.component).name << " | " << (c.ok ? g(c.chi2, 4) : "fit failed") << " | " << (c.ok ? g(c.delta_bic, 4) : "") << " |\n";
+  if (r.filter_vs_gm.tested) {
+    const FilterVsGm& f = r.filter_vs_gm;
+    md << "\nOutput filter vs gm_rate at its beta cap, chi2 over the first octaves (tau <= " << g(f.first_octaves_tau_s)
+       << " s, " << f.points << " points):\n\n| candidate | chi2, first octaves | dBIC | shape |\n|---|---|---|---|\n"
+       << "| filtered_arw | " << g(f.chi2_first_filter, 4) << " | " << g(f.delta_bic_filter, 4) << " | T = "
+       << g(f.filter_window_s) << " s |\n| gm_rate | " << g(f.chi2_first_gm, 4) << " | " << g(f.delta_bic_gm, 4)
+       << " | beta = " << g(f.gm_beta) << " 1/s |\n\nNamed: " << model::info(f.winner).name << " (delta chi2 "
+       << g(std::fabs(f.chi2_first_gm - f.chi2_first_filter), 4) << ").\n";
+  }
   md << "\nDecisions: ";
   for (const std::string& s : r.notes) md << s << "; ";
   md << "\n\n## Extended model: " << component_list(r.extended.fit.components) << "\n\n" << model_table(r.extended)

@@ -10,9 +10,9 @@ namespace {
 using model::Component;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Correlation rates (gm_angle alpha, gm_rate beta) are kept below 0.5 / tau0: a correlation time under two
-// samples is white noise (white angle, white rate), which has components of its own.
-constexpr double kMaxRateTau0 = 0.5;
+// filtered_arw's window T in samples (tau0): bounds of the fit.
+constexpr double kMinFilterTau0 = 0.05;
+constexpr double kMaxFilterTau0 = 8.0;
 
 std::size_t idx(Component c) { return static_cast<std::size_t>(c); }
 
@@ -31,7 +31,8 @@ std::size_t free_param_count(Component c) {
   switch (c) {
     case Component::kGmAngle:
     case Component::kGmRate:
-    case Component::kSinusoid: return 2;
+    case Component::kSinusoid:
+    case Component::kFilteredArw: return 2;
     default: return 1;
   }
 }
@@ -105,6 +106,11 @@ ModelFit fit_model(const std::vector<Component>& cs, const FitData& data, const 
     o.lower[idx(c)][1] = 1.0 / (8.0 * tau_max);
     o.upper[idx(c)][1] = kMaxRateTau0 / data.shape.tau0_s;
   }
+  // The output filter's window T = 1 / inv_T within kMinFilterTau0..kMaxFilterTau0 samples: a moving
+  // average over more samples than that is no longer a sensor's output filter but a correlated rate
+  // (gm_rate), and below it the filter is invisible (inv_T at its upper bound: plain arw, unresolved).
+  o.lower[idx(Component::kFilteredArw)][1] = 1.0 / (kMaxFilterTau0 * data.shape.tau0_s);
+  o.upper[idx(Component::kFilteredArw)][1] = 1.0 / (kMinFilterTau0 * data.shape.tau0_s);
   o.lower[idx(Component::kSinusoid)][1] = 0.5 / data.shape.duration_s;
   o.upper[idx(Component::kSinusoid)][1] = 0.5 / data.shape.tau0_s;
   o.prior = start;

@@ -64,6 +64,10 @@ ModelFit fit_model(const std::vector<model::Component>& components, const FitDat
 std::vector<double> residuals(const model::Params& params, const FitData& data);
 double chi2_of(const model::Params& params, const FitData& data);
 
+// Correlation rates (gm_angle alpha, gm_rate beta) are kept below kMaxRateTau0 / tau0 in the fit: a
+// correlation time under two samples is white noise (white angle, white rate), which has components of its own.
+inline constexpr double kMaxRateTau0 = 0.5;
+
 // Number of free parameters of a component in the fit (bias_step: 1, its time is fixed).
 std::size_t free_param_count(model::Component c);
 

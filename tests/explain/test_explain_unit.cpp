@@ -367,3 +367,41 @@ TEST_CASE("window-mean likelihoods tell a Gauss-Markov rate, a random walk and a
   cov[0] = -1.0;  // not positive definite
   CHECK(explain::profiled_lnl(mu, cov) == -HUGE_VAL);
 }
+
+// The sensor's output filter: white rate through a moving average of K = 2 samples (host-sim/sim's exact
+// filtered_arw generator), with the paper model's bias and gm_angle. The filter lowers the first octaves
+// (D^2 at tau0 is 2/3 of the unfiltered white rate's, docs/model.md), which gm_rate at its beta cap can
+// also bend, but only by trading arw against its own white-like part. explain must name filtered_arw and
+// recover the generator's N within 5 % (the long-tau white rate of 32768 samples holds N to ~1 %) and the
+// window within 25 %.
+TEST_CASE("explain names a moving-average output filter filtered_arw and keeps the white rate's N",
+          "[explain][filter]") {
+  constexpr double kN = 1e-3;       // rad/s^0.5, the generator's white rate
+  constexpr double kWindow = 0.02;  // s: K = 2 samples at 100 Hz
+  test::HiddenCase hc = test::make_control(4242);
+  hc.truth = model::Params{};
+  hc.truth.set(Component::kBias, 2e-4);
+  hc.truth.set(Component::kFilteredArw, kN, 1.0 / kWindow);
+  hc.truth.set(Component::kGmAngle, 5e-4, 0.5);
+  explain::ExplainInput in;
+  in.counts = test::make_record(hc);
+  in.lsb_rad_s = test::kLsbRadS;
+  in.tau0_s = 1.0 / test::kRateHz;
+  in.name = "filtered";
+  explain::ExplainOptions o;
+  o.mc_runs = 30;
+  o.threads = 2;
+  o.extended_band = false;
+  o.holdout = false;
+  const explain::ExplainResult r = explain::explain(in, o);
+  std::string notes;
+  for (const std::string& s : r.notes) notes += s + "\n";
+  CAPTURE(notes);
+  REQUIRE(!r.causes.empty());
+  CHECK(std::string(model::info(r.causes[0].component).name) == "filtered_arw");
+  const model::Params& ext = r.extended.fit.params;
+  CHECK(!ext.has(Component::kArw));
+  REQUIRE(ext.has(Component::kFilteredArw));
+  CHECK(ext.get(Component::kFilteredArw, 0) == Approx(kN).epsilon(0.05));
+  CHECK(1.0 / ext.get(Component::kFilteredArw, 1) == Approx(kWindow).epsilon(0.25));
+}
