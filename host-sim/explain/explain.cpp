@@ -748,7 +748,7 @@ Candidate decide_rrw_vs_step(const Context& cx, const std::vector<Candidate>& ca
 
 // Decision rule 4, filtered_arw vs gm_rate at its beta cap (either chosen, both passing): a rate correlated
 // over about two samples and the output filter both lower the first octaves, but gm_rate does it by
-// trading arw against its own white-like long-tau part (ADIS16405 imu1 x: arw 0.24 +- 32 deg/sqrt(h)). The
+// trading arw against its own white-like long-tau part (docs/explain.md, step 6). The
 // one whose fit leaves the smaller chi2 over the first octaves (tau <= kFirstOctavesTau0 tau0, every
 // order, on the current model's band) is named; the two chi2, their difference and both dBIC are the
 // evidence (res.filter_vs_gm). A gm_rate below its cap is a correlation of its own and does not compete.
