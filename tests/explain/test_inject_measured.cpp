@@ -248,24 +248,26 @@ TEST_CASE("measured data: a sinusoid hidden in ADIS16405 imu1 x is named, the st
   };
   const nlohmann::json base = explain(stretch);
   const nlohmann::json with = explain(added);
-  // The untouched stretch's causes (docs/validation-measured.md): the output filter as gm_rate at its beta cap
-  // and a line near 16-20 Hz. They must stay what they are.
-  bool base_gm = false, base_line = false;
+  // The untouched stretch's causes: the sensor's output filter (filtered_arw), which must stay, and no line at
+  // the injected 0.3 Hz. (The line near 16-20 Hz that explain names when gm_rate stands for the filter is not
+  // needed once the filter is a component.)
+  INFO(base["causes"].dump());
+  bool base_filter = false, base_at_injected = false;
   for (const auto& c : base["causes"]) {
-    if (c["component"] == "gm_rate") base_gm = c["params"]["beta"].get<double>() > 10.0;
-    if (c["component"] == "sinusoid") base_line = c["params"]["f"].get<double>() > 10.0;
+    if (c["component"] == "filtered_arw") base_filter = true;
+    if (c["component"] == "sinusoid") base_at_injected = std::fabs(c["params"]["f"].get<double>() - 0.3) <= 0.03;
   }
-  CHECK(base_gm);
-  CHECK(base_line);
-  bool named = false, gm_kept = false;
+  CHECK(base_filter);
+  CHECK(!base_at_injected);
+  bool named = false, filter_kept = false;
   for (const auto& c : with["causes"]) {
     if (c["component"] == "sinusoid" && std::fabs(c["params"]["f"].get<double>() - 0.3) <= 0.03) {
       named = true;
       CHECK(c["params"]["A"].get<double>() == Approx(a_rad_s).epsilon(0.5));
     }
-    if (c["component"] == "gm_rate") gm_kept = c["params"]["beta"].get<double>() > 10.0;
+    if (c["component"] == "filtered_arw") filter_kept = true;
   }
   INFO(with["causes"].dump());
   CHECK(named);
-  CHECK(gm_kept);
+  CHECK(filter_kept);
 }
