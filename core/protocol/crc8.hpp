@@ -1,7 +1,9 @@
 // CRC-8 SAE J1850: polynomial 0x1D (x^8 + x^4 + x^3 + x^2 + 1), init 0xFF, no reflection, final XOR 0xFF
-// (AUTOSAR Crc_CalculateCRC8; check value of "123456789" is 0x4B). A nibble at a time through a 16-entry
-// table (16 bytes of flash, not the 256 of a byte table): 2 lookups per byte instead of 8 conditional shifts
-// (decoding a native rate frame: ~190 instructions this way, ~430 bitwise; callgrind, x86-64).
+// (AUTOSAR Crc_CalculateCRC8; check value of "123456789" is 0x4B). A byte at a time through a 256-entry table
+// (256 bytes of flash, 0.05 % of the Cortex-M4 image's 512 KiB): one lookup per byte, against two for the
+// 16-entry nibble table and 8 conditional shifts bitwise. Defining DRIFTWATCH_CRC8_NIBBLE_TABLE (for the whole
+// build) makes crc8_j1850_update() use the nibble form instead, for a target whose flash is tighter than its
+// cycles; the byte table is then not referenced and not linked. Both give the same CRC.
 #pragma once
 
 #include <cstddef>
@@ -14,26 +16,35 @@ inline constexpr std::uint8_t kCrc8J1850Init = 0xFF;
 inline constexpr std::uint8_t kCrc8J1850XorOut = 0xFF;
 
 namespace detail {
-// The register after shifting the nibble `h` (in the register's top 4 bits, low 4 bits zero) through 4 steps.
-constexpr std::uint8_t crc8_j1850_nibble(unsigned h) {
-  auto reg = static_cast<std::uint8_t>(h << 4);
-  for (int b = 0; b < 4; ++b)
+// The register after shifting `v` (in the register's top `bits` bits, the rest zero) through `bits` steps.
+constexpr std::uint8_t crc8_j1850_steps(unsigned v, int bits) {
+  auto reg = static_cast<std::uint8_t>(v << (8 - bits));
+  for (int b = 0; b < bits; ++b)
     reg = (reg & 0x80u) != 0 ? static_cast<std::uint8_t>((reg << 1) ^ kCrc8J1850Poly) : static_cast<std::uint8_t>(reg << 1);
   return reg;
 }
-struct Crc8NibbleTable {
-  std::uint8_t v[16];
+template <int kBits>
+struct Crc8Table {
+  std::uint8_t v[1u << kBits];
 };
-constexpr Crc8NibbleTable make_crc8_nibble_table() {
-  Crc8NibbleTable t{};
-  for (unsigned h = 0; h < 16; ++h) t.v[h] = crc8_j1850_nibble(h);
+template <int kBits>
+constexpr Crc8Table<kBits> make_crc8_table() {
+  Crc8Table<kBits> t{};
+  for (unsigned h = 0; h < (1u << kBits); ++h) t.v[h] = crc8_j1850_steps(h, kBits);
   return t;
 }
-inline constexpr Crc8NibbleTable kCrc8J1850Nibble = make_crc8_nibble_table();
+inline constexpr Crc8Table<8> kCrc8J1850Byte = make_crc8_table<8>();
+inline constexpr Crc8Table<4> kCrc8J1850Nibble = make_crc8_table<4>();
 }  // namespace detail
 
-// Continues a CRC register (no final XOR). Start with kCrc8J1850Init.
-constexpr std::uint8_t crc8_j1850_update(std::uint8_t reg, const std::uint8_t* bytes, std::size_t n) {
+// Continues a CRC register (no final XOR), a byte per lookup. Start with kCrc8J1850Init.
+constexpr std::uint8_t crc8_j1850_update_bytewise(std::uint8_t reg, const std::uint8_t* bytes, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) reg = detail::kCrc8J1850Byte.v[reg ^ bytes[i]];  // the 8 steps at once
+  return reg;
+}
+
+// The same by nibbles (the 16-byte table).
+constexpr std::uint8_t crc8_j1850_update_nibblewise(std::uint8_t reg, const std::uint8_t* bytes, std::size_t n) {
   for (std::size_t i = 0; i < n; ++i) {
     reg = static_cast<std::uint8_t>(reg ^ bytes[i]);
     // CRC linearity: the top nibble's 4 steps are the table entry, XORed onto the shifted-out register.
@@ -41,6 +52,15 @@ constexpr std::uint8_t crc8_j1850_update(std::uint8_t reg, const std::uint8_t* b
     reg = static_cast<std::uint8_t>((reg << 4) ^ detail::kCrc8J1850Nibble.v[reg >> 4]);
   }
   return reg;
+}
+
+// Continues a CRC register (no final XOR). Start with kCrc8J1850Init.
+constexpr std::uint8_t crc8_j1850_update(std::uint8_t reg, const std::uint8_t* bytes, std::size_t n) {
+#if defined(DRIFTWATCH_CRC8_NIBBLE_TABLE)
+  return crc8_j1850_update_nibblewise(reg, bytes, n);
+#else
+  return crc8_j1850_update_bytewise(reg, bytes, n);
+#endif
 }
 
 constexpr std::uint8_t crc8_j1850(const std::uint8_t* bytes, std::size_t n) {

@@ -45,6 +45,9 @@ TEST_CASE("protocol.crc8: equals the bit-serial reference on random messages", "
     for (auto& b : buf) b = static_cast<std::uint8_t>(rng());
     CAPTURE(trial, n);
     REQUIRE(crc8_j1850(buf, n) == ref_crc8(buf, n));
+    // Both table forms (DRIFTWATCH_CRC8_NIBBLE_TABLE picks which one crc8_j1850() uses).
+    REQUIRE((crc8_j1850_update_bytewise(kCrc8J1850Init, buf, n) ^ kCrc8J1850XorOut) == ref_crc8(buf, n));
+    REQUIRE((crc8_j1850_update_nibblewise(kCrc8J1850Init, buf, n) ^ kCrc8J1850XorOut) == ref_crc8(buf, n));
   }
 }
 
