@@ -64,6 +64,64 @@ bool eight_digits(const char* p, std::uint64_t& value) {
 #endif
 }
 
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+constexpr std::uint64_t kOnes = 0x0101010101010101ULL;
+constexpr std::uint64_t kHighBits = 0x8080808080808080ULL;
+// Per byte of x (every byte below 0x80): 0x80 where lo <= byte <= hi, else 0 (no carry crosses a byte).
+constexpr std::uint64_t bytes_in_range(std::uint64_t x, unsigned lo, unsigned hi) {
+  return (x + (0x80U - lo) * kOnes) & ~(x + (0x80U - hi - 1U) * kOnes) & kHighBits;
+}
+#endif
+
+// Eight hex digits at p (either case; SWAR, little-endian): true and the nibble of each in its byte, the first
+// digit's in byte 0, or false (any non-hex character).
+bool eight_hex_nibbles(const char* p, std::uint64_t& nibbles) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  std::uint64_t v;
+  std::memcpy(&v, p, 8);
+  if ((v & kHighBits) != 0U) return false;
+  const std::uint64_t digit = bytes_in_range(v, '0', '9');
+  const std::uint64_t letter = bytes_in_range(v | 0x2020202020202020ULL, 'a', 'f');  // 'A'..'F' fold onto 'a'..'f'
+  if ((digit | letter) != kHighBits) return false;
+  nibbles = (v & 0x0F0F0F0F0F0F0F0FULL) + (letter >> 7) * 9U;  // 'a' & 0xF = 1, + 9 = 10
+  return true;
+#else
+  std::uint64_t x = 0;
+  for (int k = 0; k < 8; ++k) {
+    const int v = hex_value(p[k]);
+    if (v < 0) return false;
+    x |= static_cast<std::uint64_t>(v) << (8 * k);
+  }
+  nibbles = x;
+  return true;
+#endif
+}
+
+// The byte pairs of eight_hex_nibbles(): the value of digit pair k (first digit high) in bits 16k..16k+7.
+constexpr std::uint64_t nibble_pairs(std::uint64_t nibbles) {
+  return ((nibbles << 4) + (nibbles >> 8)) & 0x00FF00FF00FF00FFULL;
+}
+
+// Eight hex digits as a number (the first digit most significant).
+std::uint32_t hex_number(std::uint64_t nibbles) {
+  const std::uint64_t pairs = nibble_pairs(nibbles);
+  const std::uint64_t quads = ((pairs << 8) + (pairs >> 16)) & 0x0000FFFF0000FFFFULL;
+  return static_cast<std::uint32_t>(((quads << 16) + (quads >> 32)) & 0xFFFFFFFFULL);
+}
+
+// Eight hex digits as four bytes in text order.
+void hex_bytes(std::uint64_t nibbles, std::uint8_t* out) {
+  const std::uint64_t pairs = nibble_pairs(nibbles);
+  const std::uint64_t y = (pairs | (pairs >> 8)) & 0x0000FFFF0000FFFFULL;
+  const std::uint64_t z = (y | (y >> 16)) & 0xFFFFFFFFULL;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  const auto bytes = static_cast<std::uint32_t>(z);
+  std::memcpy(out, &bytes, 4);  // byte 0 first
+#else
+  for (int k = 0; k < 4; ++k) out[k] = static_cast<std::uint8_t>(z >> (8 * k));
+#endif
+}
+
 // The common shape of a `candump -L` line, "(SEC.USEC) IFACE XXXXXXXX#HH..HH" (one space each, 29-bit
 // identifier, 0..8 data bytes, nothing after), in one pass without bounds checks per character. Anything
 // else, valid or not, returns false and goes through the general parser below, which also words the errors.
@@ -72,32 +130,37 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
   const char* const e = c + line.size();
   if (c == e || *c != '(') return false;
   ++c;
+  // candump's 10-digit seconds: 8 of them at once, then 2.
   std::uint64_t sec = 0;
-  const char* const d0 = c;
-  if (e - c >= 8 && eight_digits(c, sec)) c += 8;  // candump's 10-digit seconds: 8 of them at once
-  while (c < e && static_cast<unsigned>(*c - '0') < 10U) sec = sec * 10U + static_cast<std::uint64_t>(*c++ - '0');
-  if (c == d0 || c - d0 > 19) return false;
-  if (e - c < 10 || *c != '.' || c[7] != ')' || c[8] != ' ') return false;
-  std::uint32_t usec = 0;
-  for (int k = 1; k <= 6; ++k) {
-    const auto v = static_cast<unsigned>(c[k] - '0');
-    if (v >= 10U) return false;
-    usec = usec * 10U + v;
-  }
+  if (e - c < 20 || !eight_digits(c, sec)) return false;
+  const auto s8 = static_cast<unsigned>(c[8] - '0');
+  const auto s9 = static_cast<unsigned>(c[9] - '0');
+  if (s8 >= 10U || s9 >= 10U) return false;
+  sec = sec * 100U + s8 * 10U + s9;
+  c += 10;
+  if (*c != '.' || c[7] != ')' || c[8] != ' ') return false;
+  // The 6 digits and ") " as 8 bytes, the last two replaced by '0': 100 x the microseconds.
+  char usec8[8];
+  std::memcpy(usec8, c + 1, 6);
+  usec8[6] = '0';
+  usec8[7] = '0';
+  std::uint64_t usec100 = 0;
+  if (!eight_digits(usec8, usec100)) return false;
+  const auto usec = static_cast<std::uint32_t>(usec100 / 100U);
   c += 9;
   const char* const i0 = c;
-  const auto* sp = static_cast<const char*>(std::memchr(c, ' ', static_cast<std::size_t>(e - c)));
+  // The interface name: most lines repeat the previous line's (then no search and no copy).
+  const std::size_t known = out.iface.size();
+  bool same = known != 0U && static_cast<std::size_t>(e - c) > known && c[known] == ' ';
+  for (std::size_t k = 0; same && k < known; ++k) same = c[k] == out.iface[k];
+  const char* sp = same ? c + known : static_cast<const char*>(std::memchr(c, ' ', static_cast<std::size_t>(e - c)));
   if (sp == nullptr || sp == i0) return false;
   c = sp + 1;
   if (e - c < 9 || c[8] != '#') return false;
-  std::uint32_t id = 0;
-  int bad = 0;
-  for (int k = 0; k < 8; ++k) {
-    const int v = hex_value(c[k]);
-    bad |= v;
-    id = (id << 4) | static_cast<std::uint32_t>(v & 0xF);
-  }
-  if (bad < 0 || id > protocol::kEffMask) return false;  // (an error frame's flag, bit 29, is beyond the mask)
+  std::uint64_t nibbles = 0;
+  if (!eight_hex_nibbles(c, nibbles)) return false;
+  const std::uint32_t id = hex_number(nibbles);
+  if (id > protocol::kEffMask) return false;  // (an error frame's flag, bit 29, is beyond the mask)
   c += 9;
   protocol::CanFrame f;
   f.extended = true;
@@ -105,18 +168,26 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
   const auto digits = static_cast<std::size_t>(e - c);
   if (digits % 2U != 0U || digits > 16U) return false;
   const std::size_t len = digits / 2U;
-  for (std::size_t k = 0; k < len; ++k) {
-    const int hi = hex_value(c[2 * k]);
-    const int lo = hex_value(c[2 * k + 1]);
-    bad |= hi | lo;
-    f.data[k] = static_cast<std::uint8_t>((static_cast<unsigned>(hi & 0xF) << 4) | static_cast<unsigned>(lo & 0xF));
+  int bad = 0;
+  if (len == 8U) {  // the protocol's frames: 16 digits as two groups of 8
+    std::uint64_t first = 0;
+    std::uint64_t second = 0;
+    if (!eight_hex_nibbles(c, first) || !eight_hex_nibbles(c + 8, second)) return false;
+    hex_bytes(first, f.data);
+    hex_bytes(second, f.data + 4);
+  } else {
+    for (std::size_t k = 0; k < len; ++k) {
+      const int hi = hex_value(c[2 * k]);
+      const int lo = hex_value(c[2 * k + 1]);
+      bad |= hi | lo;
+      f.data[k] = static_cast<std::uint8_t>((static_cast<unsigned>(hi & 0xF) << 4) | static_cast<unsigned>(lo & 0xF));
+    }
   }
   if (bad < 0) return false;
   f.dlc = static_cast<std::uint8_t>(len);
   out.sec = sec;
   out.usec = usec;
-  const std::string_view iface(i0, static_cast<std::size_t>(sp - i0));
-  if (out.iface != iface) out.iface.assign(iface.data(), iface.size());
+  if (!same) out.iface.assign(i0, static_cast<std::size_t>(sp - i0));
   out.frame = f;
   out.rtr = false;
   return true;

@@ -1,3 +1,4 @@
+#include <cctype>
 #include <random>
 #include <string>
 
@@ -120,5 +121,61 @@ TEST_CASE("feed.candump: format then parse is the identity on random frames", "[
     CHECK(back.iface == r.iface);
     CHECK(back.frame == r.frame);
     CHECK(format_candump(back) == line);
+  }
+}
+
+TEST_CASE("feed.candump: every byte value at every digit of the common line shape", "[feed][candump]") {
+  // The line shape the parser reads 8 characters at a time (10-digit seconds, 29-bit ID, 8 data bytes): any
+  // byte 0..255 put at any digit position must parse exactly when it is a digit of that field (std::isxdigit /
+  // '0'..'9'), to the value the substitution gives by positional arithmetic.
+  const std::string base = "(0123456789.012345) vcan0 0CFF10E2#BE0200000000F819";
+  const std::size_t id_at = base.find(' ', 20) + 1;
+  const std::size_t data_at = id_at + 9;
+  auto digit_value = [](int c) { return c <= '9' ? c - '0' : (c | 0x20) - 'a' + 10; };
+  for (std::size_t pos = 1; pos < base.size(); ++pos) {
+    const bool decimal = (pos >= 1 && pos <= 10) || (pos >= 12 && pos <= 17);
+    const bool hex = (pos >= id_at && pos < id_at + 8) || pos >= data_at;
+    if (!decimal && !hex) continue;
+    for (int c = 0; c < 256; ++c) {
+      std::string line = base;
+      line[pos] = static_cast<char>(c);
+      const bool ok = decimal ? (c >= '0' && c <= '9') : std::isxdigit(c) != 0;
+      CandumpRecord r;
+      std::string error;
+      CAPTURE(pos, c);
+      const bool parsed = parse_candump_line(line, r, error);
+      if (pos >= id_at && pos == id_at && ok && digit_value(c) >= 2) {
+        REQUIRE_FALSE(parsed);  // identifier above 0x1FFFFFFF
+        continue;
+      }
+      REQUIRE(parsed == ok);
+      if (!ok) {
+        CHECK(error.find("column") != std::string::npos);
+        continue;
+      }
+      const int v = digit_value(c);
+      if (pos <= 10) {
+        std::uint64_t p10 = 1;
+        for (std::size_t k = pos; k < 10; ++k) p10 *= 10;
+        CHECK(r.sec == 123456789ULL - static_cast<std::uint64_t>(digit_value(base[pos])) * p10 + static_cast<std::uint64_t>(v) * p10);
+        CHECK(r.usec == 12345U);
+      } else if (pos <= 17) {
+        std::uint32_t p10 = 1;
+        for (std::size_t k = pos; k < 17; ++k) p10 *= 10;
+        CHECK(r.usec == 12345U - static_cast<std::uint32_t>(digit_value(base[pos])) * p10 + static_cast<std::uint32_t>(v) * p10);
+      } else if (pos < data_at) {
+        const unsigned shift = 4U * static_cast<unsigned>(id_at + 7 - pos);
+        CHECK(r.frame.id == ((0x0CFF10E2U & ~(0xFU << shift)) | (static_cast<std::uint32_t>(v) << shift)));
+      } else {
+        const std::size_t byte = (pos - data_at) / 2;
+        const unsigned shift = (pos - data_at) % 2 == 0 ? 4U : 0U;
+        const std::uint8_t expect_data[8] = {0xBE, 0x02, 0x00, 0x00, 0x00, 0x00, 0xF8, 0x19};
+        for (std::size_t k = 0; k < 8; ++k) {
+          const unsigned want = k == byte ? ((expect_data[k] & ~(0xFU << shift)) | (static_cast<unsigned>(v) << shift)) & 0xFFU
+                                          : expect_data[k];
+          CHECK(r.frame.data[k] == want);
+        }
+      }
+    }
   }
 }
