@@ -141,7 +141,7 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
   if (*c != '.' || c[7] != ')' || c[8] != ' ') return false;
   // The 6 digits and ") " as 8 bytes, the last two replaced by '0': 100 x the microseconds.
   char usec8[8];
-  std::memcpy(usec8, c + 1, 6);
+  std::memcpy(usec8, c + 1, 8);
   usec8[6] = '0';
   usec8[7] = '0';
   std::uint64_t usec100 = 0;
