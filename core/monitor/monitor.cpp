@@ -608,18 +608,18 @@ sf::Scale Monitor::scale() const {
 void Monitor::evaluate(Axis& a) {
   const sf::Scale scale = this->scale();
   auto level_of = [](std::uint32_t m) { return static_cast<std::size_t>(log2_u32(m)); };
-  auto sf_check = [&](std::uint32_t m, int alpha) {
+  auto sf_check = [&](std::uint32_t m, int alpha, stats::ChiQuantiles& quantiles) {
     const sf::RawEstimate raw = a.est().live(level_of(m), 2);
     const sf::Readout r = sf::read(raw, scale);
     if (!r.valid) return stats::Interval{};
     // Greenhall & Riley 2003 EDF (core/stats) for the noise that dominates this tau in the reference model;
     // NIST SP 1065 Eq. 45.
-    return stats::sf_interval(r.sf, stats::edf_sf(alpha, 2, m, r.count, raw.decimation), config_.confidence);
+    return stats::sf_interval(r.sf, stats::edf_sf(alpha, 2, m, r.count, raw.decimation), config_.confidence, quantiles);
   };
   health::ModelObservation obs;
-  obs.arw_sf = sf_check(config_.arw_m, check_alpha_[0]);
-  obs.bias_instability_sf = sf_check(config_.bias_instability_m, check_alpha_[1]);
-  obs.rrw_sf = sf_check(config_.rrw_m, check_alpha_[2]);
+  obs.arw_sf = sf_check(config_.arw_m, check_alpha_[0], check_quantiles_[0]);
+  obs.bias_instability_sf = sf_check(config_.bias_instability_m, check_alpha_[1], check_quantiles_[1]);
+  obs.rrw_sf = sf_check(config_.rrw_m, check_alpha_[2], check_quantiles_[2]);
   {
     // Eq. 8 deterministic term: a rate ramp a2 makes E[d^2 Phi] = a2 tau^2.
     const sf::Readout r = sf::read(a.est().live(level_of(config_.ramp_m), 2), scale);

@@ -94,6 +94,7 @@
 #include "protocol/telemetry.hpp"
 #include "sf/estimator.hpp"
 #include "sf/readout.hpp"
+#include "stats/interval.hpp"
 
 namespace driftwatch::monitor {
 
@@ -376,6 +377,9 @@ class Monitor {
   std::int64_t publish_period_ns_ = 100'000'000;
   PublishGrid publish_grid_;  // the periodic health frames' instants (publish_grid.hpp)
   int check_alpha_[3] = {0, -1, -2};  // noise type assumed by the EDF of the arw, bias_instability, rrw checks
+  // The last chi-square quantiles of each of those checks (stats::sf_interval): the axes evaluate in step, so
+  // the second and third axis find the first one's (same count, same EDF).
+  stats::ChiQuantiles check_quantiles_[3];
   // Telemetry: report_ holds one report's frames in send order (in the caller's storage, refilled at each
   // snapshot).
   ReportFrame* report_ = nullptr;

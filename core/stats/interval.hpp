@@ -33,8 +33,19 @@ struct Interval {
 
 inline bool interval_valid(const Interval& i) { return std::isfinite(i.low) && std::isfinite(i.high); }
 
-// CI of a variance-like estimate `sf` (e.g. D^N) with `edf` degrees of freedom, NIST SP 1065 Eq. (45).
-inline Interval sf_interval(double sf, double edf, double confidence) {
+// The two chi-square quantiles of sf_interval() for one (edf, confidence), kept by a caller that asks again
+// with the same pair (the daemon's axes evaluate in step: the same count, so the same EDF, at each check).
+// Empty (NaN keys, equal to nothing) until first used.
+struct ChiQuantiles {
+  double edf = std::numeric_limits<double>::quiet_NaN();
+  double confidence = std::numeric_limits<double>::quiet_NaN();
+  double hi = 0.0;  // chi2_quantile((1 + confidence) / 2, edf)
+  double lo = 0.0;  // chi2_quantile((1 - confidence) / 2, edf)
+};
+
+// CI of a variance-like estimate `sf` (e.g. D^N) with `edf` degrees of freedom, NIST SP 1065 Eq. (45); the
+// quantiles from `cache` when it holds this (edf, confidence), else computed and kept there.
+inline Interval sf_interval(double sf, double edf, double confidence, ChiQuantiles& cache) {
   Interval out;
   out.edf = edf;
   if (!(edf > 0.0) || !std::isfinite(edf) || !(confidence > 0.0 && confidence < 1.0) || !(sf >= 0.0) ||
@@ -42,12 +53,24 @@ inline Interval sf_interval(double sf, double edf, double confidence) {
     return out;
   }
   out.value = sf;
-  const double chi_hi = chi2_quantile(0.5 * (1.0 + confidence), edf);
-  const double chi_lo = chi2_quantile(0.5 * (1.0 - confidence), edf);
+  if (!(cache.edf == edf && cache.confidence == confidence)) {
+    cache.hi = chi2_quantile(0.5 * (1.0 + confidence), edf);
+    cache.lo = chi2_quantile(0.5 * (1.0 - confidence), edf);
+    cache.edf = edf;
+    cache.confidence = confidence;
+  }
+  const double chi_hi = cache.hi;
+  const double chi_lo = cache.lo;
   if (!(chi_hi > 0.0) || !(chi_lo > 0.0)) return out;
   out.low = sf * edf / chi_hi;
   out.high = sf * edf / chi_lo;
   return out;
+}
+
+// The same without a cache.
+inline Interval sf_interval(double sf, double edf, double confidence) {
+  ChiQuantiles once;
+  return sf_interval(sf, edf, confidence, once);
 }
 
 // CI of a deviation (the square root of a variance-like estimate): the square roots of sf_interval's bounds.
