@@ -33,6 +33,32 @@ TEST_CASE("sf_interval bounds are the chi-square quantiles of Eq. (45)", "[stats
   }
 }
 
+TEST_CASE("sf_interval with a kept ChiQuantiles meets Eq. (45) as its (edf, confidence) change", "[stats][interval]") {
+  // One cache through repeats and changes of edf, confidence and the estimate: every interval must still have
+  // the defining property (so a stale quantile pair, kept for another edf or confidence, fails).
+  struct Ask {
+    double sf, edf, c;
+  };
+  const Ask asks[] = {{2.0, 20.0, 0.9},  {3.0, 20.0, 0.9},  {3.0, 20.0, 0.95}, {1.0, 3.7, 0.95},
+                      {1.0, 3.7, 0.95},  {5.0, 782.03, 0.5}, {2.0, 20.0, 0.9}, {-1.0, 20.0, 0.9},
+                      {2.0, 21.0, 0.9}};
+  ChiQuantiles cache;
+  for (const Ask& a : asks) {
+    const Interval i = sf_interval(a.sf, a.edf, a.c, cache);
+    CAPTURE(a.sf, a.edf, a.c, i.low, i.high);
+    if (!(a.sf >= 0.0)) {
+      CHECK_FALSE(interval_valid(i));
+      continue;
+    }
+    REQUIRE(interval_valid(i));
+    CHECK(std::fabs(chi2_cdf(a.sf * a.edf / i.high, a.edf) - 0.5 * (1.0 - a.c)) < 1e-12);
+    CHECK(std::fabs(chi2_cdf(a.sf * a.edf / i.low, a.edf) - 0.5 * (1.0 + a.c)) < 1e-12);
+    const Interval fresh = sf_interval(a.sf, a.edf, a.c);
+    CHECK(i.low == fresh.low);
+    CHECK(i.high == fresh.high);
+  }
+}
+
 TEST_CASE("sf_interval covers the true value at the stated rate", "[stats][interval]") {
   // A variance estimated from nu iid Gaussians is sigma^2 chi2(nu)/nu exactly: the 68.3 % and 95 %
   // intervals must contain sigma^2 = 1 in 68.3 % and 95 % of 20000 trials (binomial sigma ~0.33 %).
