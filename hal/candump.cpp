@@ -1,7 +1,6 @@
 #include "candump.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <cstring>
 
 namespace driftwatch::hal {
@@ -196,31 +195,50 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
 }  // namespace
 
 std::string format_candump(const CandumpRecord& r) {
-  char head[64];
-  std::snprintf(head, sizeof head, "(%010llu.%06u) ", static_cast<unsigned long long>(r.sec),
-                static_cast<unsigned>(r.usec % 1000000u));
-  std::string out = head;
-  out += r.iface;
-  out += ' ';
-  char id[16];
-  if (r.frame.extended) {
-    std::snprintf(id, sizeof id, "%08X", static_cast<unsigned>(r.frame.id & protocol::kEffMask));
-  } else {
-    std::snprintf(id, sizeof id, "%03X", static_cast<unsigned>(r.frame.id & protocol::kSffMask));
-  }
-  out += id;
-  out += '#';
+  // "(%010llu.%06u) IFACE %08X#" (%03X for an 11-bit ID) and the data, by hand: the replay writes every
+  // frame the daemon sends this way, and snprintf cost more than the rest of the line.
   static const char kHex[] = "0123456789ABCDEF";
+  char head[48];
+  char* p = head + 21;  // the seconds are written backwards from here (at most 20 digits)
+  std::uint64_t sec = r.sec;
+  int digits = 0;
+  do {
+    *--p = static_cast<char>('0' + sec % 10U);
+    sec /= 10U;
+    ++digits;
+  } while (sec != 0U || digits < 10);
+  *--p = '(';
+  char* q = head + 21;
+  *q++ = '.';
+  std::uint32_t usec = r.usec % 1000000U;
+  for (int k = 5; k >= 0; --k) {
+    q[k] = static_cast<char>('0' + usec % 10U);
+    usec /= 10U;
+  }
+  q += 6;
+  *q++ = ')';
+  *q++ = ' ';
+  std::string out;
+  out.reserve(static_cast<std::size_t>(q - p) + r.iface.size() + 30U);
+  out.append(p, static_cast<std::size_t>(q - p));
+  out += r.iface;
+  char tail[32];
+  char* t = tail;
+  *t++ = ' ';
+  const std::uint32_t id = r.frame.extended ? (r.frame.id & protocol::kEffMask) : (r.frame.id & protocol::kSffMask);
+  for (int k = r.frame.extended ? 7 : 2; k >= 0; --k) *t++ = kHex[(id >> (4 * k)) & 0xFU];
+  *t++ = '#';
   const unsigned len = std::min<unsigned>(r.frame.dlc, 8u);
   if (r.rtr) {
-    out += 'R';
-    if (len > 0) out += kHex[len];
-    return out;
+    *t++ = 'R';
+    if (len > 0) *t++ = kHex[len];
+  } else {
+    for (unsigned i = 0; i < len; ++i) {
+      *t++ = kHex[r.frame.data[i] >> 4];
+      *t++ = kHex[r.frame.data[i] & 0xF];
+    }
   }
-  for (unsigned i = 0; i < len; ++i) {
-    out += kHex[r.frame.data[i] >> 4];
-    out += kHex[r.frame.data[i] & 0xF];
-  }
+  out.append(tail, static_cast<std::size_t>(t - tail));
   return out;
 }
 

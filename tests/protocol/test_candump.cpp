@@ -1,4 +1,5 @@
 #include <cctype>
+#include <cstdio>
 #include <random>
 #include <string>
 
@@ -177,5 +178,50 @@ TEST_CASE("feed.candump: every byte value at every digit of the common line shap
         }
       }
     }
+  }
+}
+
+TEST_CASE("feed.candump: the written line is printf's \"(%010llu.%06u) %s %08X#...\"", "[feed][candump][property]") {
+  // Reference: the C library's formatting of the documented pattern, over seconds of any width (more than
+  // 10 digits too), out-of-range microseconds (taken modulo 10^6), both ID widths, RTR and 0..8 bytes.
+  const std::uint64_t seed = driftwatch::test::test_seed();
+  INFO("seed " << seed);
+  std::mt19937_64 g(seed);
+  const std::uint64_t secs[] = {0, 9, 1797126720, 9999999999ull, 10000000000ull, 18446744073709551615ull};
+  for (int i = 0; i < 3000; ++i) {
+    CandumpRecord r;
+    r.sec = i < 6 ? secs[i] : g() >> (g() % 64);
+    r.usec = static_cast<std::uint32_t>(g() % 3000000);
+    r.iface = (g() & 1) ? "vcan0" : "can_long_name1";
+    r.frame.extended = (g() & 1) != 0;
+    r.frame.id = static_cast<std::uint32_t>(g());
+    r.frame.dlc = static_cast<std::uint8_t>(g() % 10);
+    r.rtr = g() % 8 == 0;
+    for (auto& b : r.frame.data) b = static_cast<std::uint8_t>(g());
+    std::string want;
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "(%010llu.%06u) ", static_cast<unsigned long long>(r.sec), static_cast<unsigned>(r.usec % 1000000u));
+    want += buf;
+    want += r.iface;
+    if (r.frame.extended)
+      std::snprintf(buf, sizeof buf, " %08X#", static_cast<unsigned>(r.frame.id & 0x1FFFFFFFu));
+    else
+      std::snprintf(buf, sizeof buf, " %03X#", static_cast<unsigned>(r.frame.id & 0x7FFu));
+    want += buf;
+    const unsigned len = r.frame.dlc < 8 ? r.frame.dlc : 8;
+    if (r.rtr) {
+      want += 'R';
+      if (len > 0) {
+        std::snprintf(buf, sizeof buf, "%X", len);
+        want += buf;
+      }
+    } else {
+      for (unsigned k = 0; k < len; ++k) {
+        std::snprintf(buf, sizeof buf, "%02X", static_cast<unsigned>(r.frame.data[k]));
+        want += buf;
+      }
+    }
+    CAPTURE(i, r.sec, r.usec);
+    REQUIRE(format_candump(r) == want);
   }
 }
