@@ -62,15 +62,15 @@
 //   axes * windows * orders * levels SF frames (0 without telemetry). Plus sizeof(Monitor) for the object
 //   itself (three Axis slots whatever `axes` is). Figures for the daemon's defaults (3 axes, max_m 4096,
 //   N = 1..2, full overlap, W = 8192, telemetry of D^1, D^2 both windows, a reference with arw and rrw):
-//   storage_bytes() = 212 352 B, sizeof(Monitor) = 23 104 B on x86-64 (22 888 B on the M4; 17 520 B of
+//   storage_bytes() = 212 352 B, sizeof(Monitor) = 23 208 B on x86-64 (22 984 B on the M4; 17 520 B of
 //   storage for the M4 image's configuration, docs/benchmarks.md).
 //
 // Cost per frame: a sample's share of one push_block() (sf/estimator.hpp) plus O(1) for decoding, the
 // sequence policy and the health monitor's counters; every block_samples samples of an axis one evaluation
 // (five estimate readouts, their EDF and chi-square quantiles, level-shift runs: O(n k), level_shift.hpp);
-// per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 738
-// instructions per frame inclusive, evaluations included (20 s driftwatch --replay at the daemon's defaults,
-// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 10 151 per frame for the whole pipeline
+// per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 593
+// instructions per frame inclusive, evaluations included (scripts/bench-replay.sh: the difference of 60 s and
+// 120 s of driftwatch --replay at the daemon's defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 10 151 per frame for the whole pipeline
 // on the golden stream of tests/cross/monitor_scenario.hpp, most of it the evaluations' software double
 // arithmetic (docs/benchmarks.md).
 //
