@@ -70,7 +70,7 @@
 // (five estimate readouts, their EDF and chi-square quantiles, level-shift runs: O(n k), level_shift.hpp);
 // per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 593
 // instructions per frame inclusive, evaluations included (scripts/bench-replay.sh: the difference of 60 s and
-// 120 s of driftwatch --replay at the daemon's defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 10 151 per frame for the whole pipeline
+// 120 s of driftwatch --replay at the daemon's defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 6 507 per frame for the whole pipeline
 // on the golden stream of tests/cross/monitor_scenario.hpp, most of it the evaluations' software double
 // arithmetic (docs/benchmarks.md).
 //

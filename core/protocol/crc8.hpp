@@ -1,9 +1,12 @@
 // CRC-8 SAE J1850: polynomial 0x1D (x^8 + x^4 + x^3 + x^2 + 1), init 0xFF, no reflection, final XOR 0xFF
 // (AUTOSAR Crc_CalculateCRC8; check value of "123456789" is 0x4B). A byte at a time through a 256-entry table
-// (256 bytes of flash, 0.05 % of the Cortex-M4 image's 512 KiB): one lookup per byte, against two for the
-// 16-entry nibble table and 8 conditional shifts bitwise. Defining DRIFTWATCH_CRC8_NIBBLE_TABLE (for the whole
-// build) makes crc8_j1850_update() use the nibble form instead, for a target whose flash is tighter than its
-// cycles; the byte table is then not referenced and not linked. Both give the same CRC.
+// (256 bytes, 0.05 % of the Cortex-M4 target's 512 KiB flash): one lookup per byte, against two for the
+// 16-entry nibble table and 8 conditional shifts bitwise. On the Cortex-M4 image of the whole monitor
+// (firmware/baremetal monitor_cm4, -Os, qemu -icount) the byte table costs 208 bytes more text and saves 116
+// instructions per sample of the pipeline (6 507 against 6 623, 3 axes; docs/benchmarks.md). Defining
+// DRIFTWATCH_CRC8_NIBBLE_TABLE (for the whole build) makes crc8_j1850_update() use the nibble form instead, for
+// a target whose flash is tighter than its cycles; the byte table is then not referenced and not linked. Both
+// give the same CRC.
 #pragma once
 
 #include <cstddef>
