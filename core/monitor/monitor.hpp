@@ -62,15 +62,15 @@
 //   axes * windows * orders * levels SF frames (0 without telemetry). Plus sizeof(Monitor) for the object
 //   itself (three Axis slots whatever `axes` is). Figures for the daemon's defaults (3 axes, max_m 4096,
 //   N = 1..2, full overlap, W = 8192, telemetry of D^1, D^2 both windows, a reference with arw and rrw):
-//   storage_bytes() = 212 352 B, sizeof(Monitor) = 23 104 B on x86-64 (22 888 B on the M4; 17 520 B of
+//   storage_bytes() = 212 352 B, sizeof(Monitor) = 23 208 B on x86-64 (22 984 B on the M4; 17 520 B of
 //   storage for the M4 image's configuration, docs/benchmarks.md).
 //
 // Cost per frame: a sample's share of one push_block() (sf/estimator.hpp) plus O(1) for decoding, the
 // sequence policy and the health monitor's counters; every block_samples samples of an axis one evaluation
 // (five estimate readouts, their EDF and chi-square quantiles, level-shift runs: O(n k), level_shift.hpp);
-// per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 738
-// instructions per frame inclusive, evaluations included (20 s driftwatch --replay at the daemon's defaults,
-// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 10 151 per frame for the whole pipeline
+// per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 593
+// instructions per frame inclusive, evaluations included (scripts/bench-replay.sh: the difference of 60 s and
+// 120 s of driftwatch --replay at the daemon's defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 6 507 per frame for the whole pipeline
 // on the golden stream of tests/cross/monitor_scenario.hpp, most of it the evaluations' software double
 // arithmetic (docs/benchmarks.md).
 //
@@ -94,6 +94,7 @@
 #include "protocol/telemetry.hpp"
 #include "sf/estimator.hpp"
 #include "sf/readout.hpp"
+#include "stats/interval.hpp"
 
 namespace driftwatch::monitor {
 
@@ -376,6 +377,9 @@ class Monitor {
   std::int64_t publish_period_ns_ = 100'000'000;
   PublishGrid publish_grid_;  // the periodic health frames' instants (publish_grid.hpp)
   int check_alpha_[3] = {0, -1, -2};  // noise type assumed by the EDF of the arw, bias_instability, rrw checks
+  // The last chi-square quantiles of each of those checks (stats::sf_interval): the axes evaluate in step, so
+  // the second and third axis find the first one's (same count, same EDF).
+  stats::ChiQuantiles check_quantiles_[3];
   // Telemetry: report_ holds one report's frames in send order (in the caller's storage, refilled at each
   // snapshot).
   ReportFrame* report_ = nullptr;
