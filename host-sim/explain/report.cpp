@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "io/gnuplot.hpp"
 #include "io/output_file.hpp"
 
 namespace driftwatch::explain {
@@ -92,18 +93,6 @@ std::string h_text(const LoopSpec& l) {
   return "H(s) = s^2 / (s^2 + 2 zeta wn s + wn^2), wn = 2 pi " + g(l.natural_hz) + " Hz, zeta = " + g(l.zeta);
 }
 
-bool mkdirs(const std::string& dir) {
-  std::string cur;
-  std::stringstream ss(dir);
-  std::string part;
-  if (!dir.empty() && dir[0] == '/') cur = "/";
-  while (std::getline(ss, part, '/')) {
-    if (part.empty()) continue;
-    cur += part + "/";
-    if (::mkdir(cur.c_str(), 0777) != 0 && errno != EEXIST) return false;
-  }
-  return true;
-}
 
 std::string param_text(Component c, const double* p, const double* se) {
   const model::ComponentInfo& ci = model::info(c);
@@ -196,7 +185,7 @@ json to_json(const ExplainResult& r, const ExplainOptions& o, const ReportContex
 }
 
 std::string write_report(const ExplainResult& r, const ExplainOptions& o, const ReportContext& ctx, const std::string& dir) {
-  if (!mkdirs(dir)) return "cannot create report directory '" + dir + "'";
+  if (!io::make_dirs(dir)) return "cannot create report directory '" + dir + "'";
   // Data files, one per order.
   for (unsigned n = 1; n <= kOrders; ++n) {
     std::ostringstream f;

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "io/recording.hpp"
+#include "math_constants.hpp"
 #include "model/components.hpp"
 #include "sim/synth.hpp"
 #include "test_data.hpp"
@@ -31,7 +32,7 @@ using driftwatch::model::Component;
 namespace sim = driftwatch::sim;
 namespace io = driftwatch::io;
 
-constexpr double kPi = 3.14159265358979323846;
+using driftwatch::kPi;
 constexpr double kRateHz = 100.0;
 
 fs::path temp_dir() {
