@@ -48,4 +48,5 @@ driftwatch_fuzz(fuzz_monitor SOURCES fuzz_monitor.cpp ${_fz_fw}/monitor.cpp ${_f
 find_package(ZLIB REQUIRED)
 driftwatch_fuzz(fuzz_reader SOURCES fuzz_reader.cpp ${PROJECT_SOURCE_DIR}/host-sim/io/byte_source.cpp
                 ${PROJECT_SOURCE_DIR}/host-sim/io/decimal.cpp ${PROJECT_SOURCE_DIR}/host-sim/io/recording.cpp
+                ${PROJECT_SOURCE_DIR}/host-sim/io/rate_bias.cpp
                 INCLUDES ${PROJECT_SOURCE_DIR}/host-sim ${PROJECT_SOURCE_DIR}/common LIBS ZLIB::ZLIB)
