@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <string>
 
 #include "io/input_error.hpp"
 #include "io/usage_error.hpp"
@@ -131,8 +133,17 @@ TimeAxis apply_time_axis(Recording& rec, const std::string& unit, const std::str
   std::vector<std::uint32_t> slots;
   TimeAxis axis = infer_time_axis(rec, rec.time.front(), unit, slots);
   axis.unit_from = unit_from;
+  // The gaps' missing samples are held like the record's own (9 bytes a sample and column): a timestamp far
+  // ahead would otherwise ask for gigabytes. 2^28 samples is 74 hours at 1 kHz.
+  constexpr std::uint64_t kMaxTimedSamples = std::uint64_t{1} << 28U;
+  const std::uint64_t total = static_cast<std::uint64_t>(rec.rows) + axis.missing_inserted;
+  if (total > kMaxTimedSamples) {
+    throw InputError(rec.source + ": time column: the gaps would make the record " + std::to_string(total) +
+                     " samples long, more than 2^28 (" + std::to_string(kMaxTimedSamples) +
+                     "): split the record at its long gaps");
+  }
   for (Column& c : rec.columns) insert_gaps(c, slots);
-  rec.rows += axis.missing_inserted;
+  rec.rows = static_cast<std::size_t>(total);
   return axis;
 }
 

@@ -174,6 +174,12 @@ TEST_CASE("time column: repeated, decreasing or empty timestamps and option mist
   const Outcome unit = s.run("sf '" + s.path("rep.csv") + "' --column w --rate 100 --time-unit s");
   CHECK(unit.code == 2);
   CHECK(contains(unit.err, "--time-unit applies with --time-column only"));
+  // A timestamp 10^7 s ahead is a gap of 10^9 periods: refused before any missing sample is held.
+  std::ofstream(s.path("far.csv")) << "t_s,w\n0.00,1\n0.01,2\n0.02,3\n0.03,4\n0.04,5\n10000000.04,6\n";
+  const Outcome far = s.run("sf '" + s.path("far.csv") + "' --column w --time-column t_s");
+  CHECK(far.code == 1);
+  CHECK(far.out.empty());
+  CHECK(contains(far.err, "the gaps would make the record 1000000005 samples long, more than 2^28"));
 }
 
 TEST_CASE("time column in fit and characterise: the gap as missing samples, rate, gaps and jitter reported",
