@@ -260,7 +260,12 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
 
   // The report's frames in send order: model parameters (per axis), then per axis, window (live, cumulative),
   // order and tau the SF estimates. The values are filled at each snapshot.
-  report_ = frames > 0U ? new (bytes + config.axes * per_axis) ReportFrame[frames] : nullptr;
+  // One placement new per frame: the array form may ask for an unspecified overhead beyond
+  // frames * sizeof(ReportFrame), which storage_bytes() does not count.
+  static_assert(kStorageAlign % alignof(ReportFrame) == 0U, "the frames follow the estimators' aligned states");
+  auto* const report_at = reinterpret_cast<ReportFrame*>(bytes + config.axes * per_axis);
+  for (std::size_t k = 0; k < frames; ++k) new (report_at + k) ReportFrame{};
+  report_ = frames > 0U ? report_at : nullptr;
   report_period_ns_ = reports ? period_ns(tc.period_s) : 0;
   ticked_ = false;
   report_active_ = false;
