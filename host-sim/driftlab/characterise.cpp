@@ -4,8 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#include "explain/periodogram.hpp"
 #include "io/input_error.hpp"
 #include "io/sf_batch.hpp"
+#include "math_constants.hpp"
 #include "model/structure_function.hpp"
 
 namespace driftwatch::host {
@@ -149,6 +151,67 @@ Parameter model_floor(const fit::FitResult& fr, double lo_s, double hi_s) {
   return p;
 }
 
+double sinc(double x) { return std::fabs(x) < 1e-8 ? 1.0 : std::sin(x) / x; }
+
+// The rate samples in SI, missing ones at the mean of the rest (no power added at any frequency but 0).
+std::vector<double> rate_si(const io::Column& col, double factor) {
+  double sum = 0.0;
+  std::size_t valid = 0;
+  for (std::size_t i = 0; i < col.counts.size(); ++i) {
+    if (col.status[i] != sf::SampleStatus::kValid) continue;
+    sum += col.value(i);
+    ++valid;
+  }
+  const double mean = valid > 0U ? sum / static_cast<double>(valid) : 0.0;
+  std::vector<double> y(col.counts.size());
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    y[i] = factor * (col.status[i] != sf::SampleStatus::kValid ? mean : col.value(i));
+  }
+  return y;
+}
+
+// The tone search of characterise.hpp: the periodogram's peak over 20 cycles per record .. 0.49 / tau0; when
+// it stands kTonePeakRatio above its background, the fit with a sinusoid at that f (held) replaces `fr` if it
+// lowers chi2 by more than kToneChi2Gain * scale.
+Tone search_tone(const io::Column& col, double factor, double tau0_s, const std::vector<model::SfPoint>& pts,
+                 const fit::ComponentSet& set, const std::string& where, fit::FitResult& fr, fit::FitStatus& status) {
+  Tone t;
+  if (set.has(Component::kSinusoid)) return t;  // the user's set has one already (f fitted)
+  const double record_s = static_cast<double>(col.counts.size()) * tau0_s;
+  const explain::SpectralPeak pk = explain::spectral_peak(rate_si(col, factor), tau0_s, 20.0 / record_s, 0.49 / tau0_s);
+  t.searched = true;
+  if (!pk.found) return t;
+  t.peak_f_hz = pk.f_hz;
+  t.peak_f_stderr_hz = pk.f_stderr_hz;
+  t.peak_ratio = pk.peak_to_background;
+  t.peak_amplitude = pk.amplitude;
+  t.chi2_dof_without = fr.chi2_dof;
+  if (pk.peak_to_background < kTonePeakRatio) return t;
+  t.tried = true;
+  fit::ComponentSet with = set;
+  with.add(Component::kSinusoid);
+  fit::FitOptions opt;
+  const auto si = static_cast<std::size_t>(Component::kSinusoid);
+  opt.fixed[si][1] = true;
+  opt.fixed_value[si][1] = pk.f_hz;
+  fit::FitResult tf;
+  const fit::FitStatus ts = fit_or_throw(pts, with, where, tf, opt);
+  t.chi2_dof_with = tf.chi2_dof;
+  if (!(tf.chi2 < fr.chi2 - kToneChi2Gain * fr.chi2_scale) || tf.unresolved[si][0]) return t;
+  fr = tf;
+  status = ts;
+  t.present = true;
+  t.f_hz = pk.f_hz;
+  t.amplitude_fit = fr.params.value[si][0];
+  t.amplitude_samples = t.amplitude_fit * sinc(kPi * t.f_hz * tau0_s);
+  if (fr.params.has(Component::kFilteredArw)) {
+    t.filter_gain = std::fabs(sinc(kPi * t.f_hz / fr.params.value[static_cast<std::size_t>(Component::kFilteredArw)][1]));
+  }
+  t.amplitude = t.filter_gain > 0.0 ? t.amplitude_fit / t.filter_gain : 0.0;
+  t.amplitude_stderr = t.filter_gain > 0.0 ? fr.stderr_si[si][0] / t.filter_gain : 0.0;
+  return t;
+}
+
 }  // namespace
 
 std::vector<std::uint32_t> allan_m_grid(std::size_t samples, double tau0_s) {
@@ -174,7 +237,8 @@ double model_adev(const model::Params& params, double tau_s) {
   return std::sqrt(v.value / (2.0 * tau_s * tau_s));
 }
 
-AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, const fit::ComponentSet& set) {
+AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, const fit::ComponentSet& set,
+                             bool tone_search) {
   const io::Recording& rec = *job.recording;
   const io::Column& col = rec.columns[job.column];
   AxisResult r;
@@ -204,6 +268,7 @@ AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, cons
   std::size_t dropped = 0;
   const std::vector<model::SfPoint> pts = fit_points(res, factor, where, dropped);
   r.fit_status = fit_or_throw(pts, set, where, r.fit);
+  if (tone_search) r.tone = search_tone(col, factor, o.tau0_s, pts, set, where, r.fit, r.fit_status);
   r.verdict = verdict_of(r.fit);
 
   r.allan = allan_table(col, o, factor);

@@ -12,6 +12,19 @@
 //   random walk    K = min over tau >= tau_min of sigma(tau) sqrt(3 / tau)   (the +1/2 line sigma = K sqrt(tau/3)
 //                  read at tau = 3 s, tangent from below: every point lies on or above it; an upper bound
 //                  when sigma never rises after tau_min, flagged `bound_only`)
+//
+// A tone (a spectral line of the rate: vibration, a mechanical resonance's drive) is found in the rate's
+// periodogram (explain/periodogram.hpp): a peak at least kTonePeakRatio times its local background median, far
+// above the largest of the n/2 noise bins (|X|^2 / median is exponential / ln 2: ~20 for 10^6 samples). It
+// then joins the fitted set as a `sinusoid` with f held at the periodogram's (which resolves f to a fraction of
+// 1/record, the structure functions only to a half-octave) and is kept when it lowers chi2 by more than
+// kToneChi2Gain * the fit's chi2 scale (one parameter more; the fit's chi2 is ~scale * chi2(edof)).
+// Amplitudes of a tone, SI (docs/characterise.md "Tone"):
+//   A_fit      the model's sinusoid A (model/structure_function.hpp): the continuous rate whose interval averages
+//              over tau0 are the samples, after the output filter
+//   A          = A_fit / |H(f)|, H(f) = sinc(pi f T) the output filter of filtered_arw (Eq. 8: the filter
+//              multiplies the line's power A^2/2 by |H|^2): the tone the sensor senses, where N is stated too
+//   A_samples  = A_fit sinc(pi f tau0): the tone's amplitude in the rate samples (what a periodogram reads)
 // Host code (std::vector, exceptions); pure apart from its arguments, so axes run on several threads.
 #pragma once
 
@@ -65,6 +78,28 @@ struct Classic {
   double rw_tau_s = 0.0;        // where the +1/2 line touches
 };
 
+// The tone search and, when a tone is kept, its fitted amplitudes (see above).
+struct Tone {
+  bool searched = false;
+  double peak_f_hz = 0.0;           // the periodogram's strongest peak (ratio to its background)
+  double peak_f_stderr_hz = 0.0;    // Cramer-Rao bound (explain/periodogram.hpp)
+  double peak_ratio = 0.0;
+  double peak_amplitude = 0.0;      // SI, 2 |X(f)| / n of the samples
+  bool tried = false;               // peak_ratio >= kTonePeakRatio: fitted with the sinusoid
+  double chi2_dof_without = 0.0;    // the fit without it
+  double chi2_dof_with = 0.0;
+  bool present = false;             // kept (lowered chi2 by more than kToneChi2Gain * scale)
+  double f_hz = 0.0;
+  double amplitude = 0.0;           // A (filter input), SI
+  double amplitude_stderr = 0.0;
+  double amplitude_fit = 0.0;       // A_fit
+  double amplitude_samples = 0.0;   // A_samples
+  double filter_gain = 1.0;         // |H(f)|
+};
+
+inline constexpr double kTonePeakRatio = 40.0;
+inline constexpr double kToneChi2Gain = 9.0;
+
 struct AxisResult {
   std::string source;
   std::string column;
@@ -88,6 +123,7 @@ struct AxisResult {
   // classic range (1 s to T/9) divided by 0.664, at tau_lo_s = tau_hi_s. Its stderr from the components' shares
   // of sigma^2 there and their relative stderrs (d ln sigma / d ln p = share_p), correlations ignored.
   Parameter floor;
+  Tone tone;
   Classic classic;
 };
 
@@ -101,8 +137,9 @@ struct AxisJob {
   const io::TimeAxis* time_axis = nullptr;  // the recording's, with --time-column (options.tau0_s is its tau0)
 };
 
-// Throws InputError / UsageError naming the source and column.
-AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& options, const fit::ComponentSet& set);
+// Throws InputError / UsageError naming the source and column. tone_search false: no periodogram, no tone.
+AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& options, const fit::ComponentSet& set,
+                             bool tone_search = true);
 
 // The model's Allan deviation at tau (SI): sqrt(D^2 / (2 tau^2)) of the fitted parameters; NaN where the model
 // has no stationary D^2.

@@ -42,7 +42,7 @@ struct RoleInfo {
 };
 constexpr RoleInfo kRoles[] = {
     {Role::kWhite, "arw", "vrw", "rad/s/sqrt(Hz)", "m/s^2/sqrt(Hz)"},
-    {Role::kFlicker, "bias_instability", "bias_instability", "rad/s", "m/s^2"},
+    {Role::kFlicker, "flicker_b", "flicker_b", "rad/s", "m/s^2"},
     {Role::kWalk, "rrw", "acceleration_random_walk", "rad/s^2/sqrt(Hz)", "m/s^3/sqrt(Hz)"},
     {Role::kRamp, "rate_ramp", "acceleration_ramp", "rad/s^2", "m/s^3"},
     {Role::kQuant, "quantisation", "quantisation", "rad", "m/s"},
@@ -95,11 +95,42 @@ json param_json(const AxisResult& a, const RoleInfo& ri) {
     j["tau_range_s"] = {number(p.tau_lo_s), number(p.tau_hi_s)};
     j["peak_share"] = number(p.peak_share);
   }
-  const double c = classic_value(a, ri.role);
+  // The classic sigma_min / 0.664 is the reading of the bias instability (bias_instability_floor), not of B.
+  const double c = ri.role == Role::kFlicker ? NAN : classic_value(a, ri.role);
   if (std::isfinite(c)) {
     j["classic_si"] = c;
     j["classic"] = c * u.scale;
   }
+  return j;
+}
+
+json tone_json(const AxisResult& a) {
+  const Tone& t = a.tone;
+  const ShownUnit u = shown_unit(a.kind, Role::kBias);
+  json j;
+  j["searched"] = t.searched;
+  if (!t.searched) return j;
+  j["periodogram"] = {{"f_hz", number(t.peak_f_hz)}, {"f_stderr_hz", number(t.peak_f_stderr_hz)},
+                      {"peak_to_background", number(t.peak_ratio)}, {"amplitude_samples", number(t.peak_amplitude * u.scale)},
+                      {"threshold", kTonePeakRatio}};
+  j["fitted"] = t.present;
+  if (t.tried) {
+    j["chi2_dof_without"] = number(t.chi2_dof_without);
+    j["chi2_dof_with"] = number(t.chi2_dof_with);
+  }
+  if (!t.present) return j;
+  j["f_hz"] = number(t.f_hz);
+  j["f_held"] = true;
+  j["amplitude_si"] = number(t.amplitude);
+  j["amplitude_stderr_si"] = number(t.amplitude_stderr);
+  j["unit_si"] = a.kind == SensorKind::kGyro ? "rad/s" : "m/s^2";
+  j["amplitude"] = number(t.amplitude * u.scale);
+  j["amplitude_stderr"] = number(t.amplitude_stderr * u.scale);
+  j["amplitude_samples"] = number(t.amplitude_samples * u.scale);
+  j["unit"] = u.unit;
+  j["filter_gain"] = number(t.filter_gain);
+  j["meaning"] = "sinusoidal rate A sin(2 pi f t): amplitude A at the output filter's input (the fitted line / |H(f)|, "
+                 "H = sinc(pi f T)); amplitude_samples: the line in the rate samples (fitted line * sinc(pi f tau0))";
   return j;
 }
 
@@ -137,9 +168,15 @@ json axis_json(const AxisResult& a) {
         {"unit_si", a.kind == SensorKind::kGyro ? "rad/s" : "m/s^2"}, {"value", number(a.floor.value * u.scale)},
         {"stderr", number(a.floor.stderr_si * u.scale)}, {"unit", u.unit}, {"tau_s", number(a.floor.tau_lo_s)},
         {"classic", std::isfinite(classic_value(a, Role::kFlicker)) ? number(classic_value(a, Role::kFlicker) * u.scale) : json()},
-        {"meaning", "IEEE Std 952 read-off of the fitted curve: min model sigma(tau) over 1 s..T/9 / 0.664 (the "
-                    "classic reading without the data's scatter); bias_instability is the flicker coefficient B alone"}};
+        {"classic_tau_s", number(a.classic.tau_min_s)},
+        {"meaning", "the IEEE Std 952 bias instability (the headline): min of the fitted model's sigma(tau) over "
+                    "1 s..T/9, read at tau_s, divided by 0.664; classic: the data's sigma_min / 0.664 at classic_tau_s"}};
   }
+  if (params.contains("flicker_b")) {
+    params["flicker_b"]["meaning"] = "the flicker (1/f) component's coefficient B, two-sided rate PSD B^2 / (2 pi f): "
+                                     "the bias instability only where flicker alone sets the floor";
+  }
+  params["tone"] = tone_json(a);
   j["parameters"] = params;
   json filt;
   filt["fitted"] = a.filter_window.present;
@@ -192,6 +229,26 @@ std::string basename_of(const std::string& p) {
   return s == std::string::npos ? p : p.substr(s + 1U);
 }
 
+std::string tone_line(const AxisResult& a) {
+  const Tone& t = a.tone;
+  if (!t.searched) return "";
+  const ShownUnit u = shown_unit(a.kind, Role::kBias);
+  std::string s = "    tone              ";
+  if (t.present) {
+    s += "A " + g(t.amplitude * u.scale) + " +- " + g(t.amplitude_stderr * u.scale, 2) + " " + u.unit + " at f " +
+         g(t.f_hz, 6) + " Hz (in the samples " + g(t.amplitude_samples * u.scale) + ", periodogram " +
+         g(t.peak_amplitude * u.scale) + "; peak " + g(t.peak_ratio, 3) + "x background; chi2/dof " +
+         g(t.chi2_dof_without, 3) + " without it)\n";
+  } else if (t.tried) {
+    s += "none kept (periodogram peak " + g(t.peak_ratio, 3) + "x background at " + g(t.peak_f_hz, 5) +
+         " Hz; with it chi2/dof " + g(t.chi2_dof_with, 3) + ", without " + g(t.chi2_dof_without, 3) + ")\n";
+  } else {
+    s += "none (largest periodogram peak " + g(t.peak_ratio, 3) + "x background at " + g(t.peak_f_hz, 5) + " Hz, below " +
+         g(kTonePeakRatio, 3) + "x)\n";
+  }
+  return s;
+}
+
 }  // namespace
 
 ShownUnit shown_unit(SensorKind kind, Role role) {
@@ -230,8 +287,9 @@ std::string text_table(const std::vector<AxisResult>& axes) {
     const ShownUnit w = shown_unit(kind, Role::kWhite), b = shown_unit(kind, Role::kFlicker), k = shown_unit(kind, Role::kWalk);
     const bool gyro = kind == SensorKind::kGyro;
     s << (gyro ? "gyro" : "accelerometer") << " axes: fitted value +- stderr [classic read-off] (tau range it rests on, s)\n";
-    s << "  " << (gyro ? "ARW" : "VRW") << " [" << w.unit << "], bias instability [" << b.unit << "], "
-      << (gyro ? "RRW" : "acceleration random walk") << " [" << k.unit << "], filter window [ms]\n";
+    s << "  " << (gyro ? "ARW" : "VRW") << " [" << w.unit << "], bias instability and flicker B [" << b.unit << "], "
+      << (gyro ? "RRW" : "acceleration random walk") << " [" << k.unit << "], filter window [ms], tone ["
+      << shown_unit(kind, Role::kBias).unit << ", Hz]\n";
     for (const AxisResult& a : axes) {
       if (a.kind != kind) continue;
       s << "  " << basename_of(a.source) << " " << a.column << " (" << a.unit->name << " from the " << a.unit_from << ", "
@@ -244,14 +302,17 @@ std::string text_table(const std::vector<AxisResult>& axes) {
         s << "\n";
       };
       row(gyro ? "ARW              " : "VRW              ", a.white, w.scale, classic_value(a, Role::kWhite));
-      row("bias instability ", a.flicker, b.scale, classic_value(a, Role::kFlicker));
       if (a.floor.present) {
-        s << "    BI, fitted floor  " << g(a.floor.value * b.scale) << " +- " << g(a.floor.stderr_si * b.scale, 2)
-          << " (min of the model's sigma / 0.664, at " << g(a.floor.tau_lo_s, 3) << " s)\n";
+        s << "    bias instability " << g(a.floor.value * b.scale) << " +- " << g(a.floor.stderr_si * b.scale, 2) << " ["
+          << (std::isfinite(classic_value(a, Role::kFlicker)) ? g(classic_value(a, Role::kFlicker) * b.scale) : std::string("-"))
+          << " at " << g(a.classic.tau_min_s, 3) << " s] (IEEE 952: min of the fitted sigma / 0.664, at "
+          << g(a.floor.tau_lo_s, 3) << " s)\n";
       }
+      row("flicker B        ", a.flicker, b.scale, NAN);
       row(gyro ? "RRW              " : "accel random walk", a.walk, k.scale, classic_value(a, Role::kWalk));
       if (a.ramp.present) row("ramp             ", a.ramp, shown_unit(kind, Role::kRamp).scale, NAN);
       if (a.quant.present) row("quantisation     ", a.quant, shown_unit(kind, Role::kQuant).scale, NAN);
+      s << tone_line(a);
       if (a.filter_window.present) {
         s << "    filter window     "
           << (a.filter_window.unresolved ? std::string("none visible (unresolved)")
@@ -278,7 +339,8 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
     s << "," << r << "_name," << r << "," << r << "_stderr," << r << "_unit," << r << "_classic," << r << "_tau_lo_s," << r
       << "_tau_hi_s";
   }
-  s << ",bias_instability_floor,bias_instability_floor_stderr,bias_instability_floor_tau_s,filter_window_s\n";
+  s << ",bias_instability_floor,bias_instability_floor_stderr,bias_instability_floor_tau_s,filter_window_s,tone_f_hz,"
+       "tone_amplitude,tone_amplitude_stderr,tone_amplitude_samples,tone_unit\n";
   for (const AxisResult& a : axes) {
     s << csv_cell(a.source) << "," << csv_cell(a.column) << "," << sensor_name(a.kind) << "," << a.unit->name << ","
       << a.samples << "," << g(1.0 / a.tau0_s, 10) << "," << csv_cell(a.verdict.text) << "," << g(a.fit.chi2_dof, 6) << ","
@@ -304,7 +366,15 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
     } else {
       s << ",,,";
     }
-    s << "," << (a.filter_window.present && !a.filter_window.unresolved ? g(a.filter_window.value, 6) : std::string()) << "\n";
+    s << "," << (a.filter_window.present && !a.filter_window.unresolved ? g(a.filter_window.value, 6) : std::string());
+    const ShownUnit tu = shown_unit(a.kind, Role::kBias);
+    if (a.tone.present) {
+      s << "," << g(a.tone.f_hz, 8) << "," << g(a.tone.amplitude * tu.scale, 6) << "," << g(a.tone.amplitude_stderr * tu.scale, 3)
+        << "," << g(a.tone.amplitude_samples * tu.scale, 6);
+    } else {
+      s << ",,,,";
+    }
+    s << "," << tu.unit << "\n";
   }
   return s.str();
 }
@@ -383,13 +453,14 @@ void write_report(const std::vector<AxisResult>& axes, const std::string& dir) {
       if (std::isfinite(v) && v > 0.0) m << g(t, 9) << ' ' << g(v * u.scale, 9) << '\n';
     }
     io::write_file(dir + "/model_" + k + ".dat", m.str());
-    // The slope lines through the fitted values: -1/2 white (N/sqrt(tau)), 0 flicker (0.664 B), +1/2 walk
+    // The slope lines through the fitted values: -1/2 white (N/sqrt(tau)), 0 the floor (0.664 BI), +1/2 walk
     // (K sqrt(tau/3)); the read-off points on them at 1 s, tau_min and 3 s; the classic read-offs (open).
     const double n = a.white.present ? a.white.value * u.scale : 0.0;
-    const double b = a.flicker.present ? a.flicker.value * u.scale : 0.0;
+    // The 0 line through the IEEE 952 bias instability (the fitted curve's floor: 0.664 BI = its minimum).
+    const double b = a.floor.present ? a.floor.value * u.scale : 0.0;
     const double kk = a.walk.present ? a.walk.value * u.scale : 0.0;
     std::ostringstream pts;
-    pts << "# tau value (fitted read-offs)\n1 " << g(n, 9) << "\n" << g(a.classic.tau_min_s > 0 ? a.classic.tau_min_s : 1.0, 9)
+    pts << "# tau value (fitted read-offs)\n1 " << g(n, 9) << "\n" << g(a.floor.present ? a.floor.tau_lo_s : 1.0, 9)
         << ' ' << g(kFlickerFloor * b, 9) << "\n3 " << g(kk, 9) << "\n";
     io::write_file(dir + "/readoff_" + k + ".dat", pts.str());
     std::ostringstream cl;
@@ -410,17 +481,20 @@ void write_report(const std::vector<AxisResult>& axes, const std::string& dir) {
     gp << "set terminal pngcairo size 900,620 font 'sans,10'\nset output '" << png << ".part'\n"
        << "set yrange [" << g(lo * u.scale / 3.0, 6) << ":" << g(hi * u.scale * 2.0, 6) << "]\n"
        << "set title '" << gp_text(basename_of(a.source) + " " + a.column + ": " + (gyro ? "ARW " : "VRW ") +
-                                   g(a.white.value * wu.scale, 3) + " " + wu.unit + ", BI " + g(a.flicker.value * bu.scale, 3) + " " +
+                                   g(a.white.value * wu.scale, 3) + " " + wu.unit + ", BI " + g(a.floor.value * bu.scale, 3) + " " +
                                    bu.unit + ", " + (gyro ? "RRW " : "RW ") + g(a.walk.value * ku.scale, 3) + " " + ku.unit +
+                                   (a.tone.present ? ", tone " + g(a.tone.amplitude * shown_unit(a.kind, Role::kBias).scale, 3) +
+                                                         " " + shown_unit(a.kind, Role::kBias).unit + " at " + g(a.tone.f_hz, 4) + " Hz"
+                                                   : std::string()) +
                                    " - status " + a.verdict.text)
        << "' noenhanced\nset ylabel 'Allan deviation {/Symbol s}({/Symbol t}) (" << u.unit << ")'\n"
        << "N=" << g(n, 9) << "; B=" << g(b, 9) << "; K=" << g(kk, 9) << "\n"
        << "plot 'allan_" << k << ".dat' u 1:2:3:4 w yerrorbars pt 7 ps 0.5 lc rgb 'black' title 'measured, 68 % interval', "
        << "'model_" << k << ".dat' u 1:2 w l lw 2 lc rgb '#c03020' title 'fitted model', "
        << "(N > 0 ? N/sqrt(x) : 1/0) w l dt 2 lc rgb '#2050a0' title '-1/2: N/sqrt(tau)', "
-       << "(B > 0 ? 0.664*B : 1/0) w l dt 2 lc rgb '#208040' title '0: 0.664 B', "
+       << "(B > 0 ? 0.664*B : 1/0) w l dt 2 lc rgb '#208040' title '0: 0.664 BI (fitted floor)', "
        << "(K > 0 ? K*sqrt(x/3) : 1/0) w l dt 2 lc rgb '#a06000' title '+1/2: K sqrt(tau/3)', "
-       << "'readoff_" << k << ".dat' u 1:($2 > 0 ? $2 : 1/0) w p pt 5 ps 1.3 lc rgb '#c03020' title 'fitted read-offs (1 s, tau_{min}, 3 s)', "
+       << "'readoff_" << k << ".dat' u 1:($2 > 0 ? $2 : 1/0) w p pt 5 ps 1.3 lc rgb '#c03020' title 'fitted read-offs (1 s, floor, 3 s)', "
        << "'classic_" << k << ".dat' u 1:2 w p pt 6 ps 1.8 lw 2 lc rgb 'black' title 'classic read-offs'\n";
   }
   // All axes in one figure: one panel per sensor kind (the units differ).

@@ -36,7 +36,8 @@ namespace {
 const char* const kUsage =
     "usage: driftlab characterise INPUT... (--rate HZ | --tau0 S | --time-column T [--time-unit s|ms|us|ns])\n"
     "                   [--columns A,B,C | --all-gyro] [--unit U]\n"
-    "                   [--accel-columns A,B,C] [--accel-unit U] [--model sensor|M] [--json F] [--csv F]\n"
+    "                   [--accel-columns A,B,C] [--accel-unit U] [--model sensor|M] [--tone auto|off]\n"
+    "                   [--json F] [--csv F]\n"
     "                   [--report DIR] [--imu-yaml F] [--threads N] [--quiet] [--orders 1,2,3] [--taus ...] [--overlap ...]\n"
     "  INPUT...        text recordings (as for driftlab sf; '-' for standard input), one table for all of them\n"
     "  --time-column T the rate of each INPUT from its timestamps in column T (unit from the name's suffix _s,\n"
@@ -48,6 +49,8 @@ const char* const kUsage =
     "  --accel-columns L, --accel-unit U   accelerometer columns and unit (m/s^2, g, mg)\n"
     "  --model M       the fitted set (default sensor: filtered_arw, bias_instability, rrw, bias; add ramp or\n"
     "                  white_angle by listing components as for driftlab fit)\n"
+    "  --tone auto|off a spectral line of the rate (periodogram peak >= 40x its background) joins the fit as\n"
+    "                  a sinusoid at the peak's f when it lowers chi2 (default auto); off: no search\n"
     "  --json F        one object per axis (SI values and display units; '-' for standard output)\n"
     "  --csv F         one row per axis\n"
     "  --report DIR    allan_<k>.png per axis and allan_all.png (sigma(tau), 68 % intervals, the fitted model,\n"
@@ -68,6 +71,7 @@ struct Options {
   std::vector<std::string> accel_columns;
   std::string accel_unit;
   std::string model = "sensor";
+  bool tone = true;
   std::string json, csv, report, imu_yaml;
   unsigned threads = 0;
   bool quiet = false;
@@ -85,6 +89,7 @@ Options parse(int argc, char** argv) {
   Options o;
   const std::vector<io::CommandOption> own = {{"--columns", true},    {"--all-gyro", false}, {"--accel-columns", true},
                                               {"--accel-unit", true}, {"--model", true},     {"--json", true},
+                                              {"--tone", true},
                                               {"--csv", true},        {"--report", true},    {"--imu-yaml", true},
                                               {"--threads", true},    {"--quiet", false}};
   io::InputOptionSet set;
@@ -99,6 +104,10 @@ Options parse(int argc, char** argv) {
     if (a == "--accel-columns") o.accel_columns = column_list(a, v);
     if (a == "--accel-unit") o.accel_unit = v;
     if (a == "--model") o.model = v;
+    if (a == "--tone") {
+      if (v != "auto" && v != "off") throw io::UsageError("--tone expects auto or off, got '" + io::printable(v) + "'");
+      o.tone = v == "auto";
+    }
     if (a == "--json") o.json = v;
     if (a == "--csv") o.csv = v;
     if (a == "--report") o.report = v;
@@ -286,7 +295,7 @@ int run(int argc, char** argv) {
   done = 0;
   progress.update("fitting axes", 0.0);
   parallel_for(jobs.size(), threads, [&](std::size_t i) {
-    axes[i] = characterise_axis(jobs[i], in_opts[jobs[i].input], set);
+    axes[i] = characterise_axis(jobs[i], in_opts[jobs[i].input], set, o.tone);
     progress.update("fitting axes", static_cast<double>(++done) / static_cast<double>(jobs.size()));
   });
   progress.finish();

@@ -71,8 +71,8 @@ std::vector<model::SfPoint> fit_points(const io::SfResult& res, double factor, c
 }
 
 fit::FitStatus fit_or_throw(const std::vector<model::SfPoint>& pts, const fit::ComponentSet& set,
-                            const std::string& source, fit::FitResult& fr) {
-  const fit::FitStatus st = fit::fit_sf(pts.data(), pts.size(), set, {}, fr);
+                            const std::string& source, fit::FitResult& fr, const fit::FitOptions& options) {
+  const fit::FitStatus st = fit::fit_sf(pts.data(), pts.size(), set, options, fr);
   const bool usable = st == fit::FitStatus::kOk || st == fit::FitStatus::kNotConverged || st == fit::FitStatus::kSingular;
   if (!usable) {
     std::string msg = source + ": fit: " + fit::to_string(st);

@@ -28,7 +28,7 @@ std::vector<model::SfPoint> fit_points(const io::SfResult& res, double factor, c
 // fit::fit_sf on `points`; returns its status when it is a fit (kOk, kNotConverged, kSingular), else throws
 // InputError ("SOURCE: fit: STATUS", with the orders to add when too few points are usable).
 fit::FitStatus fit_or_throw(const std::vector<model::SfPoint>& points, const fit::ComponentSet& set,
-                            const std::string& source, fit::FitResult& out);
+                            const std::string& source, fit::FitResult& out, const fit::FitOptions& options = {});
 
 // The verdict of a fit with its status text ("unresolved:rrw", ...), the misfit limit and a one-line hint
 // (which taus miss and what to try; empty for ok).

@@ -121,7 +121,7 @@ TEST_CASE("characterise recovers a simulated sensor's white noise, flicker, rand
     const json& p = a->at("parameters");
     const bool gyro = a->at("sensor") == "gyro";
     const json& n = p.at(gyro ? "arw" : "vrw");
-    const json& b = p.at("bias_instability");
+    const json& b = p.at("flicker_b");
     const json& k = p.at(gyro ? "rrw" : "acceleration_random_walk");
     CAPTURE(a->at("column"), n, b, k);
     // Tolerances: ARW 3 % (stderr ~0.4 %), bias instability 20 % (stderr ~3 %), random walk 50 % (stderr
@@ -159,13 +159,18 @@ TEST_CASE("characterise recovers a simulated sensor's white noise, flicker, rand
   const json& gp = gy.at("parameters");
   CHECK(gp.at("arw").at("value").get<double>() == Approx(gp.at("arw").at("value_si").get<double>() * 180.0 / kPiRef * 60.0));
   CHECK(gp.at("arw").at("unit") == "deg/sqrt(h)");
-  CHECK(gp.at("bias_instability").at("value").get<double>() ==
-        Approx(gp.at("bias_instability").at("value_si").get<double>() * 180.0 / kPiRef * 3600.0));
+  CHECK(gp.at("flicker_b").at("value").get<double>() ==
+        Approx(gp.at("flicker_b").at("value_si").get<double>() * 180.0 / kPiRef * 3600.0));
+  CHECK(gp.at("bias_instability_floor").at("unit") == "deg/h");
+  CHECK_FALSE(gp.contains("bias_instability"));  // the two readings have their own names, none is "the" B
   const json& ap = ac.at("parameters");
   CHECK(ap.at("vrw").at("value").get<double>() == Approx(ap.at("vrw").at("value_si").get<double>() * 60.0));
-  CHECK(ap.at("bias_instability").at("value").get<double>() ==
-        Approx(ap.at("bias_instability").at("value_si").get<double>() / 9.80665e-3));
-  CHECK(ap.at("bias_instability").at("unit") == "mg");
+  CHECK(ap.at("flicker_b").at("value").get<double>() ==
+        Approx(ap.at("flicker_b").at("value_si").get<double>() / 9.80665e-3));
+  CHECK(ap.at("flicker_b").at("unit") == "mg");
+  // No tone in this record: the periodogram's largest peak is a noise bin, far below the threshold.
+  CHECK(gp.at("tone").at("fitted") == false);
+  CHECK(gp.at("tone").at("periodogram").at("peak_to_background").get<double>() < 30.0);
   // imu.yaml, parsed by python3-yaml: the four noise numbers in SI against the simulated truth, update_rate.
   const json y = load_yaml(s, s.path("imu.yaml"));
   CHECK(y.at("update_rate").get<double>() == kRateHz);
@@ -178,6 +183,63 @@ TEST_CASE("characterise recovers a simulated sensor's white noise, flicker, rand
   // CSV: a header and one row per axis.
   const std::string c = slurp(s.path("out.csv"));
   CHECK(std::count(c.begin(), c.end(), '\n') == 3);
+}
+
+// A tone on the simulated sensor: white rate through the output filter, flicker and A sin(2 pi f t) (driftsim's
+// sinusoid: exact interval averages, the model's convention), 50 Hz for 2000 s. Its amplitude in the samples
+// is measured here by least squares on sin/cos at the found f, independently of the structure functions.
+TEST_CASE("characterise finds a tone, keeps ARW and flicker within tolerance, and misfits without it",
+          "[cli][characterise][tone]") {
+  Scratch s;
+  constexpr double kA = 3e-4;   // rad/s
+  constexpr double kF = 2.5;    // Hz
+  std::ofstream(s.path("model.json")) << "{\"filtered_arw\":{\"N\":" << kN << ",\"inv_T\":" << kInvT
+                                      << "},\"bias_instability\":{\"B\":" << kB << "},\"sinusoid\":{\"A\":" << kA
+                                      << ",\"f\":" << kF << "}}";
+  const std::string csv = s.path("tone.csv");
+  REQUIRE(std::system((tool_command(DRIFTSIM_EXE) + " generate --model '" + s.path("model.json") +
+                       "' --rate 50 --duration 2000 --axes 1 --seed 5 --out '" + csv + "' 2>/dev/null").c_str()) == 0);
+  const std::string common = "'" + csv + "' --rate 50 --columns rate --unit rad/s --model filtered_arw,bias_instability,bias "
+                             "--threads 1 --json '" + s.path("out.json") + "'";
+  const Run with = driftlab(s, common);
+  INFO(with.out << with.err);
+  REQUIRE((with.code == 0 || with.code == 4));
+  const json a = json::parse(slurp(s.path("out.json")))[0];
+  CHECK(a.at("status").get<std::string>().rfind("misfit", 0) != 0);
+  const json& t = a.at("parameters").at("tone");
+  REQUIRE(t.at("fitted") == true);
+  CHECK(std::fabs(t.at("f_hz").get<double>() - kF) < 1e-3);
+  // A at the filter input: the simulated tone is not filtered, so A / |H(f)| = A / sinc(pi f T) (0.998) is
+  // what the fit must report; within 5 % (stderr ~1 %).
+  const double h = std::sin(kPiRef * kF / kInvT) / (kPiRef * kF / kInvT);
+  CHECK(t.at("amplitude_si").get<double>() == Approx(kA / h).epsilon(0.05));
+  CHECK(t.at("filter_gain").get<double>() == Approx(h).epsilon(0.01));
+  // The tone in the samples: least-squares amplitude at f of the generated rate.
+  std::ifstream in(csv);
+  std::string line;
+  double ss = 0.0, sc = 0.0;
+  std::size_t n = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line == "rate") continue;  // comments and the header
+    const double y = std::stod(line);
+    // sample k (from 1) is the average over ((k-1) tau0, k tau0]: its phase is that interval's centre
+    const double ph = 2.0 * kPiRef * kF * (static_cast<double>(n) + 0.5) / kRateHz;
+    ss += y * std::sin(ph);
+    sc += y * std::cos(ph);
+    ++n;
+  }
+  const double a_samples = 2.0 * std::hypot(ss, sc) / static_cast<double>(n);
+  CAPTURE(a_samples, n);
+  CHECK(t.at("amplitude_samples").get<double>() / 3600.0 / 180.0 * kPiRef == Approx(a_samples).epsilon(0.05));
+  const json& p = a.at("parameters");
+  CHECK(std::fabs(p.at("arw").at("value_si").get<double>() / kN - 1.0) < 0.03);
+  CHECK(std::fabs(p.at("flicker_b").at("value_si").get<double>() / kB - 1.0) < 0.20);
+  // Without the tone (--tone off) the same fit is a misfit: the line's bump near tau = 0.37 / f is not in the set.
+  const Run without = driftlab(s, common + " --tone off");
+  CHECK(without.code == 3);
+  const json b = json::parse(slurp(s.path("out.json")))[0];
+  CHECK(b.at("status") == "misfit");
+  CHECK(b.at("parameters").at("tone").at("searched") == false);
 }
 
 TEST_CASE("characterise: bad input is a clear message, a non-zero exit and no output file", "[cli][characterise]") {

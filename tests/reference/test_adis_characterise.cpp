@@ -29,37 +29,42 @@ TEST_CASE("characterise on ADIS16405 imu1 gyro x: ARW within 5 % of sigma(1 s), 
   const std::string dir = dir_tmpl;
   const std::string yaml = dir + "/imu.yaml";
   int code = -1;
-  const std::string out = run_json("characterise '" + data + "' --rate 100 --columns gyro_x_dps --accel-columns acc_x_g "
+  const std::string out = run_json("characterise '" + data + "' --rate 100 --columns gyro_x_dps,gyro_z_dps --accel-columns acc_x_g "
                                    "--imu-yaml '" + yaml + "' --json - 2>/dev/null", code);
   INFO(out);
   const nlohmann::json axes = nlohmann::json::parse(out);
-  REQUIRE(axes.size() == 2U);
+  REQUIRE(axes.size() == 3U);
   const nlohmann::json& g = axes[0];
-  // Exit 3 exactly when an axis is a misfit: the accelerometer's vibration bump near 0.5 s is not in the sensor
-  // set (docs/characterise.md); the gyro axis is ok or unresolved (the bias, with bias_instability and rrw).
-  const bool accel_misfit = axes[1].at("status") == "misfit";
-  CHECK(code == (accel_misfit ? 3 : 0));
+  const nlohmann::json& z = axes[1];
+  // The z axis is a misfit: a narrow-band resonance near 20 Hz (docs/characterise.md), neither a line (no tone
+  // kept) nor in the sensor set. It is flagged, so the exit is 3.
+  CHECK(code == 3);
+  CHECK(z.at("status") == "misfit");
+  CHECK(z.at("parameters").at("tone").at("fitted") == false);
+  // The accelerometer's line near 0.56 Hz is found and fitted as a tone.
+  const nlohmann::json& at = axes[2].at("parameters").at("tone");
+  CHECK(at.at("fitted") == true);
+  CHECK(std::fabs(at.at("f_hz").get<double>() - 0.564) < 0.002);
   CHECK(g.at("unit") == "deg/s");
   CHECK(g.at("status").get<std::string>().rfind("misfit", 0) != 0);
   const driftwatch::testing::Classic c = driftwatch::testing::classic_allan(data, 0, 0.01);
   const double arw_classic = c.sigma_1s * 60.0;             // deg/sqrt(h)
   const double bi_classic = c.sigma_min * 3600.0 / 0.664;   // deg/h
   const double arw = g.at("parameters").at("arw").at("value").get<double>();
-  const double bi = g.at("parameters").at("bias_instability").at("value").get<double>();
-  CAPTURE(arw, arw_classic, bi, bi_classic);
+  // The IEEE 952 bias instability (the fitted curve's floor / 0.664) and the flicker coefficient B beside it.
+  const double bi = g.at("parameters").at("bias_instability_floor").at("value").get<double>();
+  const double flicker_b = g.at("parameters").at("flicker_b").at("value").get<double>();
+  CAPTURE(arw, arw_classic, bi, bi_classic, flicker_b);
   CHECK(std::fabs(arw / arw_classic - 1.0) <= 0.05);
   CHECK(bi / bi_classic <= 1.3);
   CHECK(bi / bi_classic >= 1.0 / 1.3);
-  // The same read-off on the fitted curve (min model sigma / 0.664) agrees with the data's.
-  const double floor = g.at("parameters").at("bias_instability_floor").at("value").get<double>();
-  CAPTURE(floor);
-  CHECK(floor / bi_classic <= 1.3);
-  CHECK(floor / bi_classic >= 1.0 / 1.3);
+  CHECK(flicker_b / bi_classic <= 1.3);
+  CHECK(flicker_b / bi_classic >= 1.0 / 1.3);
   // The classic read-offs characterise prints beside the fit are the same reading (deg/h on the plot axis).
   CHECK(g.at("parameters").at("arw").at("classic").get<double>() == Approx(arw_classic).epsilon(1e-6));
   // sigma_min: characterise takes every overlapping term, classic_allan a stride of m/16 (the same expectation;
   // ~2 % apart at tau = 1000 s on this axis).
-  CHECK(g.at("parameters").at("bias_instability").at("classic").get<double>() == Approx(bi_classic).epsilon(0.05));
+  CHECK(g.at("parameters").at("bias_instability_floor").at("classic").get<double>() == Approx(bi_classic).epsilon(0.05));
   // The filter found: a window near tau0 (docs/model.md: 0.75 tau0 on imu1 x).
   CHECK(g.at("filter").at("window_over_tau0").get<double>() > 0.3);
   CHECK(g.at("filter").at("window_over_tau0").get<double>() < 2.0);
