@@ -52,8 +52,8 @@ def main():
         axes = json.loads(r.stdout)
         code = r.returncode
     print("| axis | classic ARW σ(1 s)·60 [°/√h] | characterise ARW [°/√h] (ratio) | classic BI σ_min/0.664 [°/h] (τ_min) "
-          "| characterise BI: flicker B [°/h] (ratio) | characterise BI: fitted floor/0.664 [°/h] (ratio) | RRW [°/h/√h] fit (classic +½ line) | filter T / τ0 | status, χ²/dof (limit) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| characterise bias instability: fitted floor/0.664 [°/h] (ratio) (τ) | flicker B [°/h] (ratio) | RRW [°/h/√h] fit (classic +½ line) | filter T / τ0 | tone | status, χ²/dof (limit) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     cache = {}
     for ax in axes:
         path, col = ax["input"], ax["column"]
@@ -63,16 +63,23 @@ def main():
         s1, smin, tau_min = classic_reading(cache[path][col], 0.01)
         arw_c, bi_c = s1 * 60.0, smin * 3600.0 / 0.664
         p = ax["parameters"]
-        arw, bi = p["arw"]["value"], p["bias_instability"]["value"]
+        arw, bi = p["arw"]["value"], p["flicker_b"]["value"]
         rrw, rrw_c = p["rrw"]["value"], p["rrw"].get("classic")
         rrw_c = "-" if rrw_c is None else f"{rrw_c:.1f}"
         t = ax["filter"].get("window_over_tau0")
         fl = p.get("bias_instability_floor")
-        floor = "-" if fl is None else f"{fl['value']:.1f} ({fl['value'] / bi_c:.2f})"
+        floor = "-" if fl is None else f"{fl['value']:.1f} ({fl['value'] / bi_c:.2f}) ({fl['tau_s']:.0f} s)"
+        tn = p.get("tone", {})
+        if tn.get("fitted"):
+            tone = f"{tn['amplitude']:.3g} {tn['unit']} at {tn['f_hz']:.4g} Hz"
+        elif tn.get("searched"):
+            tone = f"none (peak {tn['periodogram']['peak_to_background']:.0f}x)"
+        else:
+            tone = "not searched"
         f = ax["fit"]
         imu = os.path.basename(path).split("_")[1].split(".")[0]
         print(f"| {imu} {col} | {arw_c:.3f} | {arw:.3f} ({arw / arw_c:.3f}) | {bi_c:.1f} ({tau_min:.0f} s) | "
-              f"{bi:.1f} ({bi / bi_c:.2f}) | {floor} | {rrw:.1f} ({rrw_c}) | {t:.2f} | "
+              f"{floor} | {bi:.1f} ({bi / bi_c:.2f}) | {rrw:.1f} ({rrw_c}) | {t:.2f} | {tone} | "
               f"{ax['status']}, {f['chi2_dof']:.3g} ({f['chi2_dof_limit']:.3g}) |", flush=True)
     if code is not None:
         print(f"\nexit status of driftlab characterise: {code}")

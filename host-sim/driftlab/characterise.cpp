@@ -238,7 +238,7 @@ double model_adev(const model::Params& params, double tau_s) {
 }
 
 AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, const fit::ComponentSet& set,
-                             bool tone_search) {
+                             ToneSearch tone) {
   const io::Recording& rec = *job.recording;
   const io::Column& col = rec.columns[job.column];
   AxisResult r;
@@ -268,8 +268,12 @@ AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, cons
   std::size_t dropped = 0;
   const std::vector<model::SfPoint> pts = fit_points(res, factor, where, dropped);
   r.fit_status = fit_or_throw(pts, set, where, r.fit);
-  if (tone_search) r.tone = search_tone(col, factor, o.tau0_s, pts, set, where, r.fit, r.fit_status);
   r.verdict = verdict_of(r.fit);
+  // The periodogram of 10^6 samples costs ~3.5e9 instructions, 2-3x the rest of an axis: only where the set misses.
+  if (tone == ToneSearch::kAlways || (tone == ToneSearch::kAuto && r.verdict.verdict == fit::Verdict::kMisfit)) {
+    r.tone = search_tone(col, factor, o.tau0_s, pts, set, where, r.fit, r.fit_status);
+    if (r.tone.present) r.verdict = verdict_of(r.fit);
+  }
 
   r.allan = allan_table(col, o, factor);
   r.classic = classic_of(r.allan, o.tau0_s, rec.rows);

@@ -13,8 +13,8 @@
 //                  read at tau = 3 s, tangent from below: every point lies on or above it; an upper bound
 //                  when sigma never rises after tau_min, flagged `bound_only`)
 //
-// A tone (a spectral line of the rate: vibration, a mechanical resonance's drive) is found in the rate's
-// periodogram (explain/periodogram.hpp): a peak at least kTonePeakRatio times its local background median, far
+// A tone (a spectral line of the rate: vibration, a mechanical resonance's drive) is looked for where the fit
+// of the set is a misfit (ToneSearch::kAuto; kAlways: on every axis), in the rate's periodogram (explain/periodogram.hpp): a peak at least kTonePeakRatio times its local background median, far
 // above the largest of the n/2 noise bins (|X|^2 / median is exponential / ln 2: ~20 for 10^6 samples). It
 // then joins the fitted set as a `sinusoid` with f held at the periodogram's (which resolves f to a fraction of
 // 1/record, the structure functions only to a half-octave) and is kept when it lowers chi2 by more than
@@ -137,9 +137,11 @@ struct AxisJob {
   const io::TimeAxis* time_axis = nullptr;  // the recording's, with --time-column (options.tau0_s is its tau0)
 };
 
-// Throws InputError / UsageError naming the source and column. tone_search false: no periodogram, no tone.
+enum class ToneSearch { kAuto, kAlways, kOff };
+
+// Throws InputError / UsageError naming the source and column.
 AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& options, const fit::ComponentSet& set,
-                             bool tone_search = true);
+                             ToneSearch tone = ToneSearch::kAuto);
 
 // The model's Allan deviation at tau (SI): sqrt(D^2 / (2 tau^2)) of the fitted parameters; NaN where the model
 // has no stationary D^2.

@@ -36,7 +36,7 @@ namespace {
 const char* const kUsage =
     "usage: driftlab characterise INPUT... (--rate HZ | --tau0 S | --time-column T [--time-unit s|ms|us|ns])\n"
     "                   [--columns A,B,C | --all-gyro] [--unit U]\n"
-    "                   [--accel-columns A,B,C] [--accel-unit U] [--model sensor|M] [--tone auto|off]\n"
+    "                   [--accel-columns A,B,C] [--accel-unit U] [--model sensor|M] [--tone auto|always|off]\n"
     "                   [--json F] [--csv F]\n"
     "                   [--report DIR] [--imu-yaml F] [--threads N] [--quiet] [--orders 1,2,3] [--taus ...] [--overlap ...]\n"
     "  INPUT...        text recordings (as for driftlab sf; '-' for standard input), one table for all of them\n"
@@ -49,8 +49,9 @@ const char* const kUsage =
     "  --accel-columns L, --accel-unit U   accelerometer columns and unit (m/s^2, g, mg)\n"
     "  --model M       the fitted set (default sensor: filtered_arw, bias_instability, rrw, bias; add ramp or\n"
     "                  white_angle by listing components as for driftlab fit)\n"
-    "  --tone auto|off a spectral line of the rate (periodogram peak >= 40x its background) joins the fit as\n"
-    "                  a sinusoid at the peak's f when it lowers chi2 (default auto); off: no search\n"
+    "  --tone T        auto (default): on an axis whose fit is a misfit, a spectral line of the rate (periodogram\n"
+    "                  peak >= 40x its background) joins the fit as a sinusoid at the peak's f when it lowers\n"
+    "                  chi2; always: the search on every axis; off: no search\n"
     "  --json F        one object per axis (SI values and display units; '-' for standard output)\n"
     "  --csv F         one row per axis\n"
     "  --report DIR    allan_<k>.png per axis and allan_all.png (sigma(tau), 68 % intervals, the fitted model,\n"
@@ -71,7 +72,7 @@ struct Options {
   std::vector<std::string> accel_columns;
   std::string accel_unit;
   std::string model = "sensor";
-  bool tone = true;
+  ToneSearch tone = ToneSearch::kAuto;
   std::string json, csv, report, imu_yaml;
   unsigned threads = 0;
   bool quiet = false;
@@ -105,8 +106,10 @@ Options parse(int argc, char** argv) {
     if (a == "--accel-unit") o.accel_unit = v;
     if (a == "--model") o.model = v;
     if (a == "--tone") {
-      if (v != "auto" && v != "off") throw io::UsageError("--tone expects auto or off, got '" + io::printable(v) + "'");
-      o.tone = v == "auto";
+      if (v != "auto" && v != "always" && v != "off") {
+        throw io::UsageError("--tone expects auto, always or off, got '" + io::printable(v) + "'");
+      }
+      o.tone = v == "auto" ? ToneSearch::kAuto : (v == "always" ? ToneSearch::kAlways : ToneSearch::kOff);
     }
     if (a == "--json") o.json = v;
     if (a == "--csv") o.csv = v;

@@ -107,7 +107,7 @@ TEST_CASE("characterise recovers a simulated sensor's white noise, flicker, rand
   const std::string csv = simulate(s);
   const Run r = driftlab(s, "'" + csv + "' --rate 50 --columns rate_x --unit rad/s --accel-columns rate_y --accel-unit m/s^2 "
                             "--json '" + s.path("out.json") + "' --csv '" + s.path("out.csv") + "' --imu-yaml '" +
-                            s.path("imu.yaml") + "' --threads 2");
+                            s.path("imu.yaml") + "' --threads 2 --tone always");
   INFO(r.out << r.err);
   REQUIRE((r.code == 0 || r.code == 4));  // 4: a weakly determined parameter may stop the iteration (flagged)
   const json axes = json::parse(slurp(s.path("out.json")));
@@ -168,7 +168,8 @@ TEST_CASE("characterise recovers a simulated sensor's white noise, flicker, rand
   CHECK(ap.at("flicker_b").at("value").get<double>() ==
         Approx(ap.at("flicker_b").at("value_si").get<double>() / 9.80665e-3));
   CHECK(ap.at("flicker_b").at("unit") == "mg");
-  // No tone in this record: the periodogram's largest peak is a noise bin, far below the threshold.
+  // No tone in this record (searched on every axis with --tone always): the periodogram's largest peak is a
+  // noise bin, far below the threshold.
   CHECK(gp.at("tone").at("fitted") == false);
   CHECK(gp.at("tone").at("periodogram").at("peak_to_background").get<double>() < 30.0);
   // imu.yaml, parsed by python3-yaml: the four noise numbers in SI against the simulated truth, update_rate.

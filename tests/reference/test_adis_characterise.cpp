@@ -1,8 +1,9 @@
 // driftlab characterise on the real ADIS16405 imu1 record (10^6 samples at 100 Hz): the gyro x axis against
 // the classic Allan reading of the same axis, computed here from the raw file (classic_allan.hpp), and imu.yaml
-// (parsed by python3-yaml) against it in SI. One fit of a 10^6-sample axis is the cost (~50 s on the host, the
-// reason this test is over 20 s); docs/characterise.md has every axis of imu1-3
-// (scripts/characterise-table.py). Skips with a message when the data set is absent.
+// (parsed by python3-yaml) against it in SI; the gyro z axis flagged (its resonance is no tone and not in the
+// sensor set) and the accelerometer x line found as a tone. Three axes fitted on the default threads (~7-10 s);
+// docs/characterise.md has every axis of imu1-3 (scripts/characterise-table.py). Skips with a message when the
+// data set is absent.
 #include <catch2/catch.hpp>
 
 #include <cmath>
