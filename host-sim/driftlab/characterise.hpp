@@ -97,7 +97,7 @@ struct Tone {
   double filter_gain = 1.0;         // |H(f)|
 };
 
-inline constexpr double kTonePeakRatio = 40.0;
+inline constexpr double kTonePeakRatio = 30.0;
 inline constexpr double kToneChi2Gain = 9.0;
 
 struct AxisResult {

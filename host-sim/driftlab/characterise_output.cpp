@@ -339,7 +339,8 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
     s << "," << r << "_name," << r << "," << r << "_stderr," << r << "_unit," << r << "_classic," << r << "_tau_lo_s," << r
       << "_tau_hi_s";
   }
-  s << ",bias_instability_floor,bias_instability_floor_stderr,bias_instability_floor_tau_s,filter_window_s,tone_f_hz,"
+  s << ",bias_instability_floor,bias_instability_floor_stderr,bias_instability_floor_tau_s,bias_instability_classic,"
+       "bias_instability_classic_tau_s,filter_window_s,tone_f_hz,"
        "tone_amplitude,tone_amplitude_stderr,tone_amplitude_samples,tone_unit\n";
   for (const AxisResult& a : axes) {
     s << csv_cell(a.source) << "," << csv_cell(a.column) << "," << sensor_name(a.kind) << "," << a.unit->name << ","
@@ -349,7 +350,7 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
       const RoleInfo& ri = kRoles[static_cast<int>(r)];
       const Parameter& p = param(a, r);
       const ShownUnit u = shown_unit(a.kind, r);
-      const double c = classic_value(a, r);
+      const double c = r == Role::kFlicker ? NAN : classic_value(a, r);  // sigma_min / 0.664 reads the floor
       s << "," << role_name(a.kind, ri);
       if (!p.present) {
         s << ",,," << u.unit << ",,,";
@@ -366,6 +367,9 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
     } else {
       s << ",,,";
     }
+    const double bc = classic_value(a, Role::kFlicker);
+    s << "," << (std::isfinite(bc) ? g(bc * fu.scale, 6) : std::string()) << ","
+      << (std::isfinite(bc) ? g(a.classic.tau_min_s, 4) : std::string());
     s << "," << (a.filter_window.present && !a.filter_window.unresolved ? g(a.filter_window.value, 6) : std::string());
     const ShownUnit tu = shown_unit(a.kind, Role::kBias);
     if (a.tone.present) {

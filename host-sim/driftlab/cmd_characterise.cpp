@@ -50,7 +50,7 @@ const char* const kUsage =
     "  --model M       the fitted set (default sensor: filtered_arw, bias_instability, rrw, bias; add ramp or\n"
     "                  white_angle by listing components as for driftlab fit)\n"
     "  --tone T        auto (default): on an axis whose fit is a misfit, a spectral line of the rate (periodogram\n"
-    "                  peak >= 40x its background) joins the fit as a sinusoid at the peak's f when it lowers\n"
+    "                  peak >= 30x its background) joins the fit as a sinusoid at the peak's f when it lowers\n"
     "                  chi2; always: the search on every axis; off: no search\n"
     "  --json F        one object per axis (SI values and display units; '-' for standard output)\n"
     "  --csv F         one row per axis\n"
