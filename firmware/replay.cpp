@@ -66,9 +66,23 @@ class LineReader {
 int replay_candump(const DaemonConfig& config, const model::Params& reference, const ReferenceQuality* quality,
                    std::istream& log, const std::string& log_name, std::ostream& out, std::ostream& err) {
   std::int64_t now_ns = 0;
+  // The output lines gather in one buffer, written in large pieces (an ostream insertion per line cost more
+  // than formatting it).
+  std::vector<char> text(std::size_t{1} << 16);
+  std::size_t text_n = 0;
+  auto flush_text = [&]() {
+    out.write(text.data(), static_cast<std::streamsize>(text_n));
+    text_n = 0;
+  };
+  const std::size_t line_max = hal::kCandumpLineMax + config.iface.size() + 1U;
   Monitor monitor;
   const std::string ierr = monitor.init(config, reference, [&](const protocol::CanFrame& f) {
-    out << hal::format_candump(hal::candump_record(static_cast<std::uint64_t>(now_ns), config.iface, f)) << '\n';
+    if (text.size() - text_n < line_max) flush_text();
+    const auto t_ns = static_cast<std::uint64_t>(now_ns);
+    const std::size_t n = hal::format_candump(t_ns / 1'000'000'000U, static_cast<std::uint32_t>(t_ns % 1'000'000'000U / 1000U),
+                                              config.iface, f, false, text.data() + text_n, text.size() - text_n);
+    text_n += n;
+    text[text_n++] = '\n';
   }, quality);
   if (!ierr.empty()) {
     err << "driftwatch: config: " << ierr << '\n';
@@ -87,23 +101,29 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
   std::string_view line;
   std::uint64_t line_no = 0;
   hal::CandumpRecord r;  // outside the loop: its interface name's buffer is reused line after line
+  std::string why;
+  // The frames before a bad line have been replayed: their output is written before the message.
+  auto stop = [&]() -> std::ostream& {
+    flush_text();
+    out.flush();
+    return err;
+  };
   while (reader.next(line)) {
     ++line_no;
     if (line.empty() || (line.size() == 1U && line[0] == '\r')) continue;
-    std::string why;
     if (!hal::parse_candump_line(line, r, why)) {
-      err << "driftwatch: " << log_name << ":" << line_no << ": " << why << '\n';
+      stop() << "driftwatch: " << log_name << ":" << line_no << ": " << why << '\n';
       return 1;
     }
     if (r.sec > 9'000'000'000ULL) {
-      err << "driftwatch: " << log_name << ":" << line_no << ": timestamp beyond 9e9 s\n";
+      stop() << "driftwatch: " << log_name << ":" << line_no << ": timestamp beyond 9e9 s\n";
       return 1;
     }
     const auto t = static_cast<std::int64_t>(r.sec) * 1'000'000'000 + static_cast<std::int64_t>(r.usec) * 1000;
     if (last_ns < 0) {
       next_tick_ns = t;  // the daemon's timer runs before the first frame arrives
     } else if (t < last_ns) {
-      err << "driftwatch: " << log_name << ":" << line_no << ": timestamp " << r.sec << "." << r.usec
+      stop() << "driftwatch: " << log_name << ":" << line_no << ": timestamp " << r.sec << "." << r.usec
           << " is earlier than the previous line's (the replay needs the log in time order)\n";
       return 1;
     }
@@ -117,10 +137,11 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
     monitor.on_frame(r.frame, t);
   }
   if (log.bad()) {
-    err << "driftwatch: " << log_name << ": read error after line " << line_no << '\n';
+    stop() << "driftwatch: " << log_name << ": read error after line " << line_no << '\n';
     return 1;
   }
   if (last_ns >= 0) tick(next_tick_ns);
+  flush_text();
   out.flush();
   err << monitor.status_text();
   return out ? 0 : 1;

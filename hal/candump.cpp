@@ -7,6 +7,13 @@ namespace driftwatch::hal {
 
 namespace {
 
+// The fixed-layout helpers below are a few instructions each: inlined into parse_common, not called.
+#if defined(__GNUC__)
+#define DRIFTWATCH_CANDUMP_INLINE inline __attribute__((always_inline))
+#else
+#define DRIFTWATCH_CANDUMP_INLINE inline
+#endif
+
 // A table: replaying a log parses ~60 hex digits a frame, and the branchy form was a third of the parse.
 struct HexTable {
   signed char v[256];
@@ -39,7 +46,7 @@ bool fail(std::string& error, std::size_t pos, const std::string& what) {
 }
 
 // Eight decimal digits at p (SWAR, little-endian): true and their value, or false (any non-digit).
-bool eight_digits(const char* p, std::uint64_t& value) {
+DRIFTWATCH_CANDUMP_INLINE bool eight_digits(const char* p, std::uint64_t& value) {
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
   std::uint64_t v;
   std::memcpy(&v, p, 8);
@@ -74,7 +81,7 @@ constexpr std::uint64_t bytes_in_range(std::uint64_t x, unsigned lo, unsigned hi
 
 // Eight hex digits at p (either case; SWAR, little-endian): true and the nibble of each in its byte, the first
 // digit's in byte 0, or false (any non-hex character).
-bool eight_hex_nibbles(const char* p, std::uint64_t& nibbles) {
+DRIFTWATCH_CANDUMP_INLINE bool eight_hex_nibbles(const char* p, std::uint64_t& nibbles) {
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
   std::uint64_t v;
   std::memcpy(&v, p, 8);
@@ -102,14 +109,14 @@ constexpr std::uint64_t nibble_pairs(std::uint64_t nibbles) {
 }
 
 // Eight hex digits as a number (the first digit most significant).
-std::uint32_t hex_number(std::uint64_t nibbles) {
+DRIFTWATCH_CANDUMP_INLINE std::uint32_t hex_number(std::uint64_t nibbles) {
   const std::uint64_t pairs = nibble_pairs(nibbles);
   const std::uint64_t quads = ((pairs << 8) + (pairs >> 16)) & 0x0000FFFF0000FFFFULL;
   return static_cast<std::uint32_t>(((quads << 16) + (quads >> 32)) & 0xFFFFFFFFULL);
 }
 
 // Eight hex digits as four bytes in text order.
-void hex_bytes(std::uint64_t nibbles, std::uint8_t* out) {
+DRIFTWATCH_CANDUMP_INLINE void hex_bytes(std::uint64_t nibbles, std::uint8_t* out) {
   const std::uint64_t pairs = nibble_pairs(nibbles);
   const std::uint64_t y = (pairs | (pairs >> 8)) & 0x0000FFFF0000FFFFULL;
   const std::uint64_t z = (y | (y >> 16)) & 0xFFFFFFFFULL;
@@ -150,8 +157,8 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
   const char* const i0 = c;
   // The interface name: most lines repeat the previous line's (then no search and no copy).
   const std::size_t known = out.iface.size();
-  bool same = known != 0U && static_cast<std::size_t>(e - c) > known && c[known] == ' ';
-  for (std::size_t k = 0; same && k < known; ++k) same = c[k] == out.iface[k];
+  const bool same = known != 0U && static_cast<std::size_t>(e - c) > known && c[known] == ' ' &&
+                    std::memcmp(c, out.iface.data(), known) == 0;
   const char* sp = same ? c + known : static_cast<const char*>(std::memchr(c, ' ', static_cast<std::size_t>(e - c)));
   if (sp == nullptr || sp == i0) return false;
   c = sp + 1;
@@ -194,13 +201,13 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
 
 }  // namespace
 
-std::string format_candump(const CandumpRecord& r) {
+std::size_t format_candump(std::uint64_t sec, std::uint32_t usec, std::string_view iface, const protocol::CanFrame& f, bool rtr,
+                           char* out, std::size_t capacity) {
   // "(%010llu.%06u) IFACE %08X#" (%03X for an 11-bit ID) and the data, by hand: the replay writes every
   // frame the daemon sends this way, and snprintf cost more than the rest of the line.
   static const char kHex[] = "0123456789ABCDEF";
-  char head[48];
-  char* p = head + 21;  // the seconds are written backwards from here (at most 20 digits)
-  std::uint64_t sec = r.sec;
+  char line[32];
+  char* p = line + 21;  // the seconds are written backwards from here (at most 20 digits)
   int digits = 0;
   do {
     *--p = static_cast<char>('0' + sec % 10U);
@@ -208,9 +215,9 @@ std::string format_candump(const CandumpRecord& r) {
     ++digits;
   } while (sec != 0U || digits < 10);
   *--p = '(';
-  char* q = head + 21;
+  char* q = line + 21;
   *q++ = '.';
-  std::uint32_t usec = r.usec % 1000000U;
+  usec %= 1000000U;
   for (int k = 5; k >= 0; --k) {
     q[k] = static_cast<char>('0' + usec % 10U);
     usec /= 10U;
@@ -218,27 +225,35 @@ std::string format_candump(const CandumpRecord& r) {
   q += 6;
   *q++ = ')';
   *q++ = ' ';
-  std::string out;
-  out.reserve(static_cast<std::size_t>(q - p) + r.iface.size() + 30U);
-  out.append(p, static_cast<std::size_t>(q - p));
-  out += r.iface;
+  const std::size_t head = static_cast<std::size_t>(q - p);
   char tail[32];
   char* t = tail;
   *t++ = ' ';
-  const std::uint32_t id = r.frame.extended ? (r.frame.id & protocol::kEffMask) : (r.frame.id & protocol::kSffMask);
-  for (int k = r.frame.extended ? 7 : 2; k >= 0; --k) *t++ = kHex[(id >> (4 * k)) & 0xFU];
+  const std::uint32_t id = f.extended ? (f.id & protocol::kEffMask) : (f.id & protocol::kSffMask);
+  for (int k = f.extended ? 7 : 2; k >= 0; --k) *t++ = kHex[(id >> (4 * k)) & 0xFU];
   *t++ = '#';
-  const unsigned len = std::min<unsigned>(r.frame.dlc, 8u);
-  if (r.rtr) {
+  const unsigned len = std::min<unsigned>(f.dlc, 8u);
+  if (rtr) {
     *t++ = 'R';
     if (len > 0) *t++ = kHex[len];
   } else {
     for (unsigned i = 0; i < len; ++i) {
-      *t++ = kHex[r.frame.data[i] >> 4];
-      *t++ = kHex[r.frame.data[i] & 0xF];
+      *t++ = kHex[f.data[i] >> 4];
+      *t++ = kHex[f.data[i] & 0xF];
     }
   }
-  out.append(tail, static_cast<std::size_t>(t - tail));
+  const std::size_t tail_n = static_cast<std::size_t>(t - tail);
+  const std::size_t n = head + iface.size() + tail_n;
+  if (n > capacity) return 0;
+  std::memcpy(out, p, head);
+  std::memcpy(out + head, iface.data(), iface.size());
+  std::memcpy(out + head + iface.size(), tail, tail_n);
+  return n;
+}
+
+std::string format_candump(const CandumpRecord& r) {
+  std::string out(kCandumpLineMax + r.iface.size(), '\0');
+  out.resize(format_candump(r.sec, r.usec, r.iface, r.frame, r.rtr, &out[0], out.size()));
   return out;
 }
 

@@ -9,6 +9,7 @@
 // protocol frames and are rejected with a reason, as are lines not starting with '(' (e.g. DROPCOUNT).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -26,6 +27,12 @@ struct CandumpRecord {
 };
 
 std::string format_candump(const CandumpRecord& r);
+// The same line into `out` without allocating: its length, or 0 when it needs more than `capacity` bytes
+// (kCandumpLineMax + iface.size() always suffice). No newline.
+// At most 30 bytes of "(SEC.USEC) " (20-digit seconds) and 26 of " ID#DATA": 56 without the interface name.
+inline constexpr std::size_t kCandumpLineMax = 56;
+std::size_t format_candump(std::uint64_t sec, std::uint32_t usec, std::string_view iface, const protocol::CanFrame& f, bool rtr,
+                           char* out, std::size_t capacity);
 // A record from a time in ns (sec, usec truncated).
 CandumpRecord candump_record(std::uint64_t time_ns, const std::string& iface, const protocol::CanFrame& f);
 

@@ -334,6 +334,20 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
     ++counters_.foreign;
     return;
   }
+  if (config_.input == InputFormat::kNativeRate) {
+    // The common frame first: decode() checks the PGN range itself (rate and angle PGNs), so a rate frame that
+    // decodes needs no identify(); anything else takes the classification below (a rate PGN with a bad CRC or
+    // DLC decodes again there, to be counted).
+    protocol::NativeSample s;
+    if (protocol::decode(frame, s) == protocol::DecodeStatus::kOk && s.kind == protocol::NativeKind::kRate) {
+      if (s.axis >= axis_count_) {
+        ++counters_.foreign;
+        return;
+      }
+      on_native(axes_[s.axis], s, now_ns);
+      return;
+    }
+  }
   const protocol::MessageKind kind = protocol::identify(frame);
   if (config_.input == InputFormat::kNativeRate && kind == protocol::MessageKind::kNativeRate) {
     protocol::NativeSample s;
