@@ -128,6 +128,19 @@ DRIFTWATCH_CANDUMP_INLINE void hex_bytes(std::uint64_t nibbles, std::uint8_t* ou
 #endif
 }
 
+// Ten bytes equal (memcmp of a constant 10 is a library call with g++ 12).
+DRIFTWATCH_CANDUMP_INLINE bool same_ten(const char* a, const char* b) {
+  std::uint64_t x = 0;
+  std::uint64_t y = 0;
+  std::uint16_t u = 0;
+  std::uint16_t v = 0;
+  std::memcpy(&x, a, 8);
+  std::memcpy(&y, b, 8);
+  std::memcpy(&u, a + 8, 2);
+  std::memcpy(&v, b + 8, 2);
+  return x == y && u == v;
+}
+
 // The common shape of a `candump -L` line, "(SEC.USEC) IFACE XXXXXXXX#HH..HH" (one space each, 29-bit
 // identifier, 0..8 data bytes, nothing after), in one pass without bounds checks per character. Anything
 // else, valid or not, returns false and goes through the general parser below, which also words the errors.
@@ -136,13 +149,19 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
   const char* const e = c + line.size();
   if (c == e || *c != '(') return false;
   ++c;
-  // candump's 10-digit seconds: 8 of them at once, then 2.
-  std::uint64_t sec = 0;
-  if (e - c < 20 || !eight_digits(c, sec)) return false;
-  const auto s8 = static_cast<unsigned>(c[8] - '0');
-  const auto s9 = static_cast<unsigned>(c[9] - '0');
-  if (s8 >= 10U || s9 >= 10U) return false;
-  sec = sec * 100U + s8 * 10U + s9;
+  // candump's 10-digit seconds: those of the previous line again, or 8 of them at once, then 2.
+  if (e - c < 20) return false;
+  CandumpRecord::Repeat& rep = out.repeat;
+  std::uint64_t sec = rep.sec;
+  if (sec == ~std::uint64_t{0} || !same_ten(c, rep.sec_digits)) {
+    if (!eight_digits(c, sec)) return false;
+    const auto s8 = static_cast<unsigned>(c[8] - '0');
+    const auto s9 = static_cast<unsigned>(c[9] - '0');
+    if (s8 >= 10U || s9 >= 10U) return false;
+    sec = sec * 100U + s8 * 10U + s9;
+    std::memcpy(rep.sec_digits, c, sizeof rep.sec_digits);
+    rep.sec = sec;
+  }
   c += 10;
   if (*c != '.' || c[7] != ')' || c[8] != ' ') return false;
   // The 6 digits and ") " as 8 bytes, the last two replaced by '0': 100 x the microseconds.
@@ -157,8 +176,14 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
   const char* const i0 = c;
   // The interface name: most lines repeat the previous line's (then no search and no copy).
   const std::size_t known = out.iface.size();
-  const bool same = known != 0U && static_cast<std::size_t>(e - c) > known && c[known] == ' ' &&
-                    std::memcmp(c, out.iface.data(), known) == 0;
+  bool same = false;
+  if (rep.iface_mask != 0U && e - c >= 8) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, c, 8);
+    same = ((w ^ rep.iface_word) & rep.iface_mask) == 0U;
+  } else {
+    same = known != 0U && static_cast<std::size_t>(e - c) > known && c[known] == ' ' && std::memcmp(c, out.iface.data(), known) == 0;
+  }
   const char* sp = same ? c + known : static_cast<const char*>(std::memchr(c, ' ', static_cast<std::size_t>(e - c)));
   if (sp == nullptr || sp == i0) return false;
   c = sp + 1;
@@ -193,7 +218,21 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
   f.dlc = static_cast<std::uint8_t>(len);
   out.sec = sec;
   out.usec = usec;
-  if (!same) out.iface.assign(i0, static_cast<std::size_t>(sp - i0));
+  if (!same) {
+    out.iface.assign(i0, static_cast<std::size_t>(sp - i0));
+    rep.iface_mask = 0;
+  }
+  if (rep.iface_mask == 0U) {
+    // "IFACE " as one word when it fits 8 bytes (the line holds at least 25 more after it).
+    const auto n = static_cast<std::size_t>(sp - i0);
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    if (n + 1U <= 8U) {
+      rep.iface_word = 0;
+      std::memcpy(&rep.iface_word, i0, n + 1U);
+      rep.iface_mask = n + 1U == 8U ? ~std::uint64_t{0} : (std::uint64_t{1} << (8U * (n + 1U))) - 1U;
+    }
+#endif
+  }
   out.frame = f;
   out.rtr = false;
   return true;
@@ -370,6 +409,7 @@ bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& 
   out.sec = r.sec;
   out.usec = r.usec;
   out.iface.assign(iface.data(), iface.size());  // reuses the caller's buffer line after line
+  out.repeat.iface_mask = 0;                      // the fixed-layout path compares with out.iface again
   out.frame = r.frame;
   out.rtr = r.rtr;
   return true;
