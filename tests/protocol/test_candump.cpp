@@ -225,3 +225,36 @@ TEST_CASE("feed.candump: the written line is printf's \"(%010llu.%06u) %s %08X#.
     REQUIRE(format_candump(r) == want);
   }
 }
+
+TEST_CASE("feed.candump: one record through a log whose seconds and interfaces change", "[feed][candump]") {
+  // The fixed-layout path keeps the previous line's seconds and interface; lines through the general path
+  // (here the " T" suffix) and lines of another second or interface must still read as written.
+  const struct {
+    const char* line;
+    std::uint64_t sec;
+    std::uint32_t usec;
+    const char* iface;
+    std::uint8_t first_byte;
+  } lines[] = {
+      {"(0000000007.000001) vcan0 0CFF10E2#0102030405060708", 7, 1, "vcan0", 0x01},
+      {"(0000000007.000002) vcan0 0CFF10E2#1102030405060708", 7, 2, "vcan0", 0x11},
+      {"(0000000007.000003) vcan1 0CFF10E2#2102030405060708 T", 7, 3, "vcan1", 0x21},
+      {"(0000000007.000004) vcan0 0CFF10E2#3102030405060708", 7, 4, "vcan0", 0x31},
+      {"(0000000008.000004) vcan0 0CFF10E2#4102030405060708", 8, 4, "vcan0", 0x41},
+      {"(0000000008.000005) vcan1 0CFF10E2#5102030405060708", 8, 5, "vcan1", 0x51},
+      {"(0000000018.000005) vcan1 0CFF10E2#6102030405060708", 18, 5, "vcan1", 0x61},
+      {"(0000000018.000006) a_long_iface0 0CFF10E2#7102030405060708", 18, 6, "a_long_iface0", 0x71},
+      {"(0000000018.000007) a_long_iface0 0CFF10E2#8102030405060708", 18, 7, "a_long_iface0", 0x81},
+      {"(0000000018.000008) vcan0 0CFF10E2#9102030405060708", 18, 8, "vcan0", 0x91},
+  };
+  CandumpRecord r;
+  std::string why;
+  for (const auto& l : lines) {
+    INFO(l.line);
+    REQUIRE(parse_candump_line(l.line, r, why));
+    CHECK(r.sec == l.sec);
+    CHECK(r.usec == l.usec);
+    CHECK(r.iface == l.iface);
+    CHECK(r.frame.data[0] == l.first_byte);
+  }
+}
