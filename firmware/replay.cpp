@@ -8,6 +8,8 @@
 
 #include "candump.hpp"
 #include "monitor.hpp"
+#include "monitor/period.hpp"
+#include "monitor/replay_ticks.hpp"
 #include "protocol/pgn.hpp"
 
 namespace driftwatch::firmware {
@@ -89,8 +91,7 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
     return 1;
   }
   const InputFilter filter = input_filter(config);
-  const auto tick_ns = static_cast<std::int64_t>(config.tick_period_s * 1e9);
-  std::int64_t next_tick_ns = 0;
+  monitor::ReplayTicks ticks(monitor::period_ns(config.tick_period_s));
   std::int64_t last_ns = -1;
   auto tick = [&](std::int64_t t) {
     now_ns = t;
@@ -120,18 +121,13 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
       return 1;
     }
     const auto t = static_cast<std::int64_t>(r.sec) * 1'000'000'000 + static_cast<std::int64_t>(r.usec) * 1000;
-    if (last_ns < 0) {
-      next_tick_ns = t;  // the daemon's timer runs before the first frame arrives
-    } else if (t < last_ns) {
+    if (last_ns >= 0 && t < last_ns) {
       stop() << "driftwatch: " << log_name << ":" << line_no << ": timestamp " << r.sec << "." << r.usec
           << " is earlier than the previous line's (the replay needs the log in time order)\n";
       return 1;
     }
     last_ns = t;
-    while (next_tick_ns <= t) {
-      tick(next_tick_ns);
-      next_tick_ns += tick_ns;
-    }
+    ticks.before_frame(t, tick);
     if (!passes(filter, r.frame.id, r.frame.extended, r.rtr)) continue;
     now_ns = t;
     monitor.on_frame(r.frame, t);
@@ -140,7 +136,7 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
     stop() << "driftwatch: " << log_name << ": read error after line " << line_no << '\n';
     return 1;
   }
-  if (last_ns >= 0) tick(next_tick_ns);
+  ticks.finish(tick);
   flush_text();
   out.flush();
   err << monitor.status_text();

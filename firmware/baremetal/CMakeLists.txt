@@ -3,8 +3,10 @@
 # and mps2_an386.ld, each checked after the link for heap/new/__cxa_* symbols (the build fails if found):
 #   driftwatch_baremetal  the example: 3 axes streamed through the estimator in static storage
 #   golden_cm4            tests/cross' golden workload, compared with the digests checked in from x86-64
-#   monitor_cm4           the whole core monitor on tests/cross' golden frame stream: its output frames'
-#                         digest against the one recorded on x86-64, state bytes, instructions per sample
+#   monitor_cm4           the whole core monitor on a recorded stream (tests/cross' golden frame stream as a
+#                         candump log, converted at build time into an array in flash): its output frames'
+#                         digest against the one recorded on x86-64 (which `driftwatch --replay` of the same
+#                         log also sends), state bytes, instructions per sample
 #   alloc_probe           a negative control that uses malloc/new (its check is a test expected to fail)
 # Under qemu-system-arm (Debian package), ctest runs the example, golden_cm4, monitor_cm4 and the negative control:
 #   ctest --test-dir <build>/firmware/baremetal
@@ -67,7 +69,37 @@ message(STATUS "firmware/baremetal: bare-metal core libraries checked for heap/n
 driftwatch_baremetal_image(driftwatch_baremetal SOURCES main.cpp LIBS driftwatch_sf)
 driftwatch_baremetal_image(golden_cm4 SOURCES golden_cm4.cpp LIBS driftwatch_sf
   INCLUDES ${PROJECT_SOURCE_DIR}/tests/cross)
-driftwatch_baremetal_image(monitor_cm4 SOURCES monitor_cm4.cpp LIBS driftwatch_monitor
+# monitor_cm4's recorded stream: the golden monitor stream written as a candump log and converted into an array
+# by two host programs (host/CMakeLists.txt, built with the host's compiler as an external project; both use
+# hal/candump.cpp, the parser of `driftwatch --replay`).
+include(ExternalProject)
+find_program(DRIFTWATCH_HOST_CXX NAMES c++ g++ clang++ DOC "the host's C++ compiler (build-time tools of the images)")
+if(NOT DRIFTWATCH_HOST_CXX)
+  message(FATAL_ERROR "firmware/baremetal: no host C++ compiler (c++, g++, clang++) for the recorded stream's converter")
+endif()
+set(_dw_host ${CMAKE_CURRENT_BINARY_DIR}/host)
+set(_dw_host_args -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER=${DRIFTWATCH_HOST_CXX} -DDRIFTWATCH_SOURCE_DIR=${PROJECT_SOURCE_DIR})
+if(CMAKE_CXX_COMPILER_LAUNCHER)
+  list(APPEND _dw_host_args -DCMAKE_CXX_COMPILER_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER})
+endif()
+ExternalProject_Add(baremetal_host_tools
+  SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/host
+  BINARY_DIR ${_dw_host}
+  CMAKE_ARGS ${_dw_host_args}
+  INSTALL_COMMAND ""
+  BUILD_ALWAYS ON  # this tree does not see the tools' sources (hal/candump.cpp, ...): their own build decides
+  BUILD_BYPRODUCTS ${_dw_host}/write_monitor_stream_log ${_dw_host}/stream_to_cpp)
+set(_dw_stream_log ${CMAKE_CURRENT_BINARY_DIR}/monitor_stream.log)
+set(_dw_stream_cpp ${CMAKE_CURRENT_BINARY_DIR}/monitor_stream_frames.cpp)
+add_custom_command(OUTPUT ${_dw_stream_log}
+  COMMAND ${_dw_host}/write_monitor_stream_log ${_dw_stream_log}
+  DEPENDS baremetal_host_tools ${_dw_host}/write_monitor_stream_log
+  COMMENT "golden monitor stream as a candump log" VERBATIM)
+add_custom_command(OUTPUT ${_dw_stream_cpp}
+  COMMAND ${_dw_host}/stream_to_cpp ${_dw_stream_log} ${_dw_stream_cpp}
+  DEPENDS baremetal_host_tools ${_dw_host}/stream_to_cpp ${_dw_stream_log}
+  COMMENT "candump log -> recorded stream of monitor_cm4" VERBATIM)
+driftwatch_baremetal_image(monitor_cm4 SOURCES monitor_cm4.cpp ${_dw_stream_cpp} LIBS driftwatch_monitor
   INCLUDES ${PROJECT_SOURCE_DIR}/tests/cross)
 driftwatch_baremetal_image(alloc_probe SOURCES alloc_probe.cpp NO_CHECK)
 

@@ -18,3 +18,9 @@ driftwatch_add_test(test_cross_reference SOURCES test_reference_digest.cpp LIBS 
 # The whole core monitor on a fixed frame stream: its output frames against the digest recorded on x86-64
 # (the Cortex-M4 image firmware/baremetal/monitor_cm4.cpp checks the same digest).
 driftwatch_add_test(test_cross_golden_monitor SOURCES test_golden_monitor.cpp LIBS driftwatch_monitor)
+
+# The same stream as a candump -L log: write_monitor_stream_log OUT (the log the Cortex-M4 image links in and
+# tests/daemon/test_replay.cpp replays through the daemon).
+add_executable(write_monitor_stream_log write_monitor_stream_log.cpp)
+target_link_libraries(write_monitor_stream_log PRIVATE driftwatch_hal_candump driftwatch_protocol driftwatch_core_headers)
+target_compile_options(write_monitor_stream_log PRIVATE ${DRIFTWATCH_WARNINGS})

@@ -1,6 +1,7 @@
 // `driftwatch --replay`: a driftsim-made candump log (3 axes, 20 s at 1 kHz) with a bias step written into axis z
 // and 10 frames of axis y removed, replayed through the daemon binary; its stdout parsed as candump lines and
-// decoded with core/protocol, its stderr's status text read. Bad lines stop it with the line number.
+// decoded with core/protocol, its stderr's status text read. Bad lines stop it with the line number. The golden
+// monitor stream's log (tests/cross) replays to the recorded output frames.
 #include <catch2/catch.hpp>
 
 #include <cstdio>
@@ -15,7 +16,9 @@
 #include <unistd.h>
 
 #include "candump.hpp"
+#include "golden_monitor_digest.hpp"
 #include "health/flags.hpp"
+#include "monitor_stream_log.hpp"
 #include "protocol/health.hpp"
 #include "protocol/message.hpp"
 #include "protocol/native.hpp"
@@ -219,4 +222,37 @@ TEST_CASE("replay stops at a bad log line with its number and a non-zero exit", 
                     "' > /dev/null 2> '" + files("err.txt") + "'");
   CHECK(rc == 1);
   CHECK(slurp(files("err.txt")).find("none.log: cannot open") != std::string::npos);
+}
+
+TEST_CASE("replay of the golden monitor stream's log sends the frames recorded for the core monitor and the Cortex-M4",
+          "[replay][cross]") {
+  // tests/cross/monitor_stream_log.hpp: the log that firmware/baremetal links into the M4 image. Its replay through
+  // the daemon must send, byte for byte, the frames the core monitor sends for the stream in memory
+  // (golden_monitor_digest.hpp, also checked on the M4): the parser, the input filter and the tick grid of the
+  // replay add nothing and lose nothing.
+  Files files;
+  {
+    std::ofstream log(files("golden.log"));
+    log << golden_monitor::stream_log();
+    std::ofstream model(files("golden.json"));
+    model << golden_monitor::stream_reference_json();
+    std::ofstream ini(files("golden.ini"));
+    ini << golden_monitor::stream_daemon_config() << "[model]\nfile = " << files("golden.json") << "\n";
+  }
+  const int rc = sh(testing::tool_command(DRIFTWATCH_EXE) + " --config '" + files("golden.ini") + "' --replay '" + files("golden.log") +
+                    "' > '" + files("out.log") + "' 2> '" + files("err.txt") + "'");
+  INFO(slurp(files("err.txt")));
+  REQUIRE(rc == 0);
+  std::ifstream out(files("out.log"));
+  std::string line;
+  golden_monitor::Digest d;
+  hal::CandumpRecord r;
+  std::string why;
+  while (std::getline(out, line)) {
+    INFO(line);
+    REQUIRE(hal::parse_candump_line(line, r, why));
+    golden_monitor::Digest::take(&d, r.frame);
+  }
+  CHECK(d.frames == golden_monitor::kGoldenFrames);
+  CHECK(d.fnv == golden_monitor::kGoldenDigest);
 }
