@@ -21,6 +21,14 @@
 #include "stats/interval.hpp"
 #include "stats/noise_alpha.hpp"
 
+// The per-frame path (on_frame -> on_native -> take_native -> push_sample) is one function for the compiler:
+// as calls, their register saves and restores cost more than the common frame's own work.
+#if defined(__GNUC__)
+#define DRIFTWATCH_FRAME_PATH __attribute__((always_inline)) inline
+#else
+#define DRIFTWATCH_FRAME_PATH inline
+#endif
+
 namespace driftwatch::monitor {
 namespace {
 
@@ -312,7 +320,7 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
   return res;
 }
 
-void Monitor::push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns) {
+DRIFTWATCH_FRAME_PATH void Monitor::push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns) {
   if (status == sf::SampleStatus::kValid)
     a.take_valid(counts);
   else
@@ -466,7 +474,7 @@ void Monitor::note(const Event& e) {
     ++events_dropped_;
 }
 
-void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+DRIFTWATCH_FRAME_PATH void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
   // Beyond full scale: never a sample, whatever else holds; a held frame waits for the next plausible one.
   if (beyond_full_scale(s)) {
     implausible(a, s, "beyond [sensor] full_scale_rad_s");
@@ -555,7 +563,7 @@ void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t n
   take_native(a, s, now_ns, false);
 }
 
-void Monitor::take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync) {
+DRIFTWATCH_FRAME_PATH void Monitor::take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync) {
   const protocol::SequenceResult r = a.sequence.push(s.sequence);
   switch (r.event) {
     case protocol::SequenceEvent::kFirst:

@@ -45,19 +45,19 @@ DecodeStatus decode(const CanFrame& in, NativeSample& m) {
     return DecodeStatus::kUnknownId;  // 0xFF13: the gap between rate and angle PGNs
   }
   if (!detail::crc_ok(in, h.pgn)) return DecodeStatus::kBadCrc;
+  // Every field written once, straight into `m` (a local copy assigned at the end cost a load and a store
+  // per field; `m` is still untouched on every error return above).
   const std::uint64_t w = bits::load_le64(in.data);
-  if (r.kind == NativeKind::kRate) {
-    r.rate_counts = static_cast<std::int32_t>(bits::sign_extend(bits::get(w, 0, 24), 24));
-  } else {
-    r.angle_counts = static_cast<std::uint32_t>(bits::get(w, 0, 24));
-  }
-  r.sequence = static_cast<std::uint32_t>(bits::get(w, 24, 24));
-  r.saturated = bits::get(w, 48, 1) != 0;
-  r.invalid = bits::get(w, 49, 1) != 0;
-  r.initialising = bits::get(w, 50, 1) != 0;
-  r.priority = h.priority;
-  r.source_address = h.source_address;
-  m = r;
+  m.kind = r.kind;
+  m.axis = r.axis;
+  m.rate_counts = r.kind == NativeKind::kRate ? static_cast<std::int32_t>(bits::sign_extend(bits::get(w, 0, 24), 24)) : 0;
+  m.angle_counts = r.kind == NativeKind::kRate ? 0U : static_cast<std::uint32_t>(bits::get(w, 0, 24));
+  m.sequence = static_cast<std::uint32_t>(bits::get(w, 24, 24));
+  m.saturated = bits::get(w, 48, 1) != 0;
+  m.invalid = bits::get(w, 49, 1) != 0;
+  m.initialising = bits::get(w, 50, 1) != 0;
+  m.priority = h.priority;
+  m.source_address = h.source_address;
   return DecodeStatus::kOk;
 }
 
