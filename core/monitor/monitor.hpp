@@ -68,11 +68,12 @@
 // Cost per frame: a sample's share of one push_block() (sf/estimator.hpp) plus O(1) for decoding, the
 // sequence policy and the health monitor's counters; every block_samples samples of an axis one evaluation
 // (five estimate readouts, their EDF and chi-square quantiles, level-shift runs: O(n k), level_shift.hpp);
-// per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 593
-// instructions per frame inclusive, evaluations included (scripts/bench-replay.sh: the difference of 60 s and
-// 120 s of driftwatch --replay at the daemon's defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 6 507 per frame for the whole pipeline
-// on the golden stream of tests/cross/monitor_scenario.hpp, most of it the evaluations' software double
-// arithmetic (docs/benchmarks.md).
+// per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 498
+// instructions per frame inclusive, evaluations included, 233 of them the frame's own path (dispatch, sequence
+// policy, health monitor's step) and 95 the decode (scripts/bench-replay.sh: the difference of 60 s and 120 s
+// of driftwatch --replay at the daemon's defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu
+// -icount): 6 386 per frame for the whole pipeline on the recorded golden stream (firmware/baremetal
+// monitor_cm4), most of it the evaluations' software double arithmetic (docs/benchmarks.md).
 //
 // Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
 // sf/estimator.hpp; a socket read's batch is any length (on_frames() takes its frames in order, one time).
