@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "daemon_test_config.hpp"
 #include "model/structure_function.hpp"
 #include "monitor.hpp"
 #include "protocol/ari.hpp"
@@ -18,33 +19,12 @@ using namespace driftwatch;
 namespace {
 
 firmware::DaemonConfig test_config(unsigned axes) {
-  firmware::DaemonConfig c;
-  c.axes = axes;
-  c.rate_hz = 1000.0;
-  c.rate_lsb_rad_s = 1e-6;
-  c.model_file = "(in memory)";
-  c.max_m = 1024;
-  c.live_window_points = 4096;
-  c.arw_m = 4;
-  c.bias_instability_m = 64;
-  c.rrw_m = 512;
-  c.ramp_m = 512;
-  c.bias_m = 1;
-  c.monitor.block_samples = 500;
-  for (std::size_t i = 0; i < health::kFlagCount; ++i)
-    c.monitor.hysteresis[i] = health::HysteresisConfig{i < health::kFirstDataFlag ? std::uint16_t{3} : std::uint16_t{1}, 4};
-  c.monitor.ramp_rad_s2 = health::AbsBand{2e-4, 8e-4};
-  c.monitor.bias_rad_s = health::AbsBand{2e-3, 5e-3};
+  firmware::DaemonConfig c = testing::vcan_daemon_config(axes);
+  testing::set_vcan_hysteresis(c);
   return c;
 }
 
-model::Params nominal_model() {
-  model::Params p;
-  p.set(model::Component::kBias, 1e-3);
-  p.set(model::Component::kArw, 1e-4);
-  p.set(model::Component::kRrw, 1e-6);
-  return p;
-}
+using testing::nominal_model;
 
 struct Rig {
   firmware::Monitor mon;

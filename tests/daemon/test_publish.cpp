@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "daemon_test_config.hpp"
 #include "monitor.hpp"
 #include "protocol/health.hpp"
 #include "protocol/message.hpp"
@@ -19,34 +20,15 @@ using namespace driftwatch;
 namespace {
 
 firmware::DaemonConfig publish_config(unsigned axes) {
-  firmware::DaemonConfig c;
-  c.axes = axes;
-  c.rate_hz = 1000.0;
-  c.rate_lsb_rad_s = 1e-6;
-  c.model_file = "(in memory)";
+  firmware::DaemonConfig c = testing::vcan_daemon_config(axes);
   c.max_m = 512;
-  c.live_window_points = 4096;
-  c.arw_m = 4;
-  c.bias_instability_m = 64;
-  c.rrw_m = 512;
-  c.ramp_m = 512;
-  c.bias_m = 1;
-  c.monitor.block_samples = 500;
   c.publish_period_s = 0.1;
   c.tick_period_s = 0.05;
   c.telemetry.period_s = 0.0;
-  c.monitor.ramp_rad_s2 = health::AbsBand{2e-4, 8e-4};
-  c.monitor.bias_rad_s = health::AbsBand{2e-3, 5e-3};
   return c;
 }
 
-model::Params nominal_model() {
-  model::Params p;
-  p.set(model::Component::kBias, 1e-3);
-  p.set(model::Component::kArw, 1e-4);
-  p.set(model::Component::kRrw, 1e-6);
-  return p;
-}
+using testing::nominal_model;
 
 struct Published {
   std::int64_t t_ns;

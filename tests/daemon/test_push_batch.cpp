@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "daemon_test_config.hpp"
 #include "monitor.hpp"
 #include "protocol/native.hpp"
 #include "sim/synth.hpp"
@@ -18,32 +19,13 @@ using namespace driftwatch;
 namespace {
 
 firmware::DaemonConfig batch_config() {
-  firmware::DaemonConfig c;
-  c.axes = 3;
-  c.rate_hz = 1000.0;
-  c.rate_lsb_rad_s = 1e-6;
-  c.model_file = "(in memory)";
-  c.max_m = 1024;
-  c.live_window_points = 4096;
-  c.arw_m = 4;
-  c.bias_instability_m = 64;
-  c.rrw_m = 512;
-  c.ramp_m = 512;
-  c.bias_m = 1;
-  c.monitor.block_samples = 500;
-  c.monitor.bias_rad_s = health::AbsBand{2e-3, 5e-3};
+  firmware::DaemonConfig c = testing::vcan_daemon_config(3);
   c.telemetry.period_s = 2.0;  // reports read the estimates between evaluations
   c.telemetry.max_frames_per_s = 200.0;
   return c;
 }
 
-model::Params batch_model() {
-  model::Params p;
-  p.set(model::Component::kBias, 1e-3);
-  p.set(model::Component::kArw, 1e-4);
-  p.set(model::Component::kRrw, 1e-6);
-  return p;
-}
+model::Params batch_model() { return testing::nominal_model(); }
 
 struct Run {
   std::vector<protocol::CanFrame> sent;
