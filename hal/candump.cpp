@@ -188,10 +188,24 @@ bool parse_common(std::string_view line, CandumpRecord& out) {
   if (sp == nullptr || sp == i0) return false;
   c = sp + 1;
   if (e - c < 9 || c[8] != '#') return false;
-  std::uint64_t nibbles = 0;
-  if (!eight_hex_nibbles(c, nibbles)) return false;
-  const std::uint32_t id = hex_number(nibbles);
-  if (id > protocol::kEffMask) return false;  // (an error frame's flag, bit 29, is beyond the mask)
+  // The identifier: one of the few a log repeats (the sensor's axes), or 8 hex digits at once.
+  std::uint64_t id_text = 0;
+  std::memcpy(&id_text, c, 8);
+  std::size_t slot = 0;
+  while (slot < rep.id_count && rep.id_text[slot] != id_text) ++slot;
+  std::uint32_t id = 0;
+  if (slot < rep.id_count) {
+    id = rep.id_value[slot];
+  } else {
+    std::uint64_t nibbles = 0;
+    if (!eight_hex_nibbles(c, nibbles)) return false;
+    id = hex_number(nibbles);
+    if (id > protocol::kEffMask) return false;  // (an error frame's flag, bit 29, is beyond the mask)
+    rep.id_text[rep.id_next] = id_text;
+    rep.id_value[rep.id_next] = id;
+    rep.id_next = (rep.id_next + 1U) % CandumpRecord::Repeat::kIds;
+    if (rep.id_count < CandumpRecord::Repeat::kIds) ++rep.id_count;
+  }
   c += 9;
   protocol::CanFrame f;
   f.extended = true;

@@ -25,14 +25,20 @@ struct CandumpRecord {
   protocol::CanFrame frame;
   bool rtr = false;
   // Kept by parse_candump_line() for the next line of the same log, not part of the record's value: the
-  // seconds digits of the last line and the first bytes of "IFACE " with their mask, so that a line of the
-  // same second on the same interface (most lines of a log) skips their parse and their search. A caller that
-  // changes `iface` between two parses resets it (`repeat = {}`).
+  // seconds digits of the last line, the first bytes of "IFACE " with their mask and the last identifiers, so
+  // that a line of the same second on the same interface with a known identifier (most lines of a log) skips
+  // their parse and their search. A caller that changes `iface` between two parses resets it (`repeat = {}`).
   struct Repeat {
     char sec_digits[10] = {};
     std::uint64_t sec = ~std::uint64_t{0};  // ~0: none yet
     std::uint64_t iface_word = 0;           // "IFACE " little-endian, when it has at most 8 bytes
     std::uint64_t iface_mask = 0;           // 0: not kept (a longer name is compared with memcmp)
+    // The last kIds distinct 29-bit identifiers' 8 hex digits (as read, either case) and their values.
+    static constexpr std::size_t kIds = 4;
+    std::uint64_t id_text[kIds] = {};
+    std::uint32_t id_value[kIds] = {};
+    std::size_t id_count = 0;  // slots filled
+    std::size_t id_next = 0;   // the slot the next new identifier takes
   } repeat;
 };
 

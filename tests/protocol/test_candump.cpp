@@ -258,3 +258,29 @@ TEST_CASE("feed.candump: one record through a log whose seconds and interfaces c
     CHECK(r.frame.data[0] == l.first_byte);
   }
 }
+
+TEST_CASE("feed.candump: one record through more identifiers than it keeps, in both cases", "[feed][candump]") {
+  // The fixed-layout path keeps the last few identifiers' digits: six of them (upper and lower case) in a random
+  // order, so that some lines find theirs kept and some do not, and invalid ones between, must each read as
+  // written.
+  const char* const ids[] = {"0CFF10E2", "0CFF11E2", "0cff12e2", "18FF3F80", "0CFF12E2", "1FFFFFFF"};
+  const std::uint32_t values[] = {0x0CFF10E2, 0x0CFF11E2, 0x0CFF12E2, 0x18FF3F80, 0x0CFF12E2, 0x1FFFFFFF};
+  const std::uint32_t seed = 20261218;
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  CandumpRecord r;
+  std::string why;
+  for (int i = 0; i < 600; ++i) {
+    const auto k = static_cast<std::size_t>(rng() % 7U);
+    if (k == 6) {
+      CHECK_FALSE(parse_candump_line("(0000000001.000002) vcan0 0CFF1XE2#0102030405060708", r, why));
+      CHECK_FALSE(parse_candump_line("(0000000001.000002) vcan0 2CFF10E2#0102030405060708", r, why));
+      continue;
+    }
+    const std::string line = std::string("(0000000001.000002) vcan0 ") + ids[k] + "#0102030405060708";
+    INFO(line);
+    REQUIRE(parse_candump_line(line, r, why));
+    CHECK(r.frame.id == values[k]);
+    CHECK(r.frame.extended);
+  }
+}
