@@ -72,7 +72,7 @@
 // instructions per frame inclusive, evaluations included, 233 of them the frame's own path (dispatch, sequence
 // policy, health monitor's step) and 95 the decode (scripts/bench-replay.sh: the difference of 60 s and 120 s
 // of driftwatch --replay at the daemon's defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu
-// -icount): 6 386 per frame for the whole pipeline on the recorded golden stream (firmware/baremetal
+// -icount): 6 363 per frame for the whole pipeline on the recorded golden stream (firmware/baremetal
 // monitor_cm4), most of it the evaluations' software double arithmetic (docs/benchmarks.md).
 //
 // Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
