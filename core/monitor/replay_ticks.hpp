@@ -12,6 +12,8 @@ namespace driftwatch::monitor {
 
 class ReplayTicks {
  public:
+  // tick_period_ns: period_ns(config.tick_period_s), > 0 for every configuration Monitor::init() takes (a
+  // non-positive one is taken as 1 ns rather than looping forever).
   explicit ReplayTicks(std::int64_t tick_period_ns) : period_ns_(tick_period_ns > 0 ? tick_period_ns : 1) {}
 
   // Before the frame stamped t_ns: tick(t) for every tick due at or before it.
