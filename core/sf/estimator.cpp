@@ -539,15 +539,25 @@ namespace {
 // splits where a run's sources cross from a ring into the chunk) over more increments.
 constexpr std::size_t kBlockPoints = DRIFTWATCH_SF_BLOCK_POINTS;
 static_assert(kBlockPoints >= 16U && kBlockPoints <= 4096U, "DRIFTWATCH_SF_BLOCK_POINTS must be 16..4096");
-// One kernel call covers at most kRunMax increments, and every |d^N| in it must be <= 2^26 for its 64-bit
-// partials to be exact: each square <= 2^52, a call's sum of squares <= 2^63 (per SIMD lane far less), the
-// sum of increments <= 2^37; and the low 32 bits of d^N, read as signed, are d^N itself, so a 32 x 32 -> 64
-// multiply gives the exact square. The kernel ORs (d^N + 2^26) over the call: the OR stays below 2^27
-// exactly when every term does, i.e. when -2^26 <= d^N < 2^26. Otherwise the call's partials are discarded
-// and its increments take the 128-bit path.
+// One kernel call covers at most kRunMax = 2^11 increments with 64-bit partial sums, exact under a bound on
+// every |d^N| of the call that the kernel checks by ORing (d^N + half) over the call: the OR stays below
+// 2 half exactly when every term lies in [-half, half).
+//  - narrow (half = 2^26): the low 32 bits of d^N, read as signed, are d^N itself, so one 32 x 32 -> 64
+//    multiply gives the exact square; each square <= 2^52, a call's sum of squares <= 2^63.
+//  - wide (half = 2^51): d = h 2^26 + l with l = d mod 2^26 in [0, 2^26) and h = floor(d / 2^26) in
+//    [-2^25, 2^25), so d^2 = h^2 2^52 + h l 2^27 + l^2 from three 32 x 32 -> 64 multiplies; over a call
+//    sum l^2 < 2^63, |sum h l| < 2^62 and sum h^2 <= 2^61 are exact in 64 bits and are combined once per call
+//    in 128 bits. (The low 32 bits of d >> 26, logical or arithmetic, are h whenever h fits 32 bits.)
+// The sum of increments stays below 2^62 in both. A call outside its bound is discarded: a narrow call is
+// redone wide, a wide one takes the 128-bit per-increment path. The sums are the same exact integers
+// whichever kernel formed them.
 constexpr std::size_t kRunMax = 2048;
 constexpr std::uint64_t kHalfBound = std::uint64_t{1} << 26U;
 constexpr std::uint64_t kBlockBound = std::uint64_t{1} << 27U;
+constexpr std::uint64_t kWideHalfBound = std::uint64_t{1} << 51U;
+constexpr std::uint64_t kWideBound = std::uint64_t{1} << 52U;
+constexpr unsigned kWideLowBits = 26U;
+constexpr std::uint64_t kWideLowMask = (std::uint64_t{1} << kWideLowBits) - 1U;
 // A ring that takes fewer points than this from a chunk takes them point by point (push()'s path): a run's
 // set-up would cost more than it saves (on an octave ladder, the rings with d > kBlockPoints / 32).
 constexpr std::size_t kMinRunPoints = 32;
@@ -559,62 +569,91 @@ constexpr std::size_t kMinRunPoints = 32;
 // overlap) are read in place, with runs split where they wrap.
 constexpr std::size_t kHistoryMax = DRIFTWATCH_SF_BLOCK_HISTORY;
 
+// A kernel call's partial sums, modulo 2^64 (exact, and read as signed where signed, inside the call's bound).
 struct RunSums {
-  std::int64_t s1[kMaxOrder];
-  std::uint64_t s2[kMaxOrder];
-  std::uint64_t bound;  // OR over the call and its orders of (d^N + 2^26); exact iff < kBlockBound
+  std::uint64_t s1[kMaxOrder];  // sum of d^N (signed)
+  std::uint64_t ll[kMaxOrder];  // narrow: sum of (d^N)^2; wide: sum of l^2
+  std::uint64_t hl[kMaxOrder];  // wide: sum of h l (signed)
+  std::uint64_t hh[kMaxOrder];  // wide: sum of h^2
+  std::uint64_t bound;          // OR over the call and its orders of (d^N + half)
 };
 
-// The per-increment step shared by the kernels: sum, exact square (when in bound), bound word.
-inline void fold(std::int64_t v, std::int64_t& a1, std::uint64_t& a2, std::uint64_t& bd) {
-  a1 += v;
-  const auto lo = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint32_t>(static_cast<std::uint64_t>(v))));
-  a2 += static_cast<std::uint64_t>(lo * lo);
-  bd |= static_cast<std::uint64_t>(v) + kHalfBound;
+// The exact sum of squares of order k + 1 of a call within its bound: h^2 2^52 + h l 2^27 + l^2 summed (< 2^116).
+wide::U128 run_sumsq(const RunSums& rs, unsigned k) {
+  wide::U128 s{rs.hh[k] << 52U, rs.hh[k] >> 12U};
+  (void)wide::add(s, wide::U128{rs.ll[k], 0U});
+  const auto hl = static_cast<std::int64_t>(rs.hl[k]);
+  const std::uint64_t mag = wide::magnitude(hl);
+  const wide::U128 cross{mag << 27U, mag >> 37U};
+  // A negative cross term never exceeds the other two: their total is a sum of squares.
+  if (hl >= 0) {
+    (void)wide::add(s, cross);
+  } else {
+    (void)wide::sub(s, cross);
+  }
+  return s;
+}
+
+// The per-increment step shared by the kernels: sum, exact square (within the bound), bound word. Unsigned
+// (modular) sums, so that a call beyond its bound, whose sums are discarded, has no signed overflow.
+template <bool Wide>
+inline void fold(std::int64_t v, RunSums& rs, unsigned k) {
+  const auto u = static_cast<std::uint64_t>(v);
+  rs.s1[k] += u;
+  if constexpr (Wide) {
+    const std::uint64_t l = u & kWideLowMask;
+    const auto h = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> kWideLowBits)));
+    rs.ll[k] += l * l;
+    rs.hl[k] += static_cast<std::uint64_t>(h * static_cast<std::int64_t>(l));
+    rs.hh[k] += static_cast<std::uint64_t>(h * h);
+    rs.bound |= u + kWideHalfBound;
+  } else {
+    const auto lo = static_cast<std::int64_t>(static_cast<std::int32_t>(static_cast<std::uint32_t>(u)));
+    rs.ll[k] += static_cast<std::uint64_t>(lo * lo);
+    rs.bound |= u + kHalfBound;
+  }
 }
 
 // Increments j = begin .. len - 1 of a run: src[i][j] = x(t_j - i m). Eq. 4 by successive differences:
 // after round n, p0 = d^n.
-template <unsigned V>
-inline void run_scalar(const std::int64_t* const* src, std::size_t begin, std::size_t len, std::int64_t* a1,
-                       std::uint64_t* a2, std::uint64_t& bd) {
+template <unsigned V, bool Wide>
+inline void run_scalar(const std::int64_t* const* src, std::size_t begin, std::size_t len, RunSums& rs) {
   for (std::size_t j = begin; j < len; ++j) {
     std::int64_t p[V + 1];
     for (unsigned i = 0; i <= V; ++i) p[i] = src[i][j];
     for (unsigned n = 1; n <= V; ++n) {
       for (unsigned i = 0; i + n <= V; ++i) p[i] -= p[i + 1U];
-      fold(p[0], a1[n - 1U], a2[n - 1U], bd);
+      fold<Wide>(p[0], rs, n - 1U);
     }
   }
 }
 
-template <unsigned V>
-void run_kernel_generic(const std::int64_t* const* src, std::size_t len, RunSums& out) {
-  std::int64_t a1[V] = {};
-  std::uint64_t a2[V] = {};
-  std::uint64_t bd = 0;
-  run_scalar<V>(src, 0, len, a1, a2, bd);
-  for (unsigned n = 0; n < V; ++n) {
-    out.s1[n] = a1[n];
-    out.s2[n] = a2[n];
-  }
-  out.bound = bd;
-}
-
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(DRIFTWATCH_NO_AVX2)
 #define DRIFTWATCH_SF_AVX2 1
-// Four increments per step in 64-bit lanes; vpmuldq squares the low 32 bits of each lane (exact in bound).
-template <unsigned V>
+// Four increments per step in 64-bit lanes; vpmuldq / vpmuludq square the low 32 bits of each lane (narrow)
+// or multiply the halves h and l (wide).
+__attribute__((target("avx2"))) inline std::uint64_t lane_sum(__m256i v) {
+  alignas(32) std::uint64_t lane[4];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lane), v);
+  return lane[0] + lane[1] + lane[2] + lane[3];
+}
+
+template <unsigned V, bool Wide>
 __attribute__((target("avx2"))) void run_kernel_avx2(const std::int64_t* const* src, std::size_t len,
                                                      RunSums& out) {
   __m256i a1[V];
-  __m256i a2[V];
+  __m256i ll[V];
+  __m256i hl[V];
+  __m256i hh[V];
   for (unsigned n = 0; n < V; ++n) {
     a1[n] = _mm256_setzero_si256();
-    a2[n] = _mm256_setzero_si256();
+    ll[n] = _mm256_setzero_si256();
+    hl[n] = _mm256_setzero_si256();
+    hh[n] = _mm256_setzero_si256();
   }
   __m256i bd = _mm256_setzero_si256();
-  const __m256i off = _mm256_set1_epi64x(static_cast<long long>(kHalfBound));
+  const __m256i off = _mm256_set1_epi64x(static_cast<long long>(Wide ? kWideHalfBound : kHalfBound));
+  const __m256i mask = _mm256_set1_epi64x(static_cast<long long>(kWideLowMask));
   std::size_t j = 0;
   for (; j + 4U <= len; j += 4U) {
     __m256i p[V + 1];
@@ -622,55 +661,69 @@ __attribute__((target("avx2"))) void run_kernel_avx2(const std::int64_t* const* 
     for (unsigned n = 1; n <= V; ++n) {
       for (unsigned i = 0; i + n <= V; ++i) p[i] = _mm256_sub_epi64(p[i], p[i + 1U]);
       a1[n - 1U] = _mm256_add_epi64(a1[n - 1U], p[0]);
-      a2[n - 1U] = _mm256_add_epi64(a2[n - 1U], _mm256_mul_epi32(p[0], p[0]));
+      if constexpr (Wide) {
+        const __m256i l = _mm256_and_si256(p[0], mask);
+        const __m256i h = _mm256_srli_epi64(p[0], static_cast<int>(kWideLowBits));
+        ll[n - 1U] = _mm256_add_epi64(ll[n - 1U], _mm256_mul_epu32(l, l));
+        hl[n - 1U] = _mm256_add_epi64(hl[n - 1U], _mm256_mul_epi32(h, l));
+        hh[n - 1U] = _mm256_add_epi64(hh[n - 1U], _mm256_mul_epi32(h, h));
+      } else {
+        ll[n - 1U] = _mm256_add_epi64(ll[n - 1U], _mm256_mul_epi32(p[0], p[0]));
+      }
       bd = _mm256_or_si256(bd, _mm256_add_epi64(p[0], off));
     }
   }
+  for (unsigned n = 0; n < V; ++n) {
+    out.s1[n] = lane_sum(a1[n]);
+    out.ll[n] = lane_sum(ll[n]);
+    out.hl[n] = Wide ? lane_sum(hl[n]) : 0U;
+    out.hh[n] = Wide ? lane_sum(hh[n]) : 0U;
+  }
   alignas(32) std::uint64_t lane[4];
-  std::int64_t s1[V];
-  std::uint64_t s2[V];
-  for (unsigned n = 0; n < V; ++n) {
-    _mm256_store_si256(reinterpret_cast<__m256i*>(lane), a1[n]);
-    s1[n] = static_cast<std::int64_t>(lane[0] + lane[1] + lane[2] + lane[3]);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(lane), a2[n]);
-    s2[n] = lane[0] + lane[1] + lane[2] + lane[3];
-  }
   _mm256_store_si256(reinterpret_cast<__m256i*>(lane), bd);
-  std::uint64_t b = lane[0] | lane[1] | lane[2] | lane[3];
-  run_scalar<V>(src, j, len, s1, s2, b);
-  for (unsigned n = 0; n < V; ++n) {
-    out.s1[n] = s1[n];
-    out.s2[n] = s2[n];
-  }
-  out.bound = b;
+  out.bound = lane[0] | lane[1] | lane[2] | lane[3];
+  run_scalar<V, Wide>(src, j, len, out);
 }
 #endif
 
-template <unsigned V>
+template <unsigned V, bool Wide>
 void run_kernel(const std::int64_t* const* src, std::size_t len, RunSums& out) {
+  out = RunSums{};
 #ifdef DRIFTWATCH_SF_AVX2
   if (__builtin_cpu_supports("avx2")) {
-    run_kernel_avx2<V>(src, len, out);
+    run_kernel_avx2<V, Wide>(src, len, out);
     return;
   }
 #endif
-  run_kernel_generic<V>(src, len, out);
+  run_scalar<V, Wide>(src, 0, len, out);
 }
 
+template <bool Wide>
 void run_dispatch(unsigned v, const std::int64_t* const* src, std::size_t len, RunSums& out) {
   switch (v) {
-    case 1: run_kernel<1>(src, len, out); break;
+    case 1: run_kernel<1, Wide>(src, len, out); break;
 #if DRIFTWATCH_SF_MAX_ORDER >= 2
-    case 2: run_kernel<2>(src, len, out); break;
+    case 2: run_kernel<2, Wide>(src, len, out); break;
 #endif
 #if DRIFTWATCH_SF_MAX_ORDER >= 3
-    case 3: run_kernel<3>(src, len, out); break;
+    case 3: run_kernel<3, Wide>(src, len, out); break;
 #endif
 #if DRIFTWATCH_SF_MAX_ORDER >= 4
-    case 4: run_kernel<4>(src, len, out); break;
+    case 4: run_kernel<4, Wide>(src, len, out); break;
 #endif
     default: break;
   }
+}
+
+// Whether a level's increments are usually beyond the narrow kernel's bound: the mean square of some order
+// at or above 2^46 (rms 2^23, an eighth of the bound). It only chooses the kernel tried first.
+bool wide_first(const Accumulator* a, unsigned v) {
+  for (unsigned k = 0; k < v; ++k) {
+    if (a[k].count == 0U) continue;
+    wide::U128 rest = a[k].sumsq;
+    if (wide::sub(rest, wide::U128{a[k].count << 46U, a[k].count >> 18U})) return true;
+  }
+  return false;
 }
 
 }  // namespace
@@ -867,7 +920,8 @@ void Estimator::block_level(Level& lv, const Ring& ring, const Source& src_pts, 
 
   Accumulator* a = acc(0) + static_cast<std::size_t>(&lv - levels()) * vmax;
   // Increments u = ta .. tb - 1 for orders 1..v, in runs where every source x(u - i m) is contiguous, at
-  // most kRunMax long.
+  // most kRunMax long. The narrow kernel first unless this level's sums or an earlier run call for the wide one.
+  bool wide_runs = wide_first(a, vmax);
   auto runs = [&](std::uint64_t ta, std::uint64_t t_stop, unsigned v) {
     while (ta < t_stop) {
       std::uint64_t tb = src_pts.run_end(ta, t_stop, v, m);
@@ -876,11 +930,20 @@ void Estimator::block_level(Level& lv, const Ring& ring, const Source& src_pts, 
       for (unsigned i = 0; i <= v; ++i) src[i] = src_pts.at(ta - i * m);
       const std::size_t len = static_cast<std::size_t>(tb - ta);
       RunSums rs{};
-      run_dispatch(v, src, len, rs);
-      if (rs.bound < kBlockBound) {
+      bool exact = false;
+      if (!wide_runs) {
+        run_dispatch<false>(v, src, len, rs);
+        exact = rs.bound < kBlockBound;
+        wide_runs = !exact;
+      }
+      if (!exact) {
+        run_dispatch<true>(v, src, len, rs);
+        exact = rs.bound < kWideBound;
+      }
+      if (exact) {
         for (unsigned k = 0; k < v; ++k) {
           Accumulator& ak = a[k];
-          if (!wide::add(ak.sumsq, wide::U128{rs.s2[k], 0U})) {
+          if (!wide::add(ak.sumsq, run_sumsq(rs, k))) {
             // Would pass 2^128: redo this order per increment so that exactly the overflowing ones drop.
             for (std::size_t j = 0; j < len; ++j) {
               std::int64_t p[kMaxOrder + 1];
@@ -892,7 +955,7 @@ void Estimator::block_level(Level& lv, const Ring& ring, const Source& src_pts, 
             }
             continue;
           }
-          (void)wide::add(ak.sum, rs.s1[k]);
+          (void)wide::add(ak.sum, static_cast<std::int64_t>(rs.s1[k]));
           ak.count += len;
         }
       } else {

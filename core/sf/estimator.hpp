@@ -175,8 +175,9 @@ class Estimator {
   // n valid samples at once: the same state, byte for byte, as n calls of push(). Faster: the samples go in
   // chunks of up to 4096 (256 on bare metal); each ring's levels run over the chunk's points it takes as
   // straight loops (AVX2 on x86-64 when the CPU has it) with 64-bit partial sums per run of <= 2048
-  // increments, exact while every |d^N| <= 2^26 in the run (otherwise that run takes the 128-bit
-  // per-increment path). A ring whose history fits (max_order * lag <= 256) is read as one array with its
+  // increments: one square per increment while every |d^N| <= 2^26 in the run, three 32 x 32 -> 64 products
+  // (d split at bit 26) while every |d^N| <= 2^51, otherwise the 128-bit per-increment path; the same exact
+  // sums in every case. A ring whose history fits (max_order * lag <= 256) is read as one array with its
   // history copied in front; a ring taking fewer than 32 points of a chunk takes them one by one as push()
   // does. Stack: 8 * (2 * 256 + 1.5 * 4096) bytes (54 KiB; 4 KiB on bare metal).
   void push_block(const std::int64_t* values_counts, std::size_t n);

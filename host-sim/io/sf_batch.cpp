@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <new>
+#include <sys/mman.h>
 #include <string>
 
 #include "fixed/wide_arith.hpp"
@@ -41,6 +44,34 @@ sf::Config config_for(const SfRequest& r, unsigned max_order, const std::vector<
 
 struct alignas(sf::Estimator::kStorageAlign) Block {
   unsigned char bytes[sf::Estimator::kStorageAlign];
+};
+
+// The estimators' storage, allocated once and reused pass after pass. Not zero-filled here: init() clears
+// the bytes it lays out. Above 2 MiB (full overlap: tens of MB of history) it is aligned to 2 MiB and offered
+// to the kernel as huge pages, so that init()'s clearing takes one page fault per 2 MiB instead of per 4 KiB
+// (a third of the whole process's CPU time at 10^7 samples, octave taus, N <= 3, with 4 KiB pages).
+class StateStorage {
+ public:
+  explicit StateStorage(std::size_t bytes) {
+    constexpr std::size_t kHuge = std::size_t{2} << 20U;
+    if (bytes >= kHuge) {
+      const std::size_t rounded = (bytes + kHuge - 1U) / kHuge * kHuge;
+      p_ = static_cast<Block*>(std::aligned_alloc(kHuge, rounded));
+#ifdef MADV_HUGEPAGE
+      if (p_ != nullptr) (void)::madvise(p_, rounded, MADV_HUGEPAGE);
+#endif
+    } else {
+      p_ = static_cast<Block*>(std::aligned_alloc(alignof(Block), (bytes + sizeof(Block) - 1U) / sizeof(Block) * sizeof(Block)));
+    }
+    if (p_ == nullptr) throw std::bad_alloc();
+  }
+  ~StateStorage() { std::free(p_); }
+  StateStorage(const StateStorage&) = delete;
+  StateStorage& operator=(const StateStorage&) = delete;
+  Block* blocks() const { return p_; }
+
+ private:
+  Block* p_ = nullptr;
 };
 
 // Eq. 3: every used first increment of the de-biased angle lacks exactly b m counts (it spans m valid
@@ -248,7 +279,7 @@ SfResult run_sf_blocks(const BlockReader& read, std::int64_t bias, const SfReque
   const std::size_t instances = plan.groups.size();
   const std::size_t per_pass =
       std::min(instances, std::max<std::size_t>(1U, pass_storage_bytes / (blocks * sizeof(Block))));
-  std::vector<Block> storage(blocks * per_pass);  // allocated once, reused pass after pass
+  const StateStorage storage(blocks * per_pass * sizeof(Block));
   std::vector<sf::Estimator> est(per_pass);
   // Runs of valid samples go through push_block (same state as push(), several times faster);
   // missing or saturated samples one by one.
@@ -288,7 +319,7 @@ SfResult run_sf_blocks(const BlockReader& read, std::int64_t bias, const SfReque
     live = std::min(per_pass, instances - first);
     for (std::size_t k = 0; k < live; ++k) {
       const sf::Config c = config_for(r, plan.max_order, plan.groups[first + k]);
-      const sf::ConfigStatus st = est[k].init(c, storage.data() + k * blocks, blocks * sizeof(Block));
+      const sf::ConfigStatus st = est[k].init(c, storage.blocks() + k * blocks, blocks * sizeof(Block));
       if (st != sf::ConfigStatus::kOk) throw InputError(std::string("estimator configuration: ") + sf::to_string(st));
     }
     read(sink);

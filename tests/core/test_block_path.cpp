@@ -5,11 +5,13 @@
 #include <catch2/catch.hpp>
 
 #include <cstdint>
+#include <algorithm>
 #include <cstring>
 #include <memory>
 #include <random>
 #include <vector>
 
+#include "naive_reference.hpp"
 #include "sf/estimator.hpp"
 #include "sf/tau_ladder.hpp"
 
@@ -17,7 +19,10 @@ using driftwatch::sf::Config;
 using driftwatch::sf::ConfigStatus;
 using driftwatch::sf::Estimator;
 using driftwatch::sf::InputKind;
+using driftwatch::sf::RawEstimate;
 using driftwatch::sf::SampleStatus;
+using driftwatch::testing::Int256;
+using driftwatch::testing::NaiveSample;
 
 namespace {
 
@@ -98,4 +103,57 @@ TEST_CASE("push_block over long calls equals push(), byte for byte", "[sf][prope
   REQUIRE(blk.est.cumulative(0, 1).count == one.est.cumulative(0, 1).count);
   REQUIRE(one.bytes == blk.bytes);
   REQUIRE(std::memcmp(one.storage, blk.storage, one.bytes) == 0);
+}
+
+TEST_CASE("push_block with full overlap equals the naive reference exactly, every kernel's range",
+          "[sf][property][block]") {
+  // Angle input (the naive reference then checks only the N + 1 points of each increment), a random walk whose
+  // step amplitude changes from segment to segment, so that runs of |d^N| fall in the narrow kernel's range
+  // (< 2^26), the wide one's (< 2^51) and beyond it (the 128-bit path), with the per-call sums checked against
+  // Eq. 4 written out in 256-bit integers (tests/core/naive_reference.hpp).
+  const std::uint64_t seed = GENERATE(range(700ULL, 706ULL));
+  INFO("seed " << seed);
+  std::mt19937_64 rng(seed);
+  Config c;
+  c.kind = InputKind::kAngleCounts;
+  c.max_order = 1U + static_cast<unsigned>(rng() % driftwatch::sf::kMaxOrder);
+  c.overlap_p = 0;
+  const std::vector<std::uint32_t> ms = octave(2048U);
+  CAPTURE(c.max_order);
+  Axis blk;
+  REQUIRE(blk.init(c, ms) == ConfigStatus::kOk);
+  const std::vector<std::int64_t> amps{3, 1LL << 14, 1LL << 21, 1LL << 33, 1LL << 44, 1LL << 47};
+  std::vector<NaiveSample> samples;
+  std::int64_t x = 0;
+  while (samples.size() < 24000U) {
+    const std::int64_t amp = amps[static_cast<std::size_t>(rng() % amps.size())];
+    std::uniform_int_distribution<std::int64_t> val(-amp, amp);
+    const std::size_t len = 1U + static_cast<std::size_t>(rng() % 3000U);
+    for (std::size_t k = 0; k < len; ++k) {
+      x += val(rng);
+      samples.push_back(NaiveSample{x, false});
+    }
+  }
+  std::vector<std::int64_t> values;
+  for (const NaiveSample& s : samples) values.push_back(s.value);
+  for (std::size_t i = 0; i < values.size();) {
+    const std::size_t len = std::min<std::size_t>(values.size() - i, 1U + static_cast<std::size_t>(rng() % 9000U));
+    blk.est.push_block(values.data() + i, len);
+    i += len;
+  }
+  const driftwatch::testing::NaiveRecord rec = driftwatch::testing::naive_record(samples, false);
+  std::uint64_t compared = 0;
+  for (std::size_t l = 0; l < blk.est.level_count(); ++l) {
+    for (unsigned n = 1; n <= c.max_order; ++n) {
+      const RawEstimate e = blk.est.cumulative(l, n);
+      const auto ref = driftwatch::testing::naive_sums(rec, n, e.m, 1U);
+      CAPTURE(l, n, e.m);
+      REQUIRE_FALSE(e.overflowed);
+      REQUIRE(e.count == ref.count);
+      REQUIRE(Int256::from_signed_words(e.sum.lo, e.sum.hi) == ref.sum);
+      REQUIRE(Int256::from_words(e.sumsq.lo, e.sumsq.hi) == ref.sumsq);
+      compared += e.count;
+    }
+  }
+  REQUIRE(compared > 100000U);
 }
