@@ -684,12 +684,78 @@ __attribute__((target("avx2"))) void run_kernel_avx2(const std::int64_t* const* 
   out.bound = lane[0] | lane[1] | lane[2] | lane[3];
   run_scalar<V, Wide>(src, j, len, out);
 }
+
+// The wide kernel on AVX-512 IFMA, eight increments per step: vpmadd52luq / vpmadd52huq add the low and the
+// high 52 bits of |d|^2 (|d| < 2^52, a 104-bit product) to two 64-bit sums, s = hi 2^52 + lo: RunSums' hh and
+// ll (hl = 0). Exact while every |d^N| < 2^52 (the OR of |d^N| over the call is below 2^52): per call
+// sum lo < 2^63 and sum hi < 2^63; vpabsq of -2^63 keeps bit 63, so it fails the bound.
+// Lane sum and OR by hand: GCC 12's _mm512_reduce_* warn (-Wuninitialized) inside their own header.
+__attribute__((target("avx512f"))) inline std::uint64_t lane_sum(__m512i v) {
+  alignas(64) std::uint64_t lane[8];
+  _mm512_store_si512(lane, v);
+  return lane[0] + lane[1] + lane[2] + lane[3] + lane[4] + lane[5] + lane[6] + lane[7];
+}
+__attribute__((target("avx512f"))) inline std::uint64_t lane_or(__m512i v) {
+  alignas(64) std::uint64_t lane[8];
+  _mm512_store_si512(lane, v);
+  return lane[0] | lane[1] | lane[2] | lane[3] | lane[4] | lane[5] | lane[6] | lane[7];
+}
+
+template <unsigned V>
+__attribute__((target("avx512f,avx512ifma"))) void run_kernel_ifma(const std::int64_t* const* src, std::size_t len,
+                                                                 RunSums& out) {
+  __m512i a1[V];
+  __m512i lo[V];
+  __m512i hi[V];
+  for (unsigned n = 0; n < V; ++n) {
+    a1[n] = _mm512_setzero_si512();
+    lo[n] = _mm512_setzero_si512();
+    hi[n] = _mm512_setzero_si512();
+  }
+  __m512i bd = _mm512_setzero_si512();
+  std::size_t j = 0;
+  for (; j + 8U <= len; j += 8U) {
+    __m512i p[V + 1];
+    for (unsigned i = 0; i <= V; ++i) p[i] = _mm512_loadu_si512(src[i] + j);
+    for (unsigned n = 1; n <= V; ++n) {
+      for (unsigned i = 0; i + n <= V; ++i) p[i] = _mm512_sub_epi64(p[i], p[i + 1U]);
+      a1[n - 1U] = _mm512_add_epi64(a1[n - 1U], p[0]);
+      const __m512i mag = _mm512_maskz_abs_epi64(0xFF, p[0]);  // (the unmasked form warns in GCC 12)
+      lo[n - 1U] = _mm512_madd52lo_epu64(lo[n - 1U], mag, mag);
+      hi[n - 1U] = _mm512_madd52hi_epu64(hi[n - 1U], mag, mag);
+      bd = _mm512_or_si512(bd, mag);
+    }
+  }
+  for (unsigned n = 0; n < V; ++n) {
+    out.s1[n] = lane_sum(a1[n]);
+    out.ll[n] = lane_sum(lo[n]);
+    out.hh[n] = lane_sum(hi[n]);
+    out.hl[n] = 0U;
+  }
+  // The tail through the scalar wide step: its bound word (d + 2^51) and its three sums add to these.
+  out.bound = lane_or(bd);
+  run_scalar<V, true>(src, j, len, out);
+}
+
+// DRIFTWATCH_NO_AVX512 keeps the AVX2 kernels on a CPU that has IFMA (to test them there).
+bool have_ifma() {
+#ifdef DRIFTWATCH_NO_AVX512
+  return false;
+#else
+  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512ifma");
+  return yes;
+#endif
+}
 #endif
 
 template <unsigned V, bool Wide>
 void run_kernel(const std::int64_t* const* src, std::size_t len, RunSums& out) {
   out = RunSums{};
 #ifdef DRIFTWATCH_SF_AVX2
+  if (Wide && have_ifma()) {
+    run_kernel_ifma<V>(src, len, out);
+    return;
+  }
   if (__builtin_cpu_supports("avx2")) {
     run_kernel_avx2<V, Wide>(src, len, out);
     return;
@@ -717,7 +783,11 @@ void run_dispatch(unsigned v, const std::int64_t* const* src, std::size_t len, R
 
 // Whether a level's increments are usually beyond the narrow kernel's bound: the mean square of some order
 // at or above 2^46 (rms 2^23, an eighth of the bound). It only chooses the kernel tried first.
+// With AVX-512 IFMA the wide kernel costs what the narrow one does and is always first.
 bool wide_first(const Accumulator* a, unsigned v) {
+#ifdef DRIFTWATCH_SF_AVX2
+  if (have_ifma()) return true;
+#endif
   for (unsigned k = 0; k < v; ++k) {
     if (a[k].count == 0U) continue;
     wide::U128 rest = a[k].sumsq;
