@@ -87,22 +87,32 @@ std::size_t ByteSource::pull(void* out, std::size_t bytes) {
 
 void ByteSource::fill() {
   if (eof_) return;
-  buf_.erase(0, pos_);
+  // The partial line moves to the front; the buffer grows only when it and a chunk do not fit (up to
+  // max_line_ + kChunk: a longer partial line has been refused by next_line). Never zero-filled.
+  const std::size_t keep = size_ - pos_;
+  if (cap_ < keep + kChunk) {
+    const std::size_t cap = std::min(std::max(2U * cap_, keep + kChunk), std::max(max_line_, keep) + kChunk);
+    std::unique_ptr<char[]> grown(new char[cap]);
+    if (keep > 0U) std::memcpy(grown.get(), buf_.get() + pos_, keep);
+    buf_ = std::move(grown);
+    cap_ = cap;
+  } else if (keep > 0U && pos_ > 0U) {
+    std::memmove(buf_.get(), buf_.get() + pos_, keep);
+  }
   scan_ -= pos_;
   pos_ = 0;
-  const std::size_t old = buf_.size();
-  buf_.resize(old + kChunk);
-  const std::size_t got = pull(&buf_[old], kChunk);
-  buf_.resize(old + got);
+  size_ = keep;
+  const std::size_t got = pull(buf_.get() + size_, kChunk);
+  size_ += got;
   if (got == 0U) eof_ = true;
 }
 
 bool ByteSource::next_line(std::string_view& line) {
   for (;;) {
-    const char* base = buf_.data();
-    const void* hit = scan_ < buf_.size() ? std::memchr(base + scan_, '\n', buf_.size() - scan_) : nullptr;
+    const char* base = buf_.get();
+    const void* hit = scan_ < size_ ? std::memchr(base + scan_, '\n', size_ - scan_) : nullptr;
     const std::size_t nl = hit == nullptr ? std::string::npos : static_cast<std::size_t>(static_cast<const char*>(hit) - base);
-    const std::size_t stop = nl == std::string::npos ? buf_.size() : nl;
+    const std::size_t stop = nl == std::string::npos ? size_ : nl;
     scanned_ += stop - scan_ + (nl == std::string::npos ? 0U : 1U);
     scan_ = stop;
     if (stop - pos_ > max_line_) {
@@ -117,9 +127,9 @@ bool ByteSource::next_line(std::string_view& line) {
       break;
     }
     if (eof_) {
-      if (pos_ >= buf_.size()) return false;
-      line = std::string_view(base + pos_, buf_.size() - pos_);
-      pos_ = buf_.size();
+      if (pos_ >= size_) return false;
+      line = std::string_view(base + pos_, size_ - pos_);
+      pos_ = size_;
       scan_ = pos_;
       unterminated_ = true;
       break;
@@ -142,7 +152,7 @@ std::size_t ByteSource::read(void* out, std::size_t bytes) {
   auto* dst = static_cast<unsigned char*>(out);
   std::size_t done = 0;
   while (done < bytes) {
-    if (pos_ >= buf_.size()) {
+    if (pos_ >= size_) {
       if (eof_) break;
       if (bytes - done >= kChunk) {
         // Nothing buffered and a whole chunk wanted: straight into `out` (zlib reads a plain file there too).
@@ -157,8 +167,8 @@ std::size_t ByteSource::read(void* out, std::size_t bytes) {
       fill();
       continue;
     }
-    const std::size_t take = std::min(bytes - done, buf_.size() - pos_);
-    std::memcpy(dst + done, buf_.data() + pos_, take);
+    const std::size_t take = std::min(bytes - done, size_ - pos_);
+    std::memcpy(dst + done, buf_.get() + pos_, take);
     pos_ += take;
     scan_ = std::max(scan_, pos_);
     done += take;

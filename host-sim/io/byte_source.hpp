@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -49,7 +50,9 @@ class ByteSource {
   void* gz_ = nullptr;  // gzFile
   int raw_fd_ = -1;     // a plain regular file, read without zlib
   std::string name_;
-  std::string buf_;
+  std::unique_ptr<char[]> buf_;
+  std::size_t size_ = 0;  // bytes of buf_ holding data
+  std::size_t cap_ = 0;   // bytes allocated
   std::size_t pos_ = 0;   // start of the unread data in buf_
   std::size_t scan_ = 0;  // buf_[pos_, scan_) holds no '\n' (already searched)
   std::size_t max_line_ = kDefaultMaxLineBytes;

@@ -31,6 +31,28 @@ struct Cell {
 
 bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
+// Number of ',' in p[0, n), eight bytes at a time: after x ^ ",,,,,,,,", a byte is zero exactly where a comma
+// was; ((x & 0x7f..) + 0x7f..) | x sets the high bit of every non-zero byte (no carry crosses bytes), so the
+// complement's high bits mark the zero bytes (summed by one multiply). The last n mod 8 bytes one by one.
+std::size_t count_commas(const char* p, std::size_t n) {
+  constexpr std::uint64_t kCommas = 0x2C2C2C2C2C2C2C2CULL;
+  constexpr std::uint64_t kLow7 = 0x7F7F7F7F7F7F7F7FULL;
+  std::size_t count = 0;
+  auto zero_bytes = [&](std::uint64_t w) {
+    const std::uint64_t x = w ^ kCommas;
+    const std::uint64_t t = ~(((x & kLow7) + kLow7) | x | kLow7);
+    return static_cast<std::size_t>(((t >> 7U) * 0x0101010101010101ULL) >> 56U);  // the sum of the bytes' bits
+  };
+  std::size_t i = 0;
+  for (; i + 8U <= n; i += 8U) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, p + i, 8U);
+    count += zero_bytes(w);
+  }
+  for (; i < n; ++i) count += p[i] == ',' ? 1U : 0U;  // (a partial memcpy into a word stalls its load)
+  return count;
+}
+
 std::string_view trim(std::string_view s, std::size_t& offset) {
   while (!s.empty() && is_blank(s.front())) {
     s.remove_prefix(1);
@@ -686,27 +708,31 @@ class TextRows {
   // Comma-separated: the spans up to the last selected field, then the remaining commas only counted
   // (`fields_` is the row's cell count).
   void locate(std::string_view line) {
-    spans_.clear();
     const char* p = line.data();
     const std::size_t n = line.size();
     if (comma_) {
+      // Written in place, the same slots row after row (a push_back per span costs a tenth of the reading).
+      if (spans_.size() <= last_want_) spans_.resize(last_want_ + 1U);
+      Span* const out = spans_.data();
+      std::size_t k = 0;
       std::size_t start = 0;
       for (;;) {
         std::size_t stop = start;
         while (stop < n && p[stop] != ',') ++stop;
-        spans_.push_back(Span{start, stop});
+        out[k].start = start;
+        out[k].stop = stop;
+        ++k;
         if (stop == n) break;
         start = stop + 1U;
-        if (spans_.size() > last_want_) {
-          std::size_t more = 0;
-          for (std::size_t i = start; i < n; ++i) more += p[i] == ',' ? 1U : 0U;
-          fields_ = spans_.size() + more + 1U;
+        if (k > last_want_) {
+          fields_ = k + count_commas(p + start, n - start) + 1U;
           return;
         }
       }
-      fields_ = spans_.size();
+      fields_ = k;
       return;
     }
+    spans_.clear();
     std::size_t i = 0;
     while (i < n) {
       while (i < n && is_blank(p[i])) ++i;

@@ -6,10 +6,12 @@
 #include <functional>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -96,6 +98,53 @@ TEST_CASE("decimal: random printed doubles parse to the value strtod reads", "[i
     const double ref = std::strtod(buf, nullptr);
     CHECK(std::fabs(static_cast<double>(back) - ref) <= 4e-16 * std::fabs(ref));
     CHECK((d.mantissa == 0 || d.mantissa % 10 != 0));
+  }
+}
+
+TEST_CASE("decimal: the exact value strtod rounds, on random and edge inputs", "[io][decimal][property]") {
+  // mantissa * 10^exponent is the text's exact value (up to 18 digits): printed back as "<m>e<e>" it is the same
+  // rational, so strtod must round it to the same double whatever the form (fixed or exponent,
+  // signs, leading and trailing zeros, subnormal or near the top of the range).
+  const std::uint32_t seed = std::random_device{}();
+  CAPTURE(seed);
+  std::mt19937_64 rng(seed);
+  std::vector<std::string> texts = {"4.9406564584124654e-324", "-2.2250738585072014E-308", "2.225073858507201e-308",
+                                    "1.7976931348623157e+308", "+000123.4500", "-0.000000000000000000000000001",
+                                    "123456789012345678", "0.123456789012345678", "-9.99999999999999999e-300", "1e-320",
+                                    "00000000000000000000000001.5", "7.e3", "-.25E-2", "0.0000"};
+  std::uniform_int_distribution<int> digits(1, 18);
+  std::uniform_int_distribution<int> ex(-330, 300);
+  std::uniform_int_distribution<int> form(0, 3);
+  for (int i = 0; i < 20000; ++i) {
+    std::string t;
+    const int nd = digits(rng);
+    if (rng() % 2 == 0) t += rng() % 2 == 0 ? "-" : "+";
+    for (int k = 0; k < nd; ++k) t += static_cast<char>('0' + rng() % 10);
+    switch (form(rng)) {
+      case 0: t.insert(t.size() - static_cast<std::size_t>(rng() % static_cast<unsigned>(nd)), "."); break;
+      case 1: t += "e" + std::to_string(ex(rng)); break;
+      case 2: t.insert(t.size() - static_cast<std::size_t>(rng() % static_cast<unsigned>(nd)), "."); t += "E" + std::to_string(ex(rng)); break;
+      default: t = "0.000" + t.substr(t[0] == '-' || t[0] == '+' ? 1U : 0U); break;
+    }
+    texts.push_back(t);
+  }
+  for (const std::string& t : texts) {
+    CAPTURE(t);
+    Decimal d;
+    REQUIRE(parse_decimal(t, d) == DecimalStatus::kOk);
+    REQUIRE_FALSE(d.rounded);
+    CHECK((d.mantissa == 0 || d.mantissa % 10 != 0));
+    const std::string back = std::to_string(d.mantissa) + "e" + std::to_string(d.exponent);
+    const double a = std::strtod(t.c_str(), nullptr);
+    const double b = std::strtod(back.c_str(), nullptr);
+    // The same double (a count has no sign of zero: "-0.0" is 0).
+    CHECK(a == b);
+  }
+  // Garbage is refused, never read as a prefix.
+  for (const char* bad : {"1.5x", "--1", "+-2", "1e+", "e5", ".", "1..2", "1e5.5", "0x1p3", "1,5", "1 2", "١"}) {
+    CAPTURE(bad);
+    Decimal d;
+    CHECK(parse_decimal(bad, d) == DecimalStatus::kInvalid);
   }
 }
 
@@ -589,4 +638,35 @@ TEST_CASE("a column longer than one storage chunk (2^23 values) is rescaled and 
   // offset = 7 counts x LSB 0.1: its last bit depends on how the target rounds the product (armhf and x86-64
   // differ by one ulp), so it is checked to 1e-15; the counts above are exact on every target.
   CHECK(c.offset == Approx(0.7).epsilon(1e-15));
+}
+
+TEST_CASE("reader: cells located and counted on rows longer and shorter than a word", "[io][reader]") {
+  // The selected cell in the middle of the row, the cells after it only counted (eight bytes at a time, then
+  // byte by byte): every row length around multiples of 8, then one row with one cell too many.
+  std::string text = "a,b,c,d,e,f,g,h,i,j,k\n";
+  std::vector<std::int64_t> want;
+  for (int r = 0; r < 40; ++r) {
+    std::string row;
+    for (int c = 0; c < 11; ++c) {
+      if (c > 0) row += ",";
+      const int v = c == 2 ? r - 20 : r % 7 == 0 ? 1234567 : r % 5;
+      row += std::to_string(v);
+    }
+    want.push_back(r - 20);
+    text += row + "\n";
+  }
+  driftwatch::io::TextOptions t;
+  t.columns = {"c"};
+  const std::string good = temp_file(text, ".csv");
+  const auto rec = driftwatch::io::read_text(good, t);
+  std::remove(good.c_str());
+  REQUIRE(rec.rows == 40U);
+  CHECK(rec.columns[0].counts.size() == 40U);
+  std::vector<double> got;
+  for (std::size_t i = 0; i < rec.rows; ++i) got.push_back(rec.columns[0].value(i));
+  for (std::size_t i = 0; i < want.size(); ++i) CHECK(got[i] == static_cast<double>(want[i]));
+  const std::string bad = temp_file(text + "1,2,3,4,5,6,7,8,9,10,11,12345678,\n", ".csv");
+  CHECK(error_of([&] { (void)driftwatch::io::read_text(bad, t); }).find(":42: ragged row: 13 fields, expected 11") !=
+        std::string::npos);
+  std::remove(bad.c_str());
 }
