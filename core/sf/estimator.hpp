@@ -50,7 +50,8 @@
 // max_order (max_order + 1) / 2 subtractions, max_order (64x64->128 square + 128-bit adds + count).
 // Bounded octave ladder with P = 16: about log2(P) + 2 = 6 level updates per sample. Measured (x86-64,
 // g++ 12 -O3, callgrind, bench/icount.sh): push() ~1 500 instructions/sample for N = 1..4, ~1 300 for
-// N = 1..3; push_block() 80 for N = 1..4, 62 for N = 1..3 (158 for full overlap to m = 4096, N = 1..4).
+// N = 1..3; push_block() 81 for N = 1..4, 62 for N = 1..3 (161 for full overlap to m = 4096, N = 1..4; AVX2
+// kernels, valgrind has no AVX-512).
 //
 // Limits: angle points are int64. Rate integration that would overflow int64 re-bases the angle (counted
 // in `input_overflows`, treated like a gap). While every angle point in the history has |x| < 2^58 the
@@ -175,8 +176,9 @@ class Estimator {
   // n valid samples at once: the same state, byte for byte, as n calls of push(). Faster: the samples go in
   // chunks of up to 4096 (256 on bare metal); each ring's levels run over the chunk's points it takes as
   // straight loops (AVX2 on x86-64 when the CPU has it) with 64-bit partial sums per run of <= 2048
-  // increments, exact while every |d^N| <= 2^26 in the run (otherwise that run takes the 128-bit
-  // per-increment path). A ring whose history fits (max_order * lag <= 256) is read as one array with its
+  // increments: one square per increment while every |d^N| <= 2^26 in the run, three 32 x 32 -> 64 products
+  // (d split at bit 26) while every |d^N| <= 2^51, otherwise the 128-bit per-increment path; the same exact
+  // sums in every case. A ring whose history fits (max_order * lag <= 256) is read as one array with its
   // history copied in front; a ring taking fewer than 32 points of a chunk takes them one by one as push()
   // does. Stack: 8 * (2 * 256 + 1.5 * 4096) bytes (54 KiB; 4 KiB on bare metal).
   void push_block(const std::int64_t* values_counts, std::size_t n);
