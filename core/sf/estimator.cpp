@@ -1,5 +1,6 @@
 // Streaming structure-function estimator (see estimator.hpp for the contract, cost and limits).
 #include "sf/estimator.hpp"
+#include "sf/kernel_cap.hpp"
 
 #include <cstring>
 
@@ -8,6 +9,13 @@
 #endif
 
 namespace driftwatch::sf {
+
+namespace {
+KernelCap g_kernel_cap = KernelCap::kBest;
+}  // namespace
+
+void set_kernel_cap(KernelCap cap) noexcept { g_kernel_cap = cap; }
+KernelCap kernel_cap() noexcept { return g_kernel_cap; }
 
 namespace {
 
@@ -737,14 +745,19 @@ __attribute__((target("avx512f,avx512ifma"))) void run_kernel_ifma(const std::in
   run_scalar<V, true>(src, j, len, out);
 }
 
-// DRIFTWATCH_NO_AVX512 keeps the AVX2 kernels on a CPU that has IFMA (to test them there).
+// DRIFTWATCH_NO_AVX512 leaves the IFMA kernel out of the build; set_kernel_cap() leaves it unused at run time.
 bool have_ifma() {
 #ifdef DRIFTWATCH_NO_AVX512
   return false;
 #else
   static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512ifma");
-  return yes;
+  return yes && kernel_cap() == KernelCap::kBest;
 #endif
+}
+
+bool have_avx2() {
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes && kernel_cap() != KernelCap::kScalar;
 }
 #endif
 
@@ -756,7 +769,7 @@ void run_kernel(const std::int64_t* const* src, std::size_t len, RunSums& out) {
     run_kernel_ifma<V>(src, len, out);
     return;
   }
-  if (__builtin_cpu_supports("avx2")) {
+  if (have_avx2()) {
     run_kernel_avx2<V, Wide>(src, len, out);
     return;
   }

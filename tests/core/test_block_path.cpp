@@ -13,12 +13,14 @@
 
 #include "naive_reference.hpp"
 #include "sf/estimator.hpp"
+#include "sf/kernel_cap.hpp"
 #include "sf/tau_ladder.hpp"
 
 using driftwatch::sf::Config;
 using driftwatch::sf::ConfigStatus;
 using driftwatch::sf::Estimator;
 using driftwatch::sf::InputKind;
+using driftwatch::sf::KernelCap;
 using driftwatch::sf::RawEstimate;
 using driftwatch::sf::SampleStatus;
 using driftwatch::testing::Int256;
@@ -105,14 +107,27 @@ TEST_CASE("push_block over long calls equals push(), byte for byte", "[sf][prope
   REQUIRE(std::memcmp(one.storage, blk.storage, one.bytes) == 0);
 }
 
+namespace {
+// Sets the estimator's kernel cap for one test and puts the default back.
+struct CapGuard {
+  explicit CapGuard(KernelCap cap) { driftwatch::sf::set_kernel_cap(cap); }
+  ~CapGuard() { driftwatch::sf::set_kernel_cap(KernelCap::kBest); }
+  CapGuard(const CapGuard&) = delete;
+  CapGuard& operator=(const CapGuard&) = delete;
+};
+}  // namespace
+
 TEST_CASE("push_block with full overlap equals the naive reference exactly, every kernel's range",
           "[sf][property][block]") {
   // Angle input (the naive reference then checks only the N + 1 points of each increment), a random walk whose
   // step amplitude changes from segment to segment, so that runs of |d^N| fall in the narrow kernel's range
   // (< 2^26), the wide one's (< 2^51) and beyond it (the 128-bit path), with the per-call sums checked against
   // Eq. 4 written out in 256-bit integers (tests/core/naive_reference.hpp).
+  // Every kernel this CPU has runs the same records: the caps below the best leave the faster kernels unused.
+  const KernelCap cap = GENERATE(KernelCap::kBest, KernelCap::kAvx2, KernelCap::kScalar);
   const std::uint64_t seed = GENERATE(range(700ULL, 706ULL));
-  INFO("seed " << seed);
+  INFO("seed " << seed << ", kernel cap " << static_cast<int>(cap));
+  const CapGuard guard(cap);
   std::mt19937_64 rng(seed);
   Config c;
   c.kind = InputKind::kAngleCounts;
