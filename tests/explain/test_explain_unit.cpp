@@ -12,6 +12,7 @@
 #include "explain/band.hpp"
 #include "explain/explain.hpp"
 #include "explain/report.hpp"
+#include "explain/step_locator.hpp"
 #include "explain/window_means.hpp"
 #include "fit/fit.hpp"
 #include "hidden_effect.hpp"
@@ -366,6 +367,51 @@ TEST_CASE("window-mean likelihoods tell a Gauss-Markov rate, a random walk and a
   CHECK(explain::profiled_lnl(mu, cov) == Approx(expect).epsilon(1e-12));
   cov[0] = -1.0;  // not positive definite
   CHECK(explain::profiled_lnl(mu, cov) == -HUGE_VAL);
+}
+
+// Records made here: white rate noise plus a rate random walk (the wander), with or without one level shift
+// at a known time, or with a ramp or a slow Gauss-Markov rate instead. The step must be located at its
+// time and size; the wanders, however large, must not reach the threshold.
+TEST_CASE("a single level shift is located in time; a random walk, a ramp and a slow Gauss-Markov rate are not",
+          "[explain][step]") {
+  const double tau0 = 0.01;
+  const std::size_t n = 32768;
+  const double duration = static_cast<double>(n) * tau0;
+  std::uint64_t s = 11;
+  auto gauss = [&s]() { return box_muller(s); };
+  const double white_sd = 0.01, walk_sd = 5e-4, step = 0.1;  // rad/s per sample, rad/s
+  const double beta = 0.1, gm_sigma = 0.05;                  // 1/s (beta T = 33), rad/s
+  const double phi = std::exp(-beta * tau0);
+  for (unsigned t = 0; t < 10; ++t) {
+    const std::size_t at = n / 4 + t * (n / 20);  // 25 .. 70 % of the record
+    std::vector<double> with(n), walk(n), ramp(n), gm(n);
+    double w = 0.0, x = gm_sigma * gauss();
+    for (std::size_t i = 0; i < n; ++i) {
+      w += walk_sd * gauss();
+      x = phi * x + gm_sigma * std::sqrt(1.0 - phi * phi) * gauss();
+      const double white = white_sd * gauss();
+      walk[i] = w + white;
+      with[i] = walk[i] + (i >= at ? (t % 2U == 0U ? step : -step) : 0.0);
+      ramp[i] = 1e-3 * static_cast<double>(i) * tau0 + white;
+      gm[i] = x + white;
+    }
+    const explain::LocalStep a = explain::locate_step(with, tau0);
+    CAPTURE(t, a.z, a.at_s, a.size_rad_s, a.window_s);
+    REQUIRE(a.valid);
+    CHECK(a.localised);
+    CHECK(std::fabs(a.at_s - static_cast<double>(at) * tau0) <= 0.01 * duration);
+    CHECK(a.size_rad_s == Approx(t % 2U == 0U ? step : -step).epsilon(0.2));
+    for (const std::vector<double>* r : {&walk, &ramp, &gm}) {
+      const explain::LocalStep b = explain::locate_step(*r, tau0);
+      CAPTURE(b.z, b.at_s, b.window_s);
+      REQUIRE(b.valid);
+      CHECK_FALSE(b.localised);
+    }
+  }
+  // Too short for the finest scale's robust sd: not valid, never localised.
+  const explain::LocalStep c = explain::locate_step(std::vector<double>(500, 1.0), tau0);
+  CHECK_FALSE(c.valid);
+  CHECK_FALSE(c.localised);
 }
 
 // The sensor's output filter: white rate through a moving average of K = 2 samples (host-sim/sim's exact
