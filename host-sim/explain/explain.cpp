@@ -10,6 +10,7 @@
 #include "explain/expected_sf.hpp"
 #include "explain/parallel.hpp"
 #include "explain/periodogram.hpp"
+#include "explain/step_locator.hpp"
 #include "explain/window_means.hpp"
 #include "math_constants.hpp"
 
@@ -282,8 +283,9 @@ std::string evidence_for(Component c, const double* p, const RecordSf& meas, con
       break;
     case Component::kBiasStep:
       s = "a bias step adds tau^3/T to D^2 and D^3 like a rate random walk (" + slopes +
-          "), but the window means jump once at t = " + g3(p[1]) + " s (lnL single step " + fmt("%.1f", wt.lnl_step) +
-          " vs random walk " + fmt("%.1f", wt.lnl_rrw) + ")";
+          "), but the rate shifts once, by " + g3(p[0]) + " rad/s at t = " + fmt("%.1f", p[1]) +
+          " s, lifting the second increments of the windows around it only (lnL of the window means: single step " +
+          fmt("%.1f", wt.lnl_step) + " vs random walk " + fmt("%.1f", wt.lnl_rrw) + ")";
       break;
     default: s = "lowers BIC by " + g3(dbic(c)) + " (" + slopes + ")"; break;
   }
@@ -634,6 +636,14 @@ const Candidate* passing(const std::vector<Candidate>& cands, Component k, doubl
   return nullptr;
 }
 
+// The local step test in words (notes and evidence).
+std::string local_step_note(const LocalStep& ls) {
+  if (!ls.valid) return "the record is too short to locate a step";
+  return "largest local step " + g3(ls.size_rad_s) + " rad/s at t = " + fmt("%.1f", ls.at_s) + " s over windows of " +
+         g3(ls.window_s) + " s, " + fmt("%.1f", ls.z) + " robust sd of the record's own (localised from " +
+         fmt("%.0f", kLocalisedZ) + ": " + (ls.localised ? "yes" : "no") + ")";
+}
+
 // The evidence a pairwise decision leaves for the cause's sentence and the notes.
 struct DecisionEvidence {
   StepVsRrw step_rrw;          // window means: single step vs random walk (valid = false: not tested)
@@ -642,24 +652,31 @@ struct DecisionEvidence {
   double own_chi2_rrw = NAN;
 };
 
-// Decision rule 1, bias_step vs rrw (bias_step the best): both add tau^3/T-like rises to D^2 and D^3, which
-// the structure functions alone cannot separate. A best bias step whose window means do not jump like a
-// single step (the random walk's likelihood is at least as high) is out, and the best other candidate is
-// taken.
+// Decision rule 1, bias_step against the record's wander (bias_step the best): a step and a rate random
+// walk (or flicker, or a slow Gauss-Markov rate) all add tau^3/T-like rises to D^2 and D^3, which the
+// structure functions alone cannot separate; only a step lifts the second increments of a few windows
+// (step_locator.hpp). A best bias step that is not localised is out, and the best other candidate is taken
+// (which the caller names only if it passes the BIC threshold). The window means' likelihoods (single step
+// vs random walk) are evidence.
 Candidate decide_step_vs_rrw(const Context& cx, const std::vector<Candidate>& cands, const Candidate& chosen,
                              double step_noise, DecisionEvidence& ev, ExplainResult& res) {
-  if (chosen.component != Component::kBiasStep || passing(cands, Component::kRrw, cx.opt.min_delta_bic) == nullptr)
-    return chosen;
+  if (chosen.component != Component::kBiasStep) return chosen;
   Candidate out = chosen;
   ev.step_rrw = step_vs_rrw(cx.rate, cx.in.tau0_s, step_noise, cx.change_point.at_s);
-  if (ev.step_rrw.valid && !(ev.step_rrw.lnl_step > ev.step_rrw.lnl_rrw)) {
+  const LocalStep& ls = res.local_step;
+  if (!ls.localised) {
     const Candidate* next = nullptr;
     for (const Candidate& cd : cands)
       if (cd.ok && cd.component != Component::kBiasStep && (next == nullptr || cd.delta_bic > next->delta_bic)) next = &cd;
-    out = *next;
+    if (next == nullptr) {
+      out.ok = false;
+    } else {
+      out = *next;
+    }
   }
-  res.notes.push_back(std::string("bias_step vs rrw: window-mean lnL step ") + fmt("%.1f", ev.step_rrw.lnl_step) +
-                      ", rrw " + fmt("%.1f", ev.step_rrw.lnl_rrw) + " -> " + model::info(out.component).name);
+  res.notes.push_back("bias_step vs the record's wander: " + local_step_note(ls) + "; window-mean lnL step " +
+                      fmt("%.1f", ev.step_rrw.lnl_step) + ", rrw " + fmt("%.1f", ev.step_rrw.lnl_rrw) + " -> " +
+                      (out.ok ? model::info(out.component).name : "none"));
   return out;
 }
 
@@ -732,17 +749,21 @@ Candidate decide_gm_vs_rrw(const Context& cx, const std::vector<Candidate>& cand
   return out;
 }
 
-// Decision rule 3, rrw vs bias_step (rrw chosen, or kept over gm_rate, while a bias step also passes): the
-// window means decide between a single jump and a random walk.
+// Decision rule 3, the record's wander vs bias_step (rrw, bias_instability or gm_rate chosen, or kept over
+// gm_rate, while a bias step also passes): a single level shift is named in their place when it is
+// localised in time (step_locator.hpp), which none of the three produces.
 Candidate decide_rrw_vs_step(const Context& cx, const std::vector<Candidate>& cands, const Candidate& chosen,
                              double step_noise, DecisionEvidence& ev, ExplainResult& res) {
-  if (chosen.component != Component::kRrw) return chosen;
+  if (chosen.component != Component::kRrw && chosen.component != Component::kBiasInstability &&
+      chosen.component != Component::kGmRate)
+    return chosen;
   const Candidate* sc = passing(cands, Component::kBiasStep, cx.opt.min_delta_bic);
   if (sc == nullptr) return chosen;
   if (!ev.step_rrw.valid) ev.step_rrw = step_vs_rrw(cx.rate, cx.in.tau0_s, step_noise, cx.change_point.at_s);
-  const Candidate out = ev.step_rrw.valid && ev.step_rrw.lnl_step > ev.step_rrw.lnl_rrw ? *sc : chosen;
-  res.notes.push_back(std::string("rrw vs bias_step: window-mean lnL step ") + fmt("%.1f", ev.step_rrw.lnl_step) +
-                      ", rrw " + fmt("%.1f", ev.step_rrw.lnl_rrw) + " -> " + model::info(out.component).name);
+  const Candidate out = res.local_step.localised ? *sc : chosen;
+  res.notes.push_back(std::string(model::info(chosen.component).name) + " vs bias_step: " + local_step_note(res.local_step) +
+                      "; window-mean lnL step " + fmt("%.1f", ev.step_rrw.lnl_step) + ", rrw " +
+                      fmt("%.1f", ev.step_rrw.lnl_rrw) + " -> " + model::info(out.component).name);
   return out;
 }
 
@@ -875,6 +896,8 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
   const BaselineStage base = fit_baseline(cx, res);
   const FitData& d1 = base.data;
   res.change_point = change_point(rate, in.tau0_s);
+  res.local_step = locate_step(rate, in.tau0_s);
+  if (res.local_step.localised) res.change_point = {res.local_step.at_s, res.local_step.size_rad_s};
   cx.change_point = res.change_point;
 
   // 3-4. Misfit and causes, greedy: each round names the best candidate (BIC), the decision rules may
@@ -907,6 +930,10 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     const bool filter_tested_now = res.filter_vs_gm.tested && !filter_tested_before;
     chosen = decide_gm_vs_rrw(cx, cands, chosen, model_cs, ev, res);
     chosen = decide_rrw_vs_step(cx, cands, chosen, step_noise, ev, res);
+    if (!chosen.ok || chosen.delta_bic < opt.min_delta_bic) {
+      res.notes.push_back("no other candidate lowers BIC by " + g3(opt.min_delta_bic));
+      break;
+    }
 
     Cause cause;
     cause.component = chosen.component;
@@ -929,6 +956,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       cause.evidence += "; refitted with each one's own Monte Carlo band, chi2 gm_rate " + g3(ev.own_chi2_gm) +
                         " vs rrw " + g3(ev.own_chi2_rrw) +
                         (chosen.component == Component::kGmRate ? " (the bend is needed)" : " (the bend is not needed)");
+    if (chosen.component == Component::kBiasStep) cause.evidence += "; " + local_step_note(res.local_step);
     if (filter_tested_now && chosen.component == res.filter_vs_gm.winner)
       cause.evidence += filter_vs_gm_evidence(res.filter_vs_gm);
     res.causes.push_back(cause);

@@ -8,9 +8,10 @@
 //     terms of expected_sf.hpp), with its direction and factor.
 //  4. Causes: each candidate component is added to the model and fitted (the fits run on opt.threads); the one with the lowest BIC wins if
 //     it lowers BIC by more than min_delta_bic (calibrated on control records, docs/explain.md) and the baseline
-//     misfits; competing explanations are scored side by side (candidates); rrw and bias_step, which the
-//     structure functions alone cannot separate (both add tau^3 in D^2 and D^3 with D^3/D^2 = 3/2), are
-//     separated by a likelihood test on window means (a single jump vs a random walk); gm_rate and rrw are
+//     misfits; competing explanations are scored side by side (candidates); a bias_step, which the
+//     structure functions alone cannot tell from the record's wander (rrw, flicker, a slow gm_rate: all add
+//     tau^3-like rises in D^2 and D^3), is named only when it is localised in time (step_locator.hpp: a
+//     local step far beyond the record's own second increments), and then in their place; gm_rate and rrw are
 //     refitted with their own Monte Carlo bands, and gm_rate is named only when that chi2 is gm_over_rrw_chi2
 //     below rrw's and beta T >= gm_min_correlation_times. A named sinusoid's f comes from the rate's
 //     periodogram (periodogram.hpp). filtered_arw (the sensor's output filter) replaces arw when added; when
@@ -38,6 +39,7 @@
 #include "explain/periodogram.hpp"
 #include "explain/record_sf.hpp"
 #include "explain/sf_fit.hpp"
+#include "explain/step_locator.hpp"
 #include "fit/verdict.hpp"
 #include "model/components.hpp"
 #include "sf/estimator.hpp"
@@ -166,7 +168,8 @@ struct ExplainResult {
   std::vector<Candidate> candidates;  // first round, against the baseline
   std::vector<Cause> causes;
   Gain gain;
-  StepEstimate change_point;
+  StepEstimate change_point;      // the step time and size the fits use: the local step's when localised
+  LocalStep local_step;            // the step located in time (step_locator.hpp)
   FilterVsGm filter_vs_gm;         // tested = false: the two did not compete
   std::vector<std::string> notes;  // what was decided and why, in order
   double rate_mean_rad_s = 0.0;
