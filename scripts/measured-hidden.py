@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
 """The hidden-effect suite on measured data: hide an effect in a measured gyro record, run explain blind.
 
-For each record/axis stretch: `driftlab explain` on the untouched stretch (its own causes), then for each
-effect kind, size z and seed: `driftsim inject` adds the component (sized as the lift z of D^N over the
-untouched stretch's own D^N, explain/effect_size.hpp), `driftlab explain` runs blind, and the case is
-scored as in docs/validation-measured.md. Prints a markdown table (detection vs z per kind) and writes
+For each record/axis stretch: `driftlab explain` on the untouched stretch (its own causes), and on the
+stretch passed through `driftsim inject` with nothing added (z = 0: a zero-amplitude sinusoid), whose causes
+must be the untouched ones, name for name and parameter for parameter (inject and explain are
+deterministic). Then for each effect kind, size z and seed: `driftsim inject` adds the component (sized as
+the lift z of D^N over the untouched stretch's own D^N, explain/effect_size.hpp), `driftlab explain` runs
+blind, and the case is scored on the difference to the untouched stretch's causes, as in
+docs/validation-measured.md. Prints a markdown table (detection vs z per kind) and writes
 every case's outcome as JSON lines (--cases).
 
 Python 3 standard library only. Example (the development table of docs/validation-measured.md):
@@ -89,12 +92,16 @@ def run_explain(args, path, column):
 
 
 def inject(args, src, dst, kind, z, seed, duration_s):
-    shape, sign = shape_of(kind, seed, duration_s)
-    spec = kind + (":%s=%r" % shape if shape else "")
-    cmd = [args.driftsim, "inject", src, "--rate", str(RATE_HZ), "--add", spec, "--z", repr(z), "--seed", str(seed),
-           "--out", dst]
-    if sign < 0:
-        cmd.append("--negative")
+    """Adds KIND sized by z (z = 0: nothing, a sinusoid of zero amplitude) and returns its SI parameters."""
+    if z == 0:
+        cmd = [args.driftsim, "inject", src, "--rate", str(RATE_HZ), "--add", "sinusoid:A=0,f=1", "--out", dst]
+    else:
+        shape, sign = shape_of(kind, seed, duration_s)
+        spec = kind + (":%s=%r" % shape if shape else "")
+        cmd = [args.driftsim, "inject", src, "--rate", str(RATE_HZ), "--add", spec, "--z", repr(z), "--seed", str(seed),
+               "--out", dst]
+        if sign < 0:
+            cmd.append("--negative")
     p = subprocess.run(cmd, capture_output=True, text=True)
     if p.returncode != 0:
         raise SystemExit("inject failed: %s\n%s" % (" ".join(cmd), p.stderr.strip()))
@@ -147,6 +154,24 @@ def score(kind, truth, duration_s, base, res):
     return named, ok, gain_ok, "p " + " ".join("%s=%.4g" % kv for kv in p.items())
 
 
+def cause_list(res):
+    """The causes as (component, sorted parameters): what "the same causes" compares."""
+    return [(c["component"], sorted(c["params"].items())) for c in res["causes"]]
+
+
+def print_controls(controls):
+    """Per stretch: the untouched causes, whether nothing injected (z = 0) gives the same list, and bias_step."""
+    print("| record axis | samples | causes of the untouched stretch | z = 0 same causes |")
+    print("|---|---|---|---|")
+    for c in controls:
+        print("| %s %s | %d..%d | %s | %s |" % (c["record"], c["axis"], c["start"], c["start"] + c["samples"] - 1,
+              ", ".join(c["base_causes"]), "yes" if c["unchanged"] else "**no**"))
+    same = sum(c["unchanged"] for c in controls)
+    steps = sum("bias_step" in c["base_causes"] for c in controls)
+    print("\nUntouched causes unchanged with nothing injected: %d/%d; untouched stretches naming bias_step: %d/%d"
+          % (same, len(controls), steps, len(controls)))
+
+
 def print_table(results, kinds, sizes):
     """Correct / cases per kind and size, the untouched causes kept, and an all-kinds row."""
     print("| added component | " + " | ".join("z = %g" % z for z in sizes) + " | untouched causes kept |")
@@ -184,7 +209,12 @@ def main():
     kinds = args.kinds.split(",")
     sizes = [float(z) for z in args.sizes.split(",")]
     if args.tabulate is not None:
-        results = [json.loads(line) for path in args.tabulate for line in open(path) if line.strip()]
+        rows = [json.loads(line) for path in args.tabulate for line in open(path) if line.strip()]
+        controls = [r for r in rows if r.get("control")]
+        results = [r for r in rows if not r.get("control")]
+        if controls:
+            print_controls(controls)
+            print()
         print_table(results, kinds, sorted({r["z"] for r in results}))
         return
     recs = [r.split(":") for r in args.records.split(",")]
@@ -197,8 +227,24 @@ def main():
         path = os.path.join(tmp, "%s_%s.csv" % (rec, axis))
         cut_stretch(args.data, rec, axis, start, args.stretch, path)
         stretches[(rec, axis)] = path
+    def untouched(key):
+        """explain on the untouched stretch, and on it with nothing injected (z = 0)."""
+        rec, axis = key
+        path = stretches[key]
+        col = "gyro_%s_dps" % axis
+        base = run_explain(args, path, col)
+        dst = os.path.join(tmp, "%s_%s_zero.csv" % key)
+        inject(args, path, dst, None, 0, 0, duration)
+        zero = run_explain(args, dst, col)
+        os.remove(dst)
+        return base, {"control": True, "record": rec, "axis": axis, "start": start, "samples": args.stretch,
+                      "base_causes": [c["component"] for c in base["causes"]], "base": cause_list(base),
+                      "zero": cause_list(zero), "unchanged": cause_list(zero) == cause_list(base)}
+
     with ThreadPoolExecutor(args.jobs) as ex:
-        bases = dict(zip(stretches, ex.map(lambda k: run_explain(args, stretches[k], "gyro_%s_dps" % k[1]), stretches)))
+        pairs = dict(zip(stretches, ex.map(untouched, stretches)))
+    bases = {k: v[0] for k, v in pairs.items()}
+    controls = [v[1] for v in pairs.values()]
 
     jobs = []
     for (rec, axis), path in stretches.items():
@@ -228,13 +274,15 @@ def main():
     shutil.rmtree(tmp)
     if args.cases:
         with open(args.cases, "a") as f:
-            for r in results:
+            for r in controls + results:
                 f.write(json.dumps(r) + "\n")
 
     print("Untouched stretches (samples %d..%d, %g s), causes named by explain:" % (start, start + args.stretch - 1, duration))
     for (rec, axis), b in bases.items():
         print("- %s %s: %s" % (rec, axis, ", ".join(
             "%s (%s)" % (c["component"], ", ".join("%s %.3g" % kv for kv in c["params"].items())) for c in b["causes"])))
+    print()
+    print_controls(controls)
     print()
     print_table(results, kinds, sizes)
     print()
