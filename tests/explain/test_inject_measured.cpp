@@ -212,7 +212,7 @@ TEST_CASE("bad inject options say what and where, and write nothing", "[inject]"
   CHECK_FALSE(fs::exists(out));
 }
 
-TEST_CASE("measured data: a sinusoid hidden in ADIS16405 imu1 x is named, the stretch's own causes stay", "[inject][measured]") {
+TEST_CASE("measured data: a sinusoid and a step hidden in ADIS16405 imu1 x are named, the stretch's own causes stay", "[inject][measured]") {
   DRIFTWATCH_REQUIRE_DATA(gz, "imudata-adis16405/adis16405_imu1.csv.gz");
   // The first 16384 samples (163.84 s) of gyro_x_dps, the development stretch of docs/validation-measured.md.
   io::TextOptions t;
@@ -271,4 +271,39 @@ TEST_CASE("measured data: a sinusoid hidden in ADIS16405 imu1 x is named, the st
   INFO(with["causes"].dump());
   CHECK(named);
   CHECK(filter_kept);
+
+  // Nothing injected (a zero-amplitude sinusoid): the same causes, name for name and parameter for parameter.
+  const fs::path zero = temp_dir() / "imu1x_zero.csv";
+  REQUIRE(sh(DRIFTSIM_EXE, "inject '" + stretch.string() + "' --rate 100 --add sinusoid:A=0,f=1 --out '" + zero.string() + "'",
+             temp_dir() / "stdout.txt", err) == 0);
+  CHECK(explain(zero)["causes"] == base["causes"]);
+
+  // A bias step down at 60 % of the stretch, z = 30: named bias_step at its time (within 5 % of T) with its
+  // sign and its size within 50 %, and no other cause beyond the untouched stretch's; the untouched stretch
+  // names no step.
+  for (const auto& c : base["causes"]) CHECK(c["component"] != "bias_step");
+  const fs::path stepped = temp_dir() / "imu1x_step.csv";
+  REQUIRE(sh(DRIFTSIM_EXE, "inject '" + stretch.string() + "' --rate 100 --add bias_step:at=98.3 --z 30 --negative --seed 3 --out '" +
+                               stepped.string() + "'", temp_dir() / "stdout.txt", err) == 0);
+  std::ifstream hs(stepped);
+  std::getline(hs, line);
+  std::getline(hs, line);
+  const std::size_t s_at = line.find("size=");
+  REQUIRE(s_at != std::string::npos);
+  const double size_rad_s = std::stod(line.substr(s_at + 5U)) * kPi / 180.0;
+  const nlohmann::json st = explain(stepped);
+  INFO(st["causes"].dump());
+  bool step_named = false;
+  for (const auto& c : st["causes"]) {
+    // Nothing else new: the shift is not read as wander (flicker, a random walk) of the record's own.
+    bool in_base = false;
+    for (const auto& b : base["causes"]) in_base = in_base || b["component"] == c["component"];
+    CHECK((in_base || c["component"] == "bias_step"));
+    if (c["component"] != "bias_step") continue;
+    step_named = true;
+    CHECK(std::fabs(c["params"]["at"].get<double>() - 98.3) <= 0.05 * 163.84);
+    CHECK(c["params"]["size"].get<double>() < 0.0);
+    CHECK(std::fabs(c["params"]["size"].get<double>()) == Approx(std::fabs(size_rad_s)).epsilon(0.5));
+  }
+  CHECK(step_named);
 }
