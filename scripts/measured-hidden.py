@@ -22,6 +22,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 KINDS = ["ramp", "white_angle", "gm_rate", "bias_instability", "rrw", "sinusoid", "bias_step"]
@@ -209,7 +210,13 @@ def main():
     kinds = args.kinds.split(",")
     sizes = [float(z) for z in args.sizes.split(",")]
     if args.tabulate is not None:
-        rows = [json.loads(line) for path in args.tabulate for line in open(path) if line.strip()]
+        rows, seen = [], set()
+        for line in (line for path in args.tabulate for line in open(path) if line.strip()):
+            r = json.loads(line)
+            key = (r["record"], r["axis"], r["start"], r.get("control", False), r.get("kind"), r.get("z"), r.get("seed"))
+            if key not in seen:  # the same case from two runs (explain is deterministic): counted once
+                seen.add(key)
+                rows.append(r)
         controls = [r for r in rows if r.get("control")]
         results = [r for r in rows if not r.get("control")]
         if controls:
@@ -246,12 +253,23 @@ def main():
     bases = {k: v[0] for k, v in pairs.items()}
     controls = [v[1] for v in pairs.values()]
 
+    # Sizes in the order given: a run stopped early has whole sizes done (every case goes to --cases when
+    # it completes).
     jobs = []
-    for (rec, axis), path in stretches.items():
-        for kind in kinds:
-            for z in sizes:
+    for z in sizes:
+        for (rec, axis), path in stretches.items():
+            for kind in kinds:
                 for s in range(args.seeds):
                     jobs.append((rec, axis, path, kind, z, case_seed(args.seed_offset, kind, s, z)))
+    lock = threading.Lock()
+
+    def record(rows):
+        if args.cases:
+            with lock, open(args.cases, "a") as f:
+                for r in rows:
+                    f.write(json.dumps(r) + "\n")
+
+    record(controls)
 
     def one(job):
         rec, axis, path, kind, z, seed = job
@@ -264,18 +282,16 @@ def main():
         base_names = [c["component"] for c in base["causes"]]
         names = [c["component"] for c in res["causes"]]
         kept = [c for c in base_names if c in names]
-        return {"record": rec, "axis": axis, "start": start, "samples": args.stretch, "kind": kind, "z": z,
-                "seed": seed, "truth": truth, "causes": names, "base_causes": base_names, "named": named,
-                "params_ok": ok, "gain_ok": gain_ok, "correct": named and ok and gain_ok,
-                "base_kept": len(kept) == len(base_names), "note": note}
+        row = {"record": rec, "axis": axis, "start": start, "samples": args.stretch, "kind": kind, "z": z,
+               "seed": seed, "truth": truth, "causes": names, "base_causes": base_names, "named": named,
+               "params_ok": ok, "gain_ok": gain_ok, "correct": named and ok and gain_ok,
+               "base_kept": len(kept) == len(base_names), "note": note}
+        record([row])
+        return row
 
     with ThreadPoolExecutor(args.jobs) as ex:
         results = list(ex.map(one, jobs))
     shutil.rmtree(tmp)
-    if args.cases:
-        with open(args.cases, "a") as f:
-            for r in controls + results:
-                f.write(json.dumps(r) + "\n")
 
     print("Untouched stretches (samples %d..%d, %g s), causes named by explain:" % (start, start + args.stretch - 1, duration))
     for (rec, axis), b in bases.items():
