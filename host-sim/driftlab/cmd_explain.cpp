@@ -226,6 +226,7 @@ int run(int argc, char** argv) {
     if (r.causes.empty()) std::printf("  causes: none\n");
     for (const explain::Cause& c : r.causes)
       std::printf("  cause %s: %s\n", model::info(c.component).name, c.evidence.c_str());
+    for (const explain::GmAngleReview& g : r.gm_angle_review) std::printf("  baseline review: %s\n", g.evidence.c_str());
     std::printf("  extended %s chi2/dof %.3g; hold-out error %.3g -> %.3g; AIC delta %.4g\n",
                 explain::component_list(r.extended.fit.components).c_str(), r.extended.chi2_dof, r.gain.holdout_baseline,
                 r.gain.holdout_extended, r.gain.aic_delta);

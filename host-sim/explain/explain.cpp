@@ -784,6 +784,63 @@ Candidate decide_filter_vs_gm(const Context& cx, const std::vector<Candidate>& c
   return out;
 }
 
+// The model's white rate: filtered_arw when present (it takes arw's place), else arw.
+Component white_rate_of(const std::vector<Component>& cs) {
+  return has(cs, Component::kFilteredArw) ? Component::kFilteredArw : Component::kArw;
+}
+
+// Stage 4c, after each cause: does the extended model still need the baseline's gm_angle (GmAngleReview,
+// explain.hpp)? Its rate PSD is white above alpha, so beside the white rate it splits one white rate in two
+// and beside a gm_rate at the same rate the three trade. It is refitted away on the current band (dc) and
+// dropped when that costs less than min_delta_bic in BIC, the bar a cause clears to enter; the model and its
+// fit are then the ones without it.
+void review_gm_angle(const Context& cx, unsigned round, std::vector<Component>& model_cs, ModelFit& current,
+                     const FitData& dc, ExplainResult& res) {
+  if (!has(model_cs, Component::kGmAngle)) return;
+  std::vector<Component> without = model_cs;
+  without.erase(std::find(without.begin(), without.end(), Component::kGmAngle));
+  const ModelFit f = fit_model(without, dc, cx.held_for(without), &current.params);
+  GmAngleReview rv;
+  rv.after_cause = round + 1U;
+  ModelFit with = current;
+  with.chi2 = chi2_of(current.params, dc);
+  rv.chi2_with = with.chi2;
+  rv.alpha_per_s = current.params.get(Component::kGmAngle, 1);
+  for (const SfPoint& p : cx.meas.points) rv.tau_max_s = std::max(rv.tau_max_s, p.tau_s);
+  const double sigma = current.params.get(Component::kGmAngle, 0);
+  const double gm_white = 2.0 * sigma * sigma * rv.alpha_per_s;
+  const Component w = white_rate_of(model_cs);
+  rv.white_n_with = current.params.get(w, 0);
+  const double total = rv.white_n_with * rv.white_n_with + gm_white;
+  rv.white_share = total > 0.0 ? gm_white / total : 0.0;
+  ModelFit fw = f;
+  if (f.ok) {
+    fw.chi2 = chi2_of(f.params, dc);
+    rv.chi2_without = fw.chi2;
+    rv.delta_bic = fw.bic() - with.bic();
+    rv.white_n_without = f.params.get(w, 0);
+    rv.dropped = rv.delta_bic < cx.opt.min_delta_bic;
+  }
+  const std::string wn = model::info(w).name;
+  rv.evidence =
+      std::string("gm_angle ") + (rv.dropped ? "dropped" : "kept") + " after cause " + std::to_string(rv.after_cause) +
+      (f.ok ? ": removing it costs dBIC " + g3(rv.delta_bic) + (rv.dropped ? " < " : " >= ") + g3(cx.opt.min_delta_bic) +
+                  " (chi2 " + g3(rv.chi2_with) + " -> " + g3(rv.chi2_without) + ")"
+            : ": the fit without it failed") +
+      "; 1/alpha " + g3(1.0 / rv.alpha_per_s) + " s " +
+      (1.0 / rv.alpha_per_s > rv.tau_max_s ? "beyond the longest tau " + g3(rv.tau_max_s) + " s (white rate over every tau)"
+                                           : "within the longest tau " + g3(rv.tau_max_s) + " s") +
+      ", its white part above alpha " +
+      fmt("%.0f", 100.0 * rv.white_share) + " % of the white rate; " + wn + " N " + g3(rv.white_n_with) +
+      (f.ok ? " -> " + g3(rv.white_n_without) : std::string()) + " rad/s^0.5 without it";
+  res.notes.push_back(rv.evidence);
+  if (rv.dropped) {
+    model_cs = without;
+    current = fw;
+  }
+  res.gm_angle_review.push_back(rv);
+}
+
 // The sentence the filter decision adds to the named cause's evidence.
 std::string filter_vs_gm_evidence(const FilterVsGm& fg) {
   const bool filter = fg.winner == Component::kFilteredArw;
@@ -950,6 +1007,14 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
         cause_params_from(res.causes.back(), current, cx);
       }
       current.chi2 = chi2_of(current.params, dc);
+    }
+    const std::size_t reviews = res.gm_angle_review.size();
+    review_gm_angle(cx, round, model_cs, current, dc, res);
+    if (res.gm_angle_review.size() > reviews && res.gm_angle_review.back().dropped) {
+      cause_params_from(res.causes.back(), current, cx);
+      res.causes.back().evidence += "; " + res.gm_angle_review.back().evidence;
+    }
+    if (dc_is_current) {
       const ModelView check = view_of(current, meas, dc, opt.z_band);
       if (check.misfit.empty()) {
         res.notes.push_back("no misfit remains after " + std::string(model::info(chosen.component).name));

@@ -17,7 +17,8 @@
 //     it and gm_rate at its beta cap both pass, the one with the lower chi2 over the first octaves is named
 //     (FilterVsGm). Greedy: up to max_causes, stopping when the model with the
 //     causes so far leaves no misfit in its own Monte Carlo band (the next candidates are fitted with that
-//     band's sd and bias).
+//     band's sd and bias). After each cause the baseline's gm_angle is dropped when removing it costs less
+//     than min_delta_bic in BIC (GmAngleReview): its white part would split the one white rate.
 //  5. The extended model gets its own band; its remaining misfit is reported.
 //  6. Gain: two-fold hold-out (fit one half, predict the other's D^2 and D^3; metric: geometric mean over
 //     the two folds of the mean over points of
@@ -158,6 +159,27 @@ struct FilterVsGm {
   double filter_window_s = 0.0;    // filtered_arw's T = 1 / inv_T [s]
 };
 
+// Review of the baseline's gm_angle against the extended model (explain.cpp, review_gm_angle), after each
+// cause: gm_angle's rate PSD (Eq. 13 times omega^2) is 2 sigma^2 alpha omega^2 / (omega^2 + alpha^2), white
+// above alpha, so beside the white rate (arw or filtered_arw) the one physical white rate is split between the
+// two, and beside a gm_rate at the same rate the three trade (gm_angle + gm_rate at one rate is white rate
+// plus a gm_rate). gm_angle stays only when removing it raises BIC by at least min_delta_bic, the bar every
+// cause clears to enter; otherwise it is dropped and the model refitted without it, so the white rate's N is
+// the model's one white-rate density.
+struct GmAngleReview {
+  unsigned after_cause = 0;         // 1: after the first cause, ...
+  bool dropped = false;
+  double chi2_with = 0.0;           // the extended model's chi2 with gm_angle, on the current band
+  double chi2_without = 0.0;        // refitted without it, same band
+  double delta_bic = 0.0;           // BIC(without) - BIC(with): what removing it costs
+  double alpha_per_s = 0.0;         // its fitted alpha; 1/alpha against the longest tau
+  double tau_max_s = 0.0;
+  double white_share = 0.0;         // 2 sigma^2 alpha / (N^2 + 2 sigma^2 alpha): its share of the white rate above alpha
+  double white_n_with = 0.0;        // the white rate's N with gm_angle [rad/s^0.5]
+  double white_n_without = 0.0;     // N refitted without it
+  std::string evidence;             // the sentence (also in the notes)
+};
+
 struct ExplainResult {
   RecordSf meas;
   std::vector<double> meas_ci_lo_ln, meas_ci_hi_ln;  // the measurement's own 68 % interval (baseline band sd)
@@ -168,6 +190,7 @@ struct ExplainResult {
   Gain gain;
   StepEstimate change_point;
   FilterVsGm filter_vs_gm;         // tested = false: the two did not compete
+  std::vector<GmAngleReview> gm_angle_review;  // one per cause while gm_angle is in the model
   std::vector<std::string> notes;  // what was decided and why, in order
   double rate_mean_rad_s = 0.0;
 };

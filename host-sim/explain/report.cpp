@@ -39,6 +39,23 @@ json filter_json(const FilterVsGm& f) {
           {"filter_window_s", f.filter_window_s}};
 }
 
+json gm_angle_review_json(const std::vector<GmAngleReview>& rs) {
+  json a = json::array();
+  for (const GmAngleReview& r : rs)
+    a.push_back({{"after_cause", r.after_cause},
+                 {"dropped", r.dropped},
+                 {"chi2_with", r.chi2_with},
+                 {"chi2_without", r.chi2_without},
+                 {"delta_bic_removal", r.delta_bic},
+                 {"alpha", r.alpha_per_s},
+                 {"tau_max_s", r.tau_max_s},
+                 {"white_share", r.white_share},
+                 {"white_n_with", r.white_n_with},
+                 {"white_n_without", r.white_n_without},
+                 {"evidence", r.evidence}});
+  return a;
+}
+
 json params_json(const model::Params& p, const std::vector<Component>& cs, bool units) {
   json j = json::object();
   for (Component c : cs) {
@@ -172,6 +189,7 @@ json to_json(const ExplainResult& r, const ExplainOptions& o, const ReportContex
                {"bic_delta", r.gain.bic_delta},
                {"candidates", cands},
                {"filter_vs_gm_rate", filter_json(r.filter_vs_gm)},
+               {"gm_angle_review", gm_angle_review_json(r.gm_angle_review)},
                {"loop",
                 {{"h", h_text(l.spec)},
                  {"natural_hz", l.spec.natural_hz},
