@@ -405,3 +405,88 @@ TEST_CASE("explain names a moving-average output filter filtered_arw and keeps t
   CHECK(ext.get(Component::kFilteredArw, 0) == Approx(kN).epsilon(0.05));
   CHECK(1.0 / ext.get(Component::kFilteredArw, 1) == Approx(kWindow).epsilon(0.25));
 }
+
+// The output filter and a slow wander without any gm_angle: white rate through a 2-sample moving average
+// plus flicker (bias_instability, its Allan floor crossing the white rate's -1/2 line near 10 s, as on
+// ADIS16405). The paper baseline's gm_angle (Eq. 13), white above alpha, is a second white rate beside
+// filtered_arw; the data do not need it. explain must drop it after a cause (removing it costs less than the
+// BIC bar of a cause), end without it, and keep filtered_arw's N within 10 % of the generator's. (On this
+// record a fit that keeps gm_angle leaves it a negligible share of the white rate; on measured data it took
+// half, next test.)
+TEST_CASE("explain drops the baseline's gm_angle that splits the white rate and keeps N", "[explain][filter]") {
+  constexpr double kN = 1e-3;       // rad/s^0.5
+  constexpr double kWindow = 0.02;  // s: 2 samples at 100 Hz
+  constexpr double kB = 5e-4;       // rad/s: sigma_floor = 0.664 B = N / sqrt(10 s)
+  test::HiddenCase hc = test::make_control(5151);
+  hc.truth = model::Params{};
+  hc.truth.set(Component::kBias, 2e-4);
+  hc.truth.set(Component::kFilteredArw, kN, 1.0 / kWindow);
+  hc.truth.set(Component::kBiasInstability, kB);
+  explain::ExplainInput in;
+  in.counts = test::make_record(hc);
+  in.lsb_rad_s = test::kLsbRadS;
+  in.tau0_s = 1.0 / test::kRateHz;
+  in.name = "filter + flicker";
+  explain::ExplainOptions o;
+  o.mc_runs = 30;
+  o.threads = 2;
+  o.holdout = false;
+  const explain::ExplainResult r = explain::explain(in, o);
+  std::string notes;
+  for (const std::string& s : r.notes) notes += s + "\n";
+  CAPTURE(notes);
+  REQUIRE(!r.causes.empty());
+  CHECK(std::string(model::info(r.causes[0].component).name) == "filtered_arw");
+  const model::Params& ext = r.extended.fit.params;
+  const double gm_sigma = ext.get(Component::kGmAngle, 0), gm_alpha = ext.get(Component::kGmAngle, 1);
+  CAPTURE(gm_sigma, gm_alpha);
+  REQUIRE(ext.has(Component::kFilteredArw));
+  CHECK(ext.get(Component::kFilteredArw, 0) == Approx(kN).epsilon(0.10));
+  CHECK(!ext.has(Component::kGmAngle));
+  CHECK(r.extended.status == "ok");
+  REQUIRE(!r.gm_angle_review.empty());
+  CHECK(r.gm_angle_review.back().dropped);
+  CHECK(r.gm_angle_review.back().delta_bic < o.min_delta_bic);
+}
+
+// The same on measured data: ADIS16405 imu2 gyro x, its first 3 * 10^5 samples (3000 s at 100 Hz). Without the
+// review the extended model (filtered_arw, rrw) kept the paper baseline's gm_angle at alpha's lower bound,
+// white over every tau: filtered_arw's N came out 0.88 of sigma(1 s) and the fit did not converge. Reference:
+// the classic ARW of the same samples, sigma(1 s) * 60 = 2.421 deg/sqrt(h), from scripts/classic-allan.py
+// (independent of driftwatch's code):
+//   zcat adis16405_imu2.csv.gz | head -n 300001 > head.csv
+//   scripts/classic-allan.py head.csv --rate 100 --columns gyro_x_dps
+// explain's N must be within 10 % of it, the fit must converge, and gm_angle must be dropped.
+TEST_CASE("explain on ADIS16405 imu2 x keeps one white rate within 10 % of sigma(1 s)", "[explain][adis][filter]") {
+  DRIFTWATCH_REQUIRE_DATA(path, "imudata-adis16405/adis16405_imu2.csv.gz");
+  constexpr std::size_t kHead = 300000;
+  constexpr double kClassicArwDegSqrtH = 2.421;
+  io::TextOptions to;
+  to.columns.push_back("gyro_x_dps");
+  to.integrate = true;
+  to.max_order = 3;
+  const io::Recording rec = io::read_text(path, to);
+  const io::Column& col = rec.columns.at(0);
+  REQUIRE(col.counts.size() >= kHead);
+  explain::ExplainInput in;
+  for (std::size_t k = 0; k < kHead; ++k) in.counts.push_back(col.counts[k] / 5);  // 0.05 deg/s on the 0.01 grid
+  if (!col.status.empty()) in.status.assign(col.status.begin(), col.status.begin() + static_cast<std::ptrdiff_t>(kHead));
+  in.lsb_rad_s = col.quant.lsb * 5.0 * driftwatch::kPi / 180.0;
+  in.tau0_s = 0.01;
+  in.name = "imu2 gyro_x_dps head";
+  explain::ExplainOptions o;
+  o.threads = 2;
+  o.holdout = false;
+  const explain::ExplainResult r = explain::explain(in, o);
+  std::string notes;
+  for (const std::string& s : r.notes) notes += s + "\n";
+  CAPTURE(notes);
+  const model::Params& ext = r.extended.fit.params;
+  REQUIRE(ext.has(Component::kFilteredArw));
+  const double n_deg_sqrt_h = ext.get(Component::kFilteredArw, 0) * 180.0 / driftwatch::kPi * 60.0;
+  CHECK(n_deg_sqrt_h == Approx(kClassicArwDegSqrtH).epsilon(0.10));
+  CHECK(r.extended.verdict != fit::Verdict::kNotConverged);
+  CHECK(!ext.has(Component::kGmAngle));
+  REQUIRE(!r.gm_angle_review.empty());
+  CHECK(r.gm_angle_review.front().dropped);
+}
