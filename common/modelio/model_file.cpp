@@ -40,7 +40,8 @@ Domain domain(model::Component c, std::size_t k) {
     case Component::kPoly: return Domain::kAny;
     case Component::kGmAngle:
     case Component::kGmRate:
-    case Component::kSinusoid: return k == 0 ? Domain::kNonNegative : Domain::kPositive;
+    case Component::kSinusoid:
+    case Component::kResonance: return k == 0 ? Domain::kNonNegative : Domain::kPositive;
     case Component::kBiasStep: return k == 0 ? Domain::kAny : Domain::kNonNegative;
     default: return Domain::kNonNegative;
   }

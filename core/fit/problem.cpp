@@ -175,6 +175,7 @@ void clamp(const Workspace& w, Vec& theta) {
 }
 
 bool is_rate_param(Component c, std::size_t k) {
+  if (c == Component::kResonance) return k >= 1U;  // beta [1/s] and f0 [Hz]
   return k == 1U && (c == Component::kGmAngle || c == Component::kGmRate || c == Component::kSinusoid ||
                      c == Component::kFilteredArw);
 }

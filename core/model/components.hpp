@@ -25,11 +25,14 @@ enum class Component : std::uint8_t {
   kBiasStep,         // size [rad/s], at [s]      a step in the bias (simulator and explain only)
   kFilteredArw,      // N [rad/sqrt(s)], inv_T [1/s]  white rate through the sensor's output filter, a moving
                      //                           average of width T = 1 / inv_T (model/structure_function.hpp)
+  kResonance,        // sigma [rad/s], beta [1/s], f0 [Hz]  narrow-band rate: autocovariance
+                     //                           sigma^2 e^(-beta |t|) cos(2 pi f0 t) (a damped mechanical mode)
   kCount
 };
 
 inline constexpr std::size_t kComponentCount = static_cast<std::size_t>(Component::kCount);
-inline constexpr std::size_t kMaxParams = 2;
+// The most parameters of any component (resonance: sigma, beta, f0).
+inline constexpr std::size_t kMaxParams = 3;
 
 struct ParamInfo {
   const char* name;  // JSON / config key
@@ -45,19 +48,21 @@ struct ComponentInfo {
 };
 
 inline constexpr ComponentInfo kComponents[kComponentCount] = {
-    {Component::kBias, "bias", 1, {{"a1", "rad/s"}, {"", ""}}, "constant drift rate (Eq. 1)"},
-    {Component::kRamp, "ramp", 1, {{"a2", "rad/s^2"}, {"", ""}}, "rate ramp (Eq. 1)"},
-    {Component::kPoly, "poly", 2, {{"a3", "rad/s^3"}, {"a4", "rad/s^4"}}, "higher polynomial rate terms (Eq. 1)"},
-    {Component::kWhiteAngle, "white_angle", 1, {{"q", "rad"}, {"", ""}}, "white angle noise / quantisation"},
-    {Component::kArw, "arw", 1, {{"N", "rad/s^0.5"}, {"", ""}}, "white rate (angle random walk), Eq. 12"},
-    {Component::kGmAngle, "gm_angle", 2, {{"sigma", "rad"}, {"alpha", "1/s"}}, "exponentially correlated angle, Eq. 13"},
-    {Component::kGmRate, "gm_rate", 2, {{"sigma", "rad/s"}, {"beta", "1/s"}}, "exponentially correlated rate (Gauss-Markov bias)"},
-    {Component::kBiasInstability, "bias_instability", 1, {{"B", "rad/s"}, {"", ""}}, "flicker rate noise (IEEE Std 952)"},
-    {Component::kRrw, "rrw", 1, {{"K", "rad/s^1.5"}, {"", ""}}, "rate random walk"},
-    {Component::kSinusoid, "sinusoid", 2, {{"A", "rad/s"}, {"f", "Hz"}}, "sinusoidal rate"},
-    {Component::kBiasStep, "bias_step", 2, {{"size", "rad/s"}, {"at", "s"}}, "step in the bias at time `at`"},
-    {Component::kFilteredArw, "filtered_arw", 2, {{"N", "rad/s^0.5"}, {"inv_T", "1/s"}},
+    {Component::kBias, "bias", 1, {{"a1", "rad/s"}, {"", ""}, {"", ""}}, "constant drift rate (Eq. 1)"},
+    {Component::kRamp, "ramp", 1, {{"a2", "rad/s^2"}, {"", ""}, {"", ""}}, "rate ramp (Eq. 1)"},
+    {Component::kPoly, "poly", 2, {{"a3", "rad/s^3"}, {"a4", "rad/s^4"}, {"", ""}}, "higher polynomial rate terms (Eq. 1)"},
+    {Component::kWhiteAngle, "white_angle", 1, {{"q", "rad"}, {"", ""}, {"", ""}}, "white angle noise / quantisation"},
+    {Component::kArw, "arw", 1, {{"N", "rad/s^0.5"}, {"", ""}, {"", ""}}, "white rate (angle random walk), Eq. 12"},
+    {Component::kGmAngle, "gm_angle", 2, {{"sigma", "rad"}, {"alpha", "1/s"}, {"", ""}}, "exponentially correlated angle, Eq. 13"},
+    {Component::kGmRate, "gm_rate", 2, {{"sigma", "rad/s"}, {"beta", "1/s"}, {"", ""}}, "exponentially correlated rate (Gauss-Markov bias)"},
+    {Component::kBiasInstability, "bias_instability", 1, {{"B", "rad/s"}, {"", ""}, {"", ""}}, "flicker rate noise (IEEE Std 952)"},
+    {Component::kRrw, "rrw", 1, {{"K", "rad/s^1.5"}, {"", ""}, {"", ""}}, "rate random walk"},
+    {Component::kSinusoid, "sinusoid", 2, {{"A", "rad/s"}, {"f", "Hz"}, {"", ""}}, "sinusoidal rate"},
+    {Component::kBiasStep, "bias_step", 2, {{"size", "rad/s"}, {"at", "s"}, {"", ""}}, "step in the bias at time `at`"},
+    {Component::kFilteredArw, "filtered_arw", 2, {{"N", "rad/s^0.5"}, {"inv_T", "1/s"}, {"", ""}},
      "white rate through the sensor's output filter (moving average of width T = 1/inv_T)"},
+    {Component::kResonance, "resonance", 3, {{"sigma", "rad/s"}, {"beta", "1/s"}, {"f0", "Hz"}},
+     "narrow-band rate, autocovariance sigma^2 exp(-beta |t|) cos(2 pi f0 t): half-power width beta/pi Hz"},
 };
 
 constexpr const ComponentInfo& info(Component c) { return kComponents[static_cast<std::size_t>(c)]; }
@@ -67,11 +72,12 @@ struct Params {
   bool present[kComponentCount] = {};
   double value[kComponentCount][kMaxParams] = {};
 
-  void set(Component c, double p0, double p1 = 0.0) {
+  void set(Component c, double p0, double p1 = 0.0, double p2 = 0.0) {
     const auto i = static_cast<std::size_t>(c);
     present[i] = true;
     value[i][0] = p0;
     value[i][1] = p1;
+    value[i][2] = p2;
   }
   bool has(Component c) const { return present[static_cast<std::size_t>(c)]; }
   double get(Component c, std::size_t k = 0) const { return value[static_cast<std::size_t>(c)][k]; }

@@ -13,6 +13,8 @@
 //   gm_angle          S = omega^2 * 2 sigma^2 alpha / (omega^2 + alpha^2)   (Eq. 13 is the angle PSD)
 //   white_angle       S = omega^2 q^2 tau0 for |omega| < pi / tau0, else 0  (per-sample variance q^2)
 //   filtered_arw      S = N^2 |H(omega)|^2, H = sinc(omega T / 2) the moving average of width T = 1 / inv_T
+//   resonance         S = sigma^2 beta [1 / (beta^2 + (omega - w0)^2) + 1 / (beta^2 + (omega + w0)^2)], w0 = 2 pi f0
+//                     (the transform of sigma^2 e^(-beta|t|) cos(w0 t); power sigma^2; half-power width beta / pi Hz)
 //   sinusoid          a line: power A^2 / 2 at omega = +-2 pi f (see rate_line())
 //   bias              a line at omega = 0 of power a1^2 (deterministic; not a PSD)
 //   ramp, poly, bias_step: not stationary, no PSD (has_rate_psd() false)
@@ -29,7 +31,7 @@ namespace driftwatch::model {
 constexpr bool has_rate_psd(Component c) {
   return c == Component::kArw || c == Component::kBiasInstability || c == Component::kRrw ||
          c == Component::kGmRate || c == Component::kGmAngle || c == Component::kWhiteAngle ||
-         c == Component::kFilteredArw;
+         c == Component::kFilteredArw || c == Component::kResonance;
 }
 constexpr bool has_rate_line(Component c) { return c == Component::kSinusoid || c == Component::kBias; }
 
@@ -49,6 +51,13 @@ inline double rate_psd(Component c, const double* p, double omega_rad_s, double 
       const double x = 0.5 * w / p[1];  // omega T / 2
       const double h = x < 1e-4 ? 1.0 - x * x / 6.0 : std::sin(x) / x;
       return p[0] * p[0] * h * h;
+    }
+    case Component::kResonance: {
+      const double w0 = 2.0 * kPi * p[2];
+      const double b2 = p[1] * p[1];
+      const double dm = w - w0;
+      const double dp = w + w0;
+      return p[0] * p[0] * p[1] * (1.0 / (b2 + dm * dm) + 1.0 / (b2 + dp * dp));
     }
     default: return 0.0;
   }

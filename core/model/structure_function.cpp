@@ -1,6 +1,7 @@
 #include "model/structure_function.hpp"
 
 #include <cmath>
+#include <complex>
 
 #include "model/binomial.hpp"
 #include "math_constants.hpp"
@@ -23,6 +24,40 @@ double expm1_minus_quadratic(double x) {
     return sum;
   }
   return std::expm1(-x) + x - 0.5 * x * x;
+}
+
+// e^{-z} - 1 + z - z^2/2 for complex z, |z| < 0.5 (series from z^3).
+std::complex<double> complex_e3(std::complex<double> z) {
+  std::complex<double> term = -z * z * z / 6.0;  // (-z)^3 / 3!
+  std::complex<double> sum = 0.0;
+  for (int k = 3; k < 40 && std::abs(term) > 1e-18 * std::abs(sum); ++k) {
+    sum += term;
+    term *= -z / static_cast<double>(k + 1);
+  }
+  return sum;
+}
+
+// F(z) = e^{-z} - 1 + z, or F(z) - z^2/2 when drop_quadratic (small |z| only, see resonance_sf_sum).
+std::complex<double> resonance_kernel(std::complex<double> z, bool drop_quadratic) {
+  if (std::abs(z) < 0.5) return complex_e3(z) + (drop_quadratic ? 0.0 : 0.5) * z * z;
+  return std::exp(-z) - 1.0 + z;
+}
+
+// The resonance's variogram G(tau) = Re[2 sigma^2 / lambda^2 F(lambda tau)], lambda = beta - i w0: gm_rate's G
+// with beta -> lambda, since G = 2 int_0^tau (tau - u) R(u) du is linear in R and
+// R(u) = sigma^2 e^{-beta |u|} cos(w0 u) = Re[sigma^2 e^{-lambda |u|}].
+// D^N = -sum_d r_d G(d tau). For N >= 2 the z^2/2 term of F is annihilated (sum r_d d^2 = 0): where every
+// |lambda d tau| < 0.5 it is left out (series from z^3, no cancellation); elsewhere F itself is used at every d
+// (one function for the whole sum, as the identity needs).
+double resonance_sf_sum(const double* p, unsigned order, double tau) {
+  const std::complex<double> lambda(p[1], -2.0 * kPi * p[2]);
+  const std::complex<double> k = 2.0 * p[0] * p[0] / (lambda * lambda);
+  const bool drop = order >= 2U && std::abs(lambda) * tau * static_cast<double>(order) < 0.5;
+  std::complex<double> sum = 0.0;
+  for (unsigned d = 1; d <= order; ++d) {
+    sum += difference_autocorrelation(order, d) * resonance_kernel(lambda * (static_cast<double>(d) * tau), drop);
+  }
+  return -(k * sum).real();
 }
 
 // Variogram of white rate (PSD N^2) through a moving average of width T, per N^2: the angle increment over
@@ -75,6 +110,8 @@ bool params_valid(Component c, const double* p) {
       return p[0] >= 0.0 && p[1] > 0.0;
     case Component::kBiasStep:
       return p[1] >= 0.0;
+    case Component::kResonance:
+      return p[0] >= 0.0 && p[1] > 0.0 && p[2] > 0.0;
     case Component::kCount:
       break;
   }
@@ -193,6 +230,9 @@ SfValue component_sf(Component c, const double* p, unsigned order, double tau_s)
       }
       break;
     }
+    case Component::kResonance:
+      v = resonance_sf_sum(p, order, tau);
+      break;
     case Component::kCount:
       return {0.0, SfStatus::kBadParam};
   }
@@ -213,6 +253,10 @@ double component_variogram(Component c, const double* p, double tau_s) {
     case Component::kBiasInstability: return -(p[0] * p[0] / kPi) * t * t * std::log(t);
     case Component::kRrw: return -p[0] * p[0] * t * t * t / 6.0;
     case Component::kFilteredArw: return p[0] * p[0] * box_white_variogram(t, 1.0 / p[1]);
+    case Component::kResonance: {
+      const std::complex<double> lambda(p[1], -2.0 * kPi * p[2]);
+      return (2.0 * p[0] * p[0] / (lambda * lambda) * resonance_kernel(lambda * t, false)).real();
+    }
     case Component::kSinusoid: {
       const double w0 = 2.0 * kPi * p[1];
       const double s = std::sin(0.5 * w0 * t);

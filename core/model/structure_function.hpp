@@ -22,6 +22,9 @@
 //      sinusoid      (A / w0)^2 2^(2N-1) sin^(2N)(w0 tau / 2), w0 = 2 pi f (random-phase average)
 //      filtered_arw  G = N^2 (tau - T/3), tau >= T; N^2 (tau^2/T - tau^3/(3 T^2)), tau <= T (T = 1 / inv_T: white
 //                    rate through a moving average of width T; tau >= T: N^2 [C(2N-2,N-1) tau - C(2N,N) T / 6])
+//      resonance     G = Re[2 sigma^2 / lambda^2 (lambda tau - 1 + exp(-lambda tau))], lambda = beta - i w0,
+//                    w0 = 2 pi f0: gm_rate's G with beta -> lambda (G is linear in the autocovariance
+//                    sigma^2 e^(-beta|t|) cos(w0 t) = Re[sigma^2 e^(-lambda |t|)]); w0 = 0 is gm_rate
 //      bias a1       N = 1: a1^2 tau^2; N >= 2: 0
 //      ramp a2       N = 2: a2^2 tau^4; N >= 3: 0; N = 1 time-dependent        (Eq. 8 deterministic term,
 //      poly a3, a4   N = 3: 4 a3^2 tau^6 (a4 = 0); N = 4: 36 a4^2 tau^8          ((N-1)!)^2 a_N^2 tau^(2N),

@@ -12,7 +12,7 @@
 //   bits  0-1  axis (0..2)          bits 2-3 parameter index (0..param_count-1 of the component)
 //   bits  4-5  state (Level: 0 fitted, 1 poorly constrained, 2 fit failed, 3 component absent)
 //   bits  6-7  reserved (1)
-//   bits  8-15 component (model::Component numbering, core/model/components.hpp: 0 bias .. 11 filtered_arw)
+//   bits  8-15 component (model::Component numbering, core/model/components.hpp: 0 bias .. 12 resonance)
 //   bits 16-47 value, IEEE-754 binary32 LE, SI unit of that parameter (components.hpp); finite
 //   bits 48-51 rolling counter      bits 52-55 reserved (1)      bits 56-63 CRC-8
 //

@@ -21,7 +21,7 @@ double amplitude_for_effect(model::Component c, double shape_param, double z, co
   double lo = -40.0, hi = 10.0;
   for (int it = 0; it < 80; ++it) {
     const double mid = 0.5 * (lo + hi);
-    const double p[2] = {std::exp(mid), shape_param};
+    const double p[model::kMaxParams] = {std::exp(mid), shape_param};
     if (effect_size(c, p, base) < z) lo = mid; else hi = mid;
   }
   return std::exp(0.5 * (lo + hi));

@@ -284,6 +284,68 @@ class BiasStep final : public sim::Generator {
   double size_, at_, h_;
 };
 
+// Narrow-band rate x = Re z of the complex OU state dz = -lambda z dt + sigma sqrt(2 beta) dW_c, lambda =
+// beta - i w0, dW_c = dW_1 + i dW_2: autocovariance sigma^2 e^(-beta|t|) cos(w0 t) (model/rate_psd.hpp). Exact
+// over a step h: z' = e^{-lambda h} z + eps and integral of x over the step = Re(g z) + eps_I,
+// g = (1 - e^{-lambda h}) / lambda, with (Re eps, Im eps, eps_I) jointly Gaussian: with kernels
+// a(v) = e^{-lambda v}, b(v) = (1 - e^{-lambda v}) / lambda (v = h - u) and s = 2 beta sigma^2,
+//   var Re eps = var Im eps = s int |a|^2 = sigma^2 (1 - e^{-2 beta h}),   cov(Re eps, Im eps) = 0,
+//   cov(Re eps, eps_I) = s Re int a conj(b),   cov(Im eps, eps_I) = s Im int a conj(b),   var eps_I = s int |b|^2,
+//   int a conj(b) = [(1 - e^{-lambda h}) / lambda - (1 - e^{-2 beta h}) / (2 beta)] / conj(lambda),
+//   int |b|^2 = [h - 2 Re((1 - e^{-lambda h}) / lambda) + (1 - e^{-2 beta h}) / (2 beta)] / |lambda|^2
+// (var eps_I ~ h^3 at |lambda| h << 1 is a difference of O(h) terms: ~1e-16 / (|lambda| h)^2 relative error).
+// z_0 from the stationary law (Re, Im iid N(0, sigma^2)). Cost: 3 normal draws per step.
+class Resonance final : public sim::Generator {
+ public:
+  Resonance(double sigma, double beta, double f0, double h, Normal n) : inv_h_(1.0 / h), n_(n) {
+    const double decay = det::exp(-beta * h);
+    const double c = det::cos_2pi(f0 * h);
+    const double s = det::sin_2pi(f0 * h);
+    // e^{-lambda h} = e^{-beta h} e^{i w0 h}
+    er_ = decay * c;
+    ei_ = decay * s;
+    const double w0 = 2.0 * det::kPi * f0;
+    const double l2 = beta * beta + w0 * w0;
+    // g = (1 - e^{-lambda h}) / lambda = (1 - e) conj(lambda) / |lambda|^2, conj(lambda) = beta + i w0
+    const double ur = 1.0 - er_;
+    const double ui = -ei_;
+    gr_ = (ur * beta - ui * w0) / l2;
+    gi_ = (ur * w0 + ui * beta) / l2;
+    const double one_m_e2 = -det::expm1(-2.0 * beta * h);  // 1 - e^{-2 beta h}
+    const double q = one_m_e2 / (2.0 * beta);
+    // int a conj(b) = (g - q) / conj(lambda) = (g - q) lambda / |lambda|^2, lambda = beta - i w0
+    const double dr = gr_ - q;
+    const double di = gi_;
+    const double abr = (dr * beta + di * w0) / l2;
+    const double abi = (di * beta - dr * w0) / l2;
+    const double bb = (h - 2.0 * gr_ + q) / l2;
+    const double sc = 2.0 * beta * sigma * sigma;
+    const double var_e = sigma * sigma * one_m_e2;
+    l11_ = std::sqrt(var_e);
+    l31_ = l11_ > 0.0 ? sc * abr / l11_ : 0.0;
+    l32_ = l11_ > 0.0 ? sc * abi / l11_ : 0.0;
+    l33_ = std::sqrt(std::max(0.0, sc * bb - l31_ * l31_ - l32_ * l32_));
+    zr_ = sigma * n_.next();
+    zi_ = sigma * n_.next();
+  }
+  double step(std::uint64_t) override {
+    const double g1 = n_.next();
+    const double g2 = n_.next();
+    const double g3 = n_.next();
+    const double integral = gr_ * zr_ - gi_ * zi_ + l31_ * g1 + l32_ * g2 + l33_ * g3;
+    const double zr = er_ * zr_ - ei_ * zi_ + l11_ * g1;
+    const double zi = er_ * zi_ + ei_ * zr_ + l11_ * g2;
+    zr_ = zr;
+    zi_ = zi;
+    return integral * inv_h_;
+  }
+
+ private:
+  double inv_h_, er_ = 0.0, ei_ = 0.0, gr_ = 0.0, gi_ = 0.0;
+  double l11_ = 0.0, l31_ = 0.0, l32_ = 0.0, l33_ = 0.0, zr_ = 0.0, zi_ = 0.0;
+  Normal n_;
+};
+
 }  // namespace
 
 OuRateKernel OuRateKernel::make(double sigma, double beta, double h) {
@@ -321,9 +383,11 @@ double flicker_pole_variance(double b_rad_s, unsigned poles_per_decade) {
   return b_rad_s * b_rad_s * ln_r / det::kPi;
 }
 
-std::unique_ptr<sim::Generator> make_generator(model::Component c, double p0, double p1, double h,
-                                               std::uint64_t seed, double flicker_low_hz, double flicker_high_hz,
-                                               unsigned flicker_ppd, DrawMode draws) {
+std::unique_ptr<sim::Generator> make_generator(model::Component c, const double* p, double h, std::uint64_t seed,
+                                               double flicker_low_hz, double flicker_high_hz, unsigned flicker_ppd,
+                                               DrawMode draws) {
+  const double p0 = p[0];
+  const double p1 = p[1];
   const Normal n(seed, draws == DrawMode::kFast ? NormalMethod::kZiggurat : NormalMethod::kPolar);
   switch (c) {
     case Component::kBias: return std::make_unique<Bias>(p0);
@@ -340,6 +404,7 @@ std::unique_ptr<sim::Generator> make_generator(model::Component c, double p0, do
     case Component::kSinusoid: return std::make_unique<Sinusoid>(p0, p1, h);
     case Component::kBiasStep: return std::make_unique<BiasStep>(p0, p1, h);
     case Component::kFilteredArw: return std::make_unique<FilteredArw>(p0, p1, h, n);
+    case Component::kResonance: return std::make_unique<Resonance>(p0, p1, p[2], h, n);
     case Component::kCount: break;
   }
   return nullptr;

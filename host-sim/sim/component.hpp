@@ -33,8 +33,8 @@ struct OuRateKernel {
   static OuRateKernel make(double sigma, double beta, double h);
 };
 
-// Builds the generator of component `c` with parameters p0, p1 (already validated) for step h.
-std::unique_ptr<Generator> make_generator(model::Component c, double p0, double p1, double h,
+// Builds the generator of component `c` with parameters p[0..param_count) (already validated) for step h.
+std::unique_ptr<Generator> make_generator(model::Component c, const double* p, double h,
                                           std::uint64_t stream_seed, double flicker_low_hz, double flicker_high_hz,
                                           unsigned flicker_poles_per_decade, DrawMode draws);
 

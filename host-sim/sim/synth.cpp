@@ -32,7 +32,8 @@ Sign sign_rule(Component c, std::size_t k) {
     case Component::kGmAngle:
     case Component::kGmRate:
     case Component::kSinusoid:
-    case Component::kFilteredArw: return k == 0 ? Sign::kNonNegative : Sign::kPositive;  // alpha, beta, f, inv_T > 0
+    case Component::kFilteredArw:
+    case Component::kResonance: return k == 0 ? Sign::kNonNegative : Sign::kPositive;  // alpha, beta, f, inv_T, f0 > 0
     default: return Sign::kNonNegative;
   }
 }
@@ -100,7 +101,7 @@ Synth::Synth(const model::Params& params, double rate_hz, std::uint64_t seed, co
   for (const model::ComponentInfo& ci : model::kComponents) {
     if (!params.has(ci.id)) continue;
     const auto idx = static_cast<std::size_t>(ci.id);
-    parts_.push_back(make_generator(ci.id, params.get(ci.id, 0), params.get(ci.id, 1), h_s_,
+    parts_.push_back(make_generator(ci.id, params.value[idx], h_s_,
                                     stream_seed(seed, axis, idx), options.flicker_low_hz, hi,
                                     options.flicker_poles_per_decade, options.draws));
   }

@@ -40,7 +40,7 @@ struct HiddenCase {
   bool control = false;
   Component hidden{};
   double effect_size = 0.0;
-  double p[2] = {0.0, 0.0};  // true parameters of the hidden component
+  double p[model::kMaxParams] = {};  // true parameters of the hidden component
   std::uint64_t seed = 0;
   model::Params truth;
 };

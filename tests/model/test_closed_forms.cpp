@@ -25,7 +25,7 @@ void difference_coefficients(unsigned n, double* c) {
 }
 
 double sf(Component c, double p0, double p1, unsigned n, double tau) {
-  const double p[2] = {p0, p1};
+  const double p[kMaxParams] = {p0, p1};
   const SfValue v = component_sf(c, p, n, tau);
   REQUIRE(v.ok());
   return v.value;
@@ -150,18 +150,18 @@ TEST_CASE("Eq. 8 deterministic term needs ((N-1)!)^2 (docs/paper.md note 1); Eq.
 }
 
 TEST_CASE("non-stationary orders are reported, never a number") {
-  const double b[2] = {1e-5, 0};
+  const double b[kMaxParams] = {1e-5, 0};
   CHECK(component_sf(Component::kBiasInstability, b, 1, 1.0).status == SfStatus::kNotStationary);
   CHECK(component_sf(Component::kRrw, b, 1, 1.0).status == SfStatus::kNotStationary);
   CHECK(component_sf(Component::kRamp, b, 1, 1.0).status == SfStatus::kNotStationary);
-  const double poly[2] = {1e-9, 1e-12};
+  const double poly[kMaxParams] = {1e-9, 1e-12};
   CHECK(component_sf(Component::kPoly, poly, 3, 1.0).status == SfStatus::kNotStationary);
   CHECK(component_sf(Component::kPoly, poly, 4, 1.0).ok());
-  const double neg[2] = {-1.0, 0};
+  const double neg[kMaxParams] = {-1.0, 0};
   CHECK(component_sf(Component::kArw, neg, 1, 1.0).status == SfStatus::kBadParam);
-  const double gm_bad[2] = {1.0, 0.0};
+  const double gm_bad[kMaxParams] = {1.0, 0.0};
   CHECK(component_sf(Component::kGmRate, gm_bad, 1, 1.0).status == SfStatus::kBadParam);
-  const double ok[2] = {1.0, 1.0};
+  const double ok[kMaxParams] = {1.0, 1.0};
   CHECK(component_sf(Component::kArw, ok, 5, 1.0).status == SfStatus::kBadOrder);
   CHECK(component_sf(Component::kArw, ok, 1, 0.0).status == SfStatus::kBadTau);
   CHECK(component_sf(Component::kArw, ok, 1, std::nan("")).status == SfStatus::kBadTau);
@@ -173,10 +173,10 @@ TEST_CASE("bias instability: IEEE Std 952 Allan plateau 2 ln2 / pi B^2 and the t
     CHECK(sf(Component::kBiasInstability, b, 0, 2, tau) / (2.0 * tau * tau) == Approx(2.0 * std::log(2.0) / kPi * b * b));
   }
   // PSD convention: S(omega) at omega = 2 pi f equals B^2 / (2 pi f).
-  const double p[2] = {b, 0};
+  const double p[kMaxParams] = {b, 0};
   for (double f : {1e-3, 0.1, 10.0}) CHECK(rate_psd(Component::kBiasInstability, p, 2 * kPi * f, 0.0) == Approx(b * b / (2 * kPi * f)));
   // rrw: IEEE 952 S = (K / 2 pi)^2 / f^2 and Allan variance K^2 tau / 3.
-  const double k[2] = {3e-6, 0};
+  const double k[kMaxParams] = {3e-6, 0};
   CHECK(rate_psd(Component::kRrw, k, 2 * kPi * 0.2, 0.0) == Approx(std::pow(3e-6 / (2 * kPi), 2) / 0.04));
   CHECK(sf(Component::kRrw, 3e-6, 0, 2, 8.0) / (2 * 64.0) == Approx(9e-12 * 8.0 / 3.0));
 }

@@ -40,10 +40,10 @@ std::vector<double> angles(const std::vector<double>& rates, double tau0) {
   return x;
 }
 
-void check_component(Component c, double p0, double p1, double rel_extra, sim::SynthOptions opt = {}) {
+void check_component(Component c, double p0, double p1, double rel_extra, sim::SynthOptions opt = {},
+                     double p2 = 0.0, double tau0 = 1.0) {
   model::Params params;
-  params.set(c, p0, p1);
-  const double tau0 = 1.0;
+  params.set(c, p0, p1, p2);
   const std::size_t n = 4096;
   const int runs = 48;
   const std::size_t ms[] = {1, 4, 16, 64};
@@ -62,7 +62,7 @@ void check_component(Component c, double p0, double p1, double rel_extra, sim::S
   }
   for (unsigned order = 1; order <= 4; ++order) {
     for (std::size_t k = 0; k < 4; ++k) {
-      const double p[2] = {p0, p1};
+      const double p[model::kMaxParams] = {p0, p1, p2};
       const model::SfValue v = model::component_sf(c, p, order, static_cast<double>(ms[k]) * tau0);
       if (!v.ok()) continue;  // not stationary at this order
       const double mean = sum[order - 1][k] / runs;
@@ -82,6 +82,16 @@ TEST_CASE("Monte Carlo: white angle, arw, gm_angle, gm_rate, rrw match the model
   check_component(Component::kGmAngle, 1e-3, 0.1, 0.0);
   check_component(Component::kGmRate, 1e-4, 0.05, 0.0);
   check_component(Component::kRrw, 1e-6, 0, 0.0);
+}
+
+TEST_CASE("Monte Carlo at 100 Hz: resonance below, near and above Nyquist matches its closed form") {
+  // The interval averages of the continuous rate make D^N(m tau0) of the samples the continuous D^N exactly,
+  // whatever f0 tau0: 19.5 Hz (the ADIS16405 z axes' mode), 45 Hz (near Nyquist), 70 Hz (aliased to 30 Hz).
+  for (const double f0 : {19.5, 45.0, 70.0}) {
+    CAPTURE(f0);
+    check_component(Component::kResonance, 4e-3, 2.8, 0.0, {}, f0, 0.01);
+  }
+  check_component(Component::kResonance, 1e-3, 30.0, 0.0, {}, 5.0, 0.01);  // broad: Q = pi f0 / beta ~ 0.5
 }
 
 TEST_CASE("Monte Carlo: bias instability (sum of OU rates, 4 poles/decade) matches the flicker law") {

@@ -18,7 +18,7 @@ TEST_CASE("inverse PSD recovers arw, bias instability and rrw levels and slopes"
   for (const Case& k : cases) {
     model::SfPoint pts[16];
     std::size_t n = 0;
-    const double p[2] = {k.p, 0};
+    const double p[model::kMaxParams] = {k.p, 0};
     for (unsigned order = 2; order <= 4; ++order) {
       for (double tau : {1.0, 2.0, 4.0, 8.0}) {
         pts[n].order = order;
