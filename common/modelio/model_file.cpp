@@ -200,7 +200,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
       if (d == Domain::kNonNegative && v[k] < 0.0) throw ModelError(pw + ": must be >= 0, got " + std::to_string(v[k]));
       if (d == Domain::kPositive && !(v[k] > 0.0)) throw ModelError(pw + ": must be > 0, got " + std::to_string(v[k]));
     }
-    m.params.set(c, v[0], v[1]);
+    m.params.set(c, v[0], v[1], v[2]);
   }
   if (full && j.contains("components")) {
     const json& list = j["components"];

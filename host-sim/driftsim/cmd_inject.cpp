@@ -225,7 +225,7 @@ int run(int argc, char** argv) {
     sizing = "z " + fmt(z) + " over the record's own D^N (lift " + fmt(lift) + ")";
   }
   model::Params params;
-  params.set(a.c, a.p[0], a.p[1]);
+  params.set(a.c, a.p[0], a.p[1], a.p[2]);
   const double rate_hz = 1.0 / tau0;
   const std::string err = sim::validate(params, rate_hz, {}, so);
   if (!err.empty()) throw UsageError("--add: " + err);

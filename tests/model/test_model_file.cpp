@@ -38,6 +38,17 @@ TEST_CASE("model file: plain and full shapes") {
   CHECK(c.chi2_dof == 1.2);
 }
 
+TEST_CASE("model file: a three-parameter component (resonance) keeps its third parameter both ways") {
+  const auto a = modelio::parse_model(R"({"resonance":{"sigma":4e-3,"beta":2.8,"f0":19.5}})", "r");
+  CHECK(a.params.get(Component::kResonance, 0) == 4e-3);
+  CHECK(a.params.get(Component::kResonance, 1) == 2.8);
+  CHECK(a.params.get(Component::kResonance, 2) == 19.5);
+  const auto b = modelio::parse_model(modelio::write_model(a), "r2");
+  CHECK(b.params.get(Component::kResonance, 2) == 19.5);
+  CHECK_THROWS_WITH(modelio::parse_model(R"({"resonance":{"sigma":4e-3,"beta":2.8,"f0":0}})", "r3"),
+                    Catch::Contains("resonance.f0") && Catch::Contains("> 0"));
+}
+
 TEST_CASE("model file: errors say what and where") {
   CHECK_THAT(error_of("{"), Catch::Contains("m.json: not valid JSON"));
   CHECK_THAT(error_of("[1]"), Catch::Contains("must be a JSON object"));

@@ -466,8 +466,8 @@ TEST_CASE("the test's closed forms agree with core/model's component_sf", "[sim]
   }
   for (unsigned n = 2; n <= 3; ++n) {
     for (double tau = kTau0; tau < 20.0; tau *= 2.0) {
-      const double prr[model::kMaxParams] = {2e-5, 0};
-      const double pbi[model::kMaxParams] = {1e-4, 0};
+      const double prr[m::kMaxParams] = {2e-5, 0};
+      const double pbi[m::kMaxParams] = {1e-4, 0};
       CAPTURE(n, tau);
       CHECK(m::component_sf(Component::kRrw, prr, n, tau).value == Approx(t::sf_rrw(n, 2e-5, tau)).epsilon(1e-9));
       CHECK(m::component_sf(Component::kBiasInstability, pbi, n, tau).value ==
@@ -477,7 +477,7 @@ TEST_CASE("the test's closed forms agree with core/model's component_sf", "[sim]
   // filtered_arw: the three branches of the closed form (tau >= T, N tau <= T, between) against the brute-force
   // kernel integral, windows of 0.75, 2.5 and 9 samples.
   for (const std::size_t t_quarters : {3U, 10U, 36U}) {  // T = 0.75, 2.5 and 9 samples
-    const double pfa[model::kMaxParams] = {3e-4, 1.0 / (static_cast<double>(t_quarters) * 0.25 * kTau0)};
+    const double pfa[m::kMaxParams] = {3e-4, 1.0 / (static_cast<double>(t_quarters) * 0.25 * kTau0)};
     for (unsigned n = 1; n <= 3; ++n) {
       for (std::uint32_t m = 1; m <= 32U; m *= 2U) {
         CAPTURE(t_quarters, n, m);
