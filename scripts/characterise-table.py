@@ -52,8 +52,8 @@ def main():
         axes = json.loads(r.stdout)
         code = r.returncode
     print("| axis | classic ARW σ(1 s)·60 [°/√h] | characterise ARW [°/√h] (ratio) | classic BI σ_min/0.664 [°/h] (τ_min) "
-          "| characterise bias instability: fitted floor/0.664 [°/h] (ratio) (τ) | flicker B [°/h] (ratio) | RRW [°/h/√h] fit (classic +½ line) | filter T / τ0 | tone | status, χ²/dof (limit) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| characterise bias instability: fitted floor/0.664 [°/h] (ratio) (τ) | flicker B [°/h] (ratio) | RRW [°/h/√h] fit (classic +½ line) | filter T / τ0 | tone | resonance: σ [°/s] at f0 [Hz], Q | status, χ²/dof (limit) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     cache = {}
     for ax in axes:
         path, col = ax["input"], ax["column"]
@@ -76,10 +76,18 @@ def main():
             tone = f"none (peak {tn['periodogram']['peak_to_background']:.0f}x)"
         else:
             tone = "not searched"
+        rs = p.get("resonance", {})
+        if rs.get("fitted"):
+            res = (f"{rs['sigma'] / 3600.0:.3f} at {rs['f0_hz']:.2f} ({'held' if rs['f0_held'] else 'fitted'}), "
+                   f"Q {rs['q']:.0f}")
+        elif rs.get("searched"):
+            res = f"none (band {rs['welch_band']['peak_to_baseline']:.1f}x)"
+        else:
+            res = "not searched"
         f = ax["fit"]
         imu = os.path.basename(path).split("_")[1].split(".")[0]
         print(f"| {imu} {col} | {arw_c:.3f} | {arw:.3f} ({arw / arw_c:.3f}) | {bi_c:.1f} ({tau_min:.0f} s) | "
-              f"{floor} | {bi:.1f} ({bi / bi_c:.2f}) | {rrw:.1f} ({rrw_c}) | {t:.2f} | {tone} | "
+              f"{floor} | {bi:.1f} ({bi / bi_c:.2f}) | {rrw:.1f} ({rrw_c}) | {t:.2f} | {tone} | {res} | "
               f"{ax['status']}, {f['chi2_dof']:.3g} ({f['chi2_dof_limit']:.3g}) |", flush=True)
     if code is not None:
         print(f"\nexit status of driftlab characterise: {code}")

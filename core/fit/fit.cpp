@@ -122,7 +122,7 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
     // The caller's model is defined at every point (it covers the finite record's non-stationary terms).
     for (std::size_t ci = 0; ci < model::kComponentCount && options.model.eval == nullptr; ++ci) {
       if (!set.on[ci]) continue;
-      const double ones[model::kMaxParams] = {1.0, 1.0};
+      const double ones[model::kMaxParams] = {1.0, 1.0, 1.0};
       if (p.order < model::min_order(static_cast<Component>(ci), ones)) usable = false;
     }
     w.usable[i] = usable;
@@ -146,7 +146,7 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
   }
   for (std::size_t j = 0; j < w.np; ++j) {
     if (is_rate_param(w.slot[j].c, w.slot[j].k)) {
-      theta(static_cast<Eigen::Index>(j)) = std::log(p0.value[static_cast<std::size_t>(w.slot[j].c)][1]);
+      theta(static_cast<Eigen::Index>(j)) = std::log(p0.value[static_cast<std::size_t>(w.slot[j].c)][w.slot[j].k]);
     }
   }
   for (std::size_t j = 0; j < w.np; ++j) {
@@ -199,9 +199,19 @@ FitStatus fit_direct(const model::SfPoint* points, std::size_t count, const Comp
     if (!is_rate_param(w.slot[j].c, w.slot[j].k)) continue;
     Vec best = theta;
     double best_chi2 = HUGE_VAL;
+    // A resonance's beta and f0 come with the caller's bounds around a spectral estimate (characterise): the
+    // grid spans those bounds instead of the whole tau range (which would put every f0 trial at a bound).
+    double glo = rate_lo;
+    double ghi = rate_hi;
+    const auto gci = static_cast<std::size_t>(w.slot[j].c);
+    if (w.slot[j].c == Component::kResonance && options.lower[gci][w.slot[j].k] > 0.0 &&
+        options.upper[gci][w.slot[j].k] > options.lower[gci][w.slot[j].k]) {
+      glo = std::log(options.lower[gci][w.slot[j].k]);
+      ghi = std::log(options.upper[gci][w.slot[j].k]);
+    }
     for (int gidx = 0; gidx < kGrid; ++gidx) {
       Vec trial = theta;
-      trial(static_cast<Eigen::Index>(j)) = rate_lo + (rate_hi - rate_lo) * (static_cast<double>(gidx) + 0.5) / kGrid;
+      trial(static_cast<Eigen::Index>(j)) = glo + (ghi - glo) * (static_cast<double>(gidx) + 0.5) / kGrid;
       restart_amplitudes(trial);
       set_bounds(trial);
       const LmOutcome o = levenberg_marquardt(w, trial, 40U, 1e-6);

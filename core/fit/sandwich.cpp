@@ -55,6 +55,13 @@ double estimate_covariance(const model::Params& p, const model::SfPoint& a, cons
     t_corr = std::fmin(t_corr, t);
     t_long = std::fmax(t_long, t);
   }
+  // A resonance's envelope decays with 1/beta: it sets how far the lag sums reach, not their step. The step
+  // (min(m_a, m_b) / 4) does not resolve its oscillation at f0 beyond the first taus; there its share of D^N is
+  // small (beyond 1/beta only its low-frequency tail 2 sigma^2 beta / w0^2 adds to the white level), so the
+  // covariance is the other components'. Resolving it (a step of 1/(4 beta) or of one sample) cost 10-100x the
+  // fit of an ADIS16405 z axis (10^6 samples).
+  const auto ri = static_cast<std::size_t>(Component::kResonance);
+  if (p.present[ri] && p.value[ri][1] > 0.0) t_long = std::fmax(t_long, 1.0 / p.value[ri][1]);
   std::int64_t h = std::max<std::int64_t>(1, std::min(ma, mb) / 4);
   if (t_corr < 1e300) h = std::max<std::int64_t>(1, std::min<std::int64_t>(h, static_cast<std::int64_t>(t_corr / tau0 / 4.0)));
   const std::int64_t lmax = 3 * span + 8 + static_cast<std::int64_t>(std::fmin(5.0 * t_long / tau0, 1e6));

@@ -153,6 +153,13 @@ Parameter model_floor(const fit::FitResult& fr, double lo_s, double hi_s) {
 
 double sinc(double x) { return std::fabs(x) < 1e-8 ? 1.0 : std::sin(x) / x; }
 
+// |H(f)| of the fitted output filter (filtered_arw's moving average; 1 without one).
+double filter_gain_at(const fit::FitResult& fr, double f_hz) {
+  if (!fr.params.has(Component::kFilteredArw)) return 1.0;
+  return std::fabs(sinc(kPi * f_hz / fr.params.value[static_cast<std::size_t>(Component::kFilteredArw)][1]));
+}
+
+
 // The rate samples in SI, missing ones at the mean of the rest (no power added at any frequency but 0).
 std::vector<double> rate_si(const io::Column& col, double factor) {
   double sum = 0.0;
@@ -204,12 +211,76 @@ Tone search_tone(const io::Column& col, double factor, double tau0_s, const std:
   t.f_hz = pk.f_hz;
   t.amplitude_fit = fr.params.value[si][0];
   t.amplitude_samples = t.amplitude_fit * sinc(kPi * t.f_hz * tau0_s);
-  if (fr.params.has(Component::kFilteredArw)) {
-    t.filter_gain = std::fabs(sinc(kPi * t.f_hz / fr.params.value[static_cast<std::size_t>(Component::kFilteredArw)][1]));
-  }
+  t.filter_gain = filter_gain_at(fr, t.f_hz);
   t.amplitude = t.filter_gain > 0.0 ? t.amplitude_fit / t.filter_gain : 0.0;
   t.amplitude_stderr = t.filter_gain > 0.0 ? fr.stderr_si[si][0] / t.filter_gain : 0.0;
   return t;
+}
+
+// The resonance search of characterise.hpp: the Welch band from 1 Hz-equivalent (40 bins) to 0.49 / tau0; when
+// it stands kBandPeakRatio above its baseline and is wider than a line, the fit with a resonance near its
+// centroid and width replaces `fr` if it lowers chi2 by more than kToneChi2Gain * scale.
+Resonance search_resonance(const io::Column& col, double factor, double tau0_s, const std::vector<model::SfPoint>& pts,
+                           const fit::ComponentSet& set, const std::string& where, fit::FitResult& fr,
+                           fit::FitStatus& status) {
+  Resonance r;
+  if (set.has(Component::kResonance)) return r;  // the user's set has one already (f0 fitted)
+  const std::vector<double> y = rate_si(col, factor);
+  const explain::SpectralBand b = explain::band_peak(y, tau0_s, 0.0, 0.49 / tau0_s);
+  r.searched = true;
+  if (!b.found) return r;
+  r.band_f_hz = b.f_hz;
+  r.band_ratio = b.peak_to_baseline;
+  r.band_fwhm_hz = b.fwhm_hz;
+  r.band_resolution_hz = b.resolution_hz;
+  r.band_rms = b.excess_rms;
+  r.chi2_dof_without = fr.chi2_dof;
+  if (b.peak_to_baseline < kBandPeakRatio || b.fwhm_hz < kBandMinBins * b.resolution_hz ||
+      b.f_hz < 40.0 * b.resolution_hz) {
+    return r;
+  }
+  r.tried = true;
+  fit::ComponentSet with = set;
+  with.add(Component::kResonance);
+  fit::FitOptions opt;
+  const auto ri = static_cast<std::size_t>(Component::kResonance);
+  // beta within 8x of pi * FWHM; f0 held at the band's centroid, and fitted within +-FWHM of it: the structure
+  // functions' octave ladder samples the oscillation coarsely, so f0 moves from the centroid only where that
+  // lowers chi2 by more than kToneChi2Gain * scale (a mode whose band is not a Lorentzian).
+  const double beta0 = kPi * b.fwhm_hz;
+  opt.lower[ri][1] = beta0 / 8.0;
+  opt.upper[ri][1] = std::fmin(beta0 * 8.0, kPi * b.f_hz);  // Q >= 1: a band, not a broad hump
+  opt.lower[ri][0] = 1e-6 * b.excess_rms;
+  opt.upper[ri][0] = 1e3 * b.excess_rms;
+  fit::FitOptions held = opt;
+  held.fixed[ri][2] = true;
+  held.fixed_value[ri][2] = b.f_hz;
+  fit::FitResult rf;
+  fit::FitStatus rs = fit_or_throw(pts, with, where, rf, held);
+  opt.lower[ri][2] = b.f_hz - b.fwhm_hz;
+  opt.upper[ri][2] = b.f_hz + b.fwhm_hz;
+  fit::FitResult ff;
+  const fit::FitStatus fs = fit_or_throw(pts, with, where, ff, opt);
+  r.f0_fitted = ff.chi2 < rf.chi2 - kToneChi2Gain * rf.chi2_scale && !ff.unresolved[ri][2];
+  if (r.f0_fitted) {
+    rf = ff;
+    rs = fs;
+  }
+  r.chi2_dof_with = rf.chi2_dof;
+  if (!(rf.chi2 < fr.chi2 - kToneChi2Gain * fr.chi2_scale) || rf.unresolved[ri][0]) return r;
+  fr = rf;
+  status = rs;
+  r.present = true;
+  r.f0_hz = fr.params.value[ri][2];
+  r.f0_stderr_hz = fr.stderr_si[ri][2];
+  r.beta = fr.params.value[ri][1];
+  r.beta_stderr = fr.stderr_si[ri][1];
+  r.q = kPi * r.f0_hz / r.beta;
+  r.sigma_fit = fr.params.value[ri][0];
+  r.filter_gain = filter_gain_at(fr, r.f0_hz);
+  r.sigma = r.filter_gain > 0.0 ? r.sigma_fit / r.filter_gain : 0.0;
+  r.sigma_stderr = r.filter_gain > 0.0 ? fr.stderr_si[ri][0] / r.filter_gain : 0.0;
+  return r;
 }
 
 }  // namespace
@@ -272,7 +343,15 @@ AxisResult characterise_axis(const AxisJob& job, const io::InputOptions& o, cons
   // The periodogram of 10^6 samples costs ~3.5e9 instructions, 2-3x the rest of an axis: only where the set misses.
   if (tone == ToneSearch::kAlways || (tone == ToneSearch::kAuto && r.verdict.verdict == fit::Verdict::kMisfit)) {
     r.tone = search_tone(col, factor, o.tau0_s, pts, set, where, r.fit, r.fit_status);
-    if (r.tone.present) r.verdict = verdict_of(r.fit);
+    // The resonance competes with the set's fit, or with the set and its tone where one was kept (a tone in a
+    // band is the band's strongest bin): the lower chi2 wins.
+    const fit::ComponentSet base = set;
+    r.resonance = search_resonance(col, factor, o.tau0_s, pts, base, where, r.fit, r.fit_status);
+    if (r.resonance.present && r.tone.present) {
+      const auto si = static_cast<std::size_t>(Component::kSinusoid);
+      if (!r.fit.params.present[si]) r.tone.present = false;  // replaced by the resonance
+    }
+    if (r.tone.present || r.resonance.present) r.verdict = verdict_of(r.fit);
   }
 
   r.allan = allan_table(col, o, factor);

@@ -25,6 +25,14 @@
 //   A          = A_fit / |H(f)|, H(f) = sinc(pi f T) the output filter of filtered_arw (Eq. 8: the filter
 //              multiplies the line's power A^2/2 by |H|^2): the tone the sensor senses, where N is stated too
 //   A_samples  = A_fit sinc(pi f tau0): the tone's amplitude in the rate samples (what a periodogram reads)
+// A resonance (a damped mode: a narrow band, wider than a line) is looked for with the tone, in the rate's Welch PSD
+// (explain/periodogram.hpp band_peak): a band at least kBandPeakRatio above its broad baseline and wider than
+// kBandMinBins Welch bins at half power. It joins the fitted set as a `resonance` with f0 held at the band's centroid
+// (or fitted within +-FWHM of it where that lowers chi2 by more than kToneChi2Gain * scale) and beta within 8x
+// of pi * FWHM (the half-power width of its Lorentzian is beta / pi Hz), and is kept when
+// it lowers chi2 by more than kToneChi2Gain * scale (against the tone's fit where a tone was kept: the lower
+// chi2 wins). Reported, SI: sigma_fit (the model's, after the output filter), sigma = sigma_fit / |H(f0)| (the
+// narrow band's power is multiplied by |H(f0)|^2, as a tone's), f0, beta, Q = pi f0 / beta.
 // Host code (std::vector, exceptions); pure apart from its arguments, so axes run on several threads.
 #pragma once
 
@@ -97,7 +105,33 @@ struct Tone {
   double filter_gain = 1.0;         // |H(f)|
 };
 
+// The resonance search and, when one is kept, its fitted parameters (see above).
+struct Resonance {
+  bool searched = false;
+  double band_f_hz = 0.0;         // the Welch band's centroid
+  double band_ratio = 0.0;        // its peak PSD / baseline
+  double band_fwhm_hz = 0.0;
+  double band_resolution_hz = 0.0;
+  double band_rms = 0.0;          // SI, the excess above the baseline
+  bool tried = false;             // ratio >= kBandPeakRatio and wider than a line: fitted
+  double chi2_dof_without = 0.0;  // the fit it competed with (the set's, or the set's with the tone)
+  double chi2_dof_with = 0.0;
+  bool present = false;
+  double f0_hz = 0.0;
+  double f0_stderr_hz = 0.0;     // 0 where f0 is held at the band's centroid
+  bool f0_fitted = false;
+  double beta = 0.0;              // 1/s
+  double beta_stderr = 0.0;
+  double q = 0.0;                 // pi f0 / beta
+  double sigma = 0.0;             // SI, before the output filter
+  double sigma_stderr = 0.0;
+  double sigma_fit = 0.0;         // the model's (after the filter)
+  double filter_gain = 1.0;       // |H(f0)|
+};
+
 inline constexpr double kTonePeakRatio = 30.0;
+inline constexpr double kBandPeakRatio = 3.0;
+inline constexpr double kBandMinBins = 3.0;
 inline constexpr double kToneChi2Gain = 9.0;
 
 struct AxisResult {
@@ -124,6 +158,7 @@ struct AxisResult {
   // of sigma^2 there and their relative stderrs (d ln sigma / d ln p = share_p), correlations ignored.
   Parameter floor;
   Tone tone;
+  Resonance resonance;
   Classic classic;
 };
 

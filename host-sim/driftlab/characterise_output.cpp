@@ -104,6 +104,46 @@ json param_json(const AxisResult& a, const RoleInfo& ri) {
   return j;
 }
 
+// A spectral search's outcome: kept or not, and chi2/dof with and without the added component where it was fitted.
+void fitted_json(json& j, bool present, bool tried, double chi2_dof_without, double chi2_dof_with) {
+  j["fitted"] = present;
+  if (!tried) return;
+  j["chi2_dof_without"] = number(chi2_dof_without);
+  j["chi2_dof_with"] = number(chi2_dof_with);
+}
+
+json resonance_json(const AxisResult& a) {
+  const Resonance& r = a.resonance;
+  const ShownUnit u = shown_unit(a.kind, Role::kBias);
+  json j;
+  j["searched"] = r.searched;
+  if (!r.searched) return j;
+  j["welch_band"] = {{"f_hz", number(r.band_f_hz)}, {"peak_to_baseline", number(r.band_ratio)},
+                     {"fwhm_hz", number(r.band_fwhm_hz)}, {"resolution_hz", number(r.band_resolution_hz)},
+                     {"excess_rms", number(r.band_rms * u.scale)}, {"threshold", kBandPeakRatio},
+                     {"min_width_bins", kBandMinBins}};
+  fitted_json(j, r.present, r.tried, r.chi2_dof_without, r.chi2_dof_with);
+  if (!r.present) return j;
+  j["f0_hz"] = number(r.f0_hz);
+  j["f0_held"] = !r.f0_fitted;
+  j["f0_stderr_hz"] = number(r.f0_stderr_hz);
+  j["beta_per_s"] = number(r.beta);
+  j["beta_stderr_per_s"] = number(r.beta_stderr);
+  j["fwhm_hz"] = number(r.beta / kPi);
+  j["q"] = number(r.q);
+  j["sigma_si"] = number(r.sigma);
+  j["sigma_stderr_si"] = number(r.sigma_stderr);
+  j["unit_si"] = a.kind == SensorKind::kGyro ? "rad/s" : "m/s^2";
+  j["sigma"] = number(r.sigma * u.scale);
+  j["sigma_stderr"] = number(r.sigma_stderr * u.scale);
+  j["sigma_after_filter"] = number(r.sigma_fit * u.scale);
+  j["filter_gain"] = number(r.filter_gain);
+  j["unit"] = u.unit;
+  j["meaning"] = "narrow-band rate, autocovariance sigma^2 exp(-beta |t|) cos(2 pi f0 t): rms sigma before the output "
+                 "filter (sigma_after_filter / |H(f0)|), half-power width beta / pi Hz, Q = pi f0 / beta";
+  return j;
+}
+
 json tone_json(const AxisResult& a) {
   const Tone& t = a.tone;
   const ShownUnit u = shown_unit(a.kind, Role::kBias);
@@ -113,11 +153,7 @@ json tone_json(const AxisResult& a) {
   j["periodogram"] = {{"f_hz", number(t.peak_f_hz)}, {"f_stderr_hz", number(t.peak_f_stderr_hz)},
                       {"peak_to_background", number(t.peak_ratio)}, {"amplitude_samples", number(t.peak_amplitude * u.scale)},
                       {"threshold", kTonePeakRatio}};
-  j["fitted"] = t.present;
-  if (t.tried) {
-    j["chi2_dof_without"] = number(t.chi2_dof_without);
-    j["chi2_dof_with"] = number(t.chi2_dof_with);
-  }
+  fitted_json(j, t.present, t.tried, t.chi2_dof_without, t.chi2_dof_with);
   if (!t.present) return j;
   j["f_hz"] = number(t.f_hz);
   j["f_held"] = true;
@@ -177,6 +213,7 @@ json axis_json(const AxisResult& a) {
                                      "the bias instability only where flicker alone sets the floor";
   }
   params["tone"] = tone_json(a);
+  params["resonance"] = resonance_json(a);
   j["parameters"] = params;
   json filt;
   filt["fitted"] = a.filter_window.present;
@@ -249,6 +286,26 @@ std::string tone_line(const AxisResult& a) {
   return s;
 }
 
+std::string resonance_line(const AxisResult& a) {
+  const Resonance& r = a.resonance;
+  if (!r.searched) return "";
+  const ShownUnit u = shown_unit(a.kind, Role::kBias);
+  std::string s = "    resonance         ";
+  const std::string band = "Welch band " + g(r.band_ratio, 3) + "x baseline at " + g(r.band_f_hz, 5) + " Hz, FWHM " +
+                           g(r.band_fwhm_hz, 3) + " Hz";
+  if (r.present) {
+    s += "sigma " + g(r.sigma * u.scale) + " +- " + g(r.sigma_stderr * u.scale, 2) + " " + u.unit + " rms at f0 " +
+         g(r.f0_hz, 5) + (r.f0_fitted ? " Hz (fitted), Q " : " Hz (held), Q ") + g(r.q, 3) + " (beta " + g(r.beta, 3) + " 1/s; " + band + "; chi2/dof " +
+         g(r.chi2_dof_without, 3) + " without it)\n";
+  } else if (r.tried) {
+    s += "none kept (" + band + "; with it chi2/dof " + g(r.chi2_dof_with, 3) + ", without " + g(r.chi2_dof_without, 3) + ")\n";
+  } else {
+    s += "none (" + band + "; a resonance stands " + g(kBandPeakRatio, 3) + "x above, wider than " + g(kBandMinBins, 2) +
+         " bins)\n";
+  }
+  return s;
+}
+
 }  // namespace
 
 ShownUnit shown_unit(SensorKind kind, Role role) {
@@ -313,6 +370,7 @@ std::string text_table(const std::vector<AxisResult>& axes) {
       if (a.ramp.present) row("ramp             ", a.ramp, shown_unit(kind, Role::kRamp).scale, NAN);
       if (a.quant.present) row("quantisation     ", a.quant, shown_unit(kind, Role::kQuant).scale, NAN);
       s << tone_line(a);
+      s << resonance_line(a);
       if (a.filter_window.present) {
         s << "    filter window     "
           << (a.filter_window.unresolved ? std::string("none visible (unresolved)")
@@ -341,7 +399,8 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
   }
   s << ",bias_instability_floor,bias_instability_floor_stderr,bias_instability_floor_tau_s,bias_instability_classic,"
        "bias_instability_classic_tau_s,filter_window_s,tone_f_hz,"
-       "tone_amplitude,tone_amplitude_stderr,tone_amplitude_samples,tone_unit\n";
+       "tone_amplitude,tone_amplitude_stderr,tone_amplitude_samples,tone_unit,resonance_f0_hz,resonance_q,"
+       "resonance_sigma,resonance_sigma_stderr,resonance_unit\n";
   for (const AxisResult& a : axes) {
     s << csv_cell(a.source) << "," << csv_cell(a.column) << "," << sensor_name(a.kind) << "," << a.unit->name << ","
       << a.samples << "," << g(1.0 / a.tau0_s, 10) << "," << csv_cell(a.verdict.text) << "," << g(a.fit.chi2_dof, 6) << ","
@@ -375,6 +434,13 @@ std::string csv_text(const std::vector<AxisResult>& axes) {
     if (a.tone.present) {
       s << "," << g(a.tone.f_hz, 8) << "," << g(a.tone.amplitude * tu.scale, 6) << "," << g(a.tone.amplitude_stderr * tu.scale, 3)
         << "," << g(a.tone.amplitude_samples * tu.scale, 6);
+    } else {
+      s << ",,,,";
+    }
+    s << "," << tu.unit;
+    if (a.resonance.present) {
+      s << "," << g(a.resonance.f0_hz, 6) << "," << g(a.resonance.q, 4) << "," << g(a.resonance.sigma * tu.scale, 6) << ","
+        << g(a.resonance.sigma_stderr * tu.scale, 3);
     } else {
       s << ",,,,";
     }
@@ -490,6 +556,10 @@ void write_report(const std::vector<AxisResult>& axes, const std::string& dir) {
                                    (a.tone.present ? ", tone " + g(a.tone.amplitude * shown_unit(a.kind, Role::kBias).scale, 3) +
                                                          " " + shown_unit(a.kind, Role::kBias).unit + " at " + g(a.tone.f_hz, 4) + " Hz"
                                                    : std::string()) +
+                                   (a.resonance.present ? ", resonance " + g(a.resonance.sigma * shown_unit(a.kind, Role::kBias).scale, 3) +
+                                                              " " + shown_unit(a.kind, Role::kBias).unit + " rms at " +
+                                                              g(a.resonance.f0_hz, 4) + " Hz, Q " + g(a.resonance.q, 3)
+                                                        : std::string()) +
                                    " - status " + a.verdict.text)
        << "' noenhanced\nset ylabel 'Allan deviation {/Symbol s}({/Symbol t}) (" << u.unit << ")'\n"
        << "N=" << g(n, 9) << "; B=" << g(b, 9) << "; K=" << g(kk, 9) << "\n"

@@ -57,6 +57,81 @@ double power_at(const std::vector<double>& x, double f_cyc) {
 
 }  // namespace
 
+SpectralBand band_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz) {
+  SpectralBand out;
+  const std::size_t n = rate.size();
+  std::size_t len = 4096;
+  while (len > 64U && len * 8U > n) len >>= 1U;
+  if (n < 8U * len || !(tau0_s > 0.0) || !(f_hi_hz > f_lo_hz)) return out;
+  const std::size_t half = len / 2;
+  std::vector<double> win(len);
+  double w2 = 0.0;
+  for (std::size_t i = 0; i < len; ++i) {
+    win[i] = 0.5 - 0.5 * std::cos(2.0 * kPi * static_cast<double>(i) / static_cast<double>(len));
+    w2 += win[i] * win[i];
+  }
+  std::vector<double> p(half + 1, 0.0);
+  std::vector<std::complex<double>> a(len);
+  std::size_t segments = 0;
+  for (std::size_t s0 = 0; s0 + len <= n; s0 += half) {
+    double mean = 0.0;
+    for (std::size_t i = 0; i < len; ++i) mean += rate[s0 + i];
+    mean /= static_cast<double>(len);
+    for (std::size_t i = 0; i < len; ++i) a[i] = std::complex<double>(win[i] * (rate[s0 + i] - mean), 0.0);
+    fft(a);
+    for (std::size_t k = 0; k <= half; ++k) p[k] += std::norm(a[k]);
+    ++segments;
+  }
+  const double df = 1.0 / (static_cast<double>(len) * tau0_s);
+  for (double& v : p) v *= 2.0 * tau0_s / (w2 * static_cast<double>(segments));  // one-sided, unit^2/Hz
+  const std::size_t hw = std::max<std::size_t>(8, len / 20);
+  std::vector<double> base(half + 1, 0.0);
+  std::vector<double> nb;
+  for (std::size_t k = 1; k <= half; ++k) {
+    const std::size_t a0 = k > hw ? k - hw : 1;
+    const std::size_t a1 = std::min(half, k + hw);
+    nb.assign(p.begin() + static_cast<std::ptrdiff_t>(a0), p.begin() + static_cast<std::ptrdiff_t>(a1) + 1);
+    std::nth_element(nb.begin(), nb.begin() + static_cast<std::ptrdiff_t>(nb.size() / 2), nb.end());
+    base[k] = nb[nb.size() / 2];
+  }
+  const auto k_lo = std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(f_lo_hz / df)));
+  const auto k_hi = std::min(half - 1, static_cast<std::size_t>(std::floor(f_hi_hz / df)));
+  std::size_t j = 0;
+  double best = 0.0;
+  for (std::size_t k = k_lo; k <= k_hi; ++k) {
+    if (base[k] > 0.0 && p[k] / base[k] > best) {
+      best = p[k] / base[k];
+      j = k;
+    }
+  }
+  if (j == 0U) return out;
+  auto excess = [&](std::size_t k) { return std::max(0.0, p[k] - base[k]); };
+  const double top = excess(j);
+  std::size_t lo = j;
+  std::size_t hi = j;
+  while (lo > 1U && excess(lo - 1) > top / 2.0) --lo;
+  while (hi < half && excess(hi + 1) > top / 2.0) ++hi;
+  double m0 = 0.0;
+  double m1 = 0.0;
+  for (std::size_t k = lo; k <= hi; ++k) {
+    m0 += excess(k);
+    m1 += excess(k) * static_cast<double>(k);
+  }
+  std::size_t lo10 = j;
+  std::size_t hi10 = j;
+  while (lo10 > 1U && excess(lo10 - 1) > top / 10.0) --lo10;
+  while (hi10 < half && excess(hi10 + 1) > top / 10.0) ++hi10;
+  double power = 0.0;
+  for (std::size_t k = lo10; k <= hi10; ++k) power += excess(k) * df;
+  out.found = true;
+  out.f_hz = m0 > 0.0 ? m1 / m0 * df : static_cast<double>(j) * df;
+  out.peak_to_baseline = best;
+  out.fwhm_hz = static_cast<double>(hi - lo + 1) * df;
+  out.resolution_hz = df;
+  out.excess_rms = std::sqrt(power);
+  return out;
+}
+
 SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz) {
   SpectralPeak out;
   const std::size_t n = rate.size();

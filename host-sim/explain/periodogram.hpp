@@ -27,4 +27,19 @@ struct SpectralPeak {
 // record is shorter than 16 samples or the range holds no bin.
 SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz);
 
+// A narrow-band excess (a resonance) in the rate's Welch PSD: Hann segments of L = 2^k <= min(4096, n/8) samples,
+// half overlap, one-sided (unit^2/Hz); its broad baseline the median over +-L/20 bins (+-5 % of the sample rate);
+// the bin of largest PSD / baseline in [f_lo_hz, f_hi_hz]; the band around it where the excess PSD - baseline
+// stays above half its peak (FWHM, whole bins; a line is the Hann main lobe, ~1.5 bins) and the excess power
+// summed where it is above a tenth of the peak. Cost: n/L FFTs of L, plus 2L/20 per bin for the medians.
+struct SpectralBand {
+  bool found = false;
+  double f_hz = 0.0;           // centroid of the excess over the half-power band
+  double peak_to_baseline = 0.0;
+  double fwhm_hz = 0.0;
+  double resolution_hz = 0.0;  // 1 / (L tau0)
+  double excess_rms = 0.0;     // same unit as the rate
+};
+SpectralBand band_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz);
+
 }  // namespace driftwatch::explain

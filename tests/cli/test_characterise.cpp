@@ -243,6 +243,45 @@ TEST_CASE("characterise finds a tone, keeps ARW and flicker within tolerance, an
   CHECK(b.at("parameters").at("tone").at("searched") == false);
 }
 
+// A resonance on the simulated sensor at 100 Hz: white rate through the output filter, flicker and driftsim's
+// resonance (a narrow-band rate, autocovariance sigma^2 e^(-beta|t|) cos(2 pi f0 t), exact interval averages) at
+// 19.5 Hz, Q = pi f0 / beta = 21.9, its band ~12x the white level: the ADIS16405 gyro z axes' mode. The simulated
+// mode is not filtered, so sigma_after_filter is the simulated sigma and sigma = sigma / |H(f0)|.
+TEST_CASE("characterise finds a resonance, keeps ARW within 5 %, and misfits without it", "[cli][characterise][resonance]") {
+  Scratch s;
+  constexpr double kSigma = 5e-4;  // rad/s
+  constexpr double kBeta = 2.8;    // 1/s
+  constexpr double kF0 = 19.5;     // Hz
+  std::ofstream(s.path("model.json")) << "{\"filtered_arw\":{\"N\":" << kN << ",\"inv_T\":" << kInvT
+                                      << "},\"bias_instability\":{\"B\":" << kB << "},\"resonance\":{\"sigma\":"
+                                      << kSigma << ",\"beta\":" << kBeta << ",\"f0\":" << kF0 << "}}";
+  const std::string csv = s.path("res.csv");
+  REQUIRE(std::system((tool_command(DRIFTSIM_EXE) + " generate --model '" + s.path("model.json") +
+                       "' --rate 100 --duration 2000 --axes 1 --seed 7 --out '" + csv + "' 2>/dev/null").c_str()) == 0);
+  const std::string common = "'" + csv + "' --rate 100 --columns rate --unit rad/s --threads 1 --json '" +
+                             s.path("out.json") + "'";
+  const Run with = driftlab(s, common);
+  INFO(with.out << with.err);
+  REQUIRE((with.code == 0 || with.code == 3 || with.code == 4));
+  const json a = json::parse(slurp(s.path("out.json")))[0];
+  const json& r = a.at("parameters").at("resonance");
+  REQUIRE(r.at("fitted") == true);
+  CHECK(std::fabs(r.at("f0_hz").get<double>() - kF0) < 0.1);
+  CAPTURE(r.at("beta_per_s").get<double>(), r.at("beta_stderr_per_s").get<double>());
+  CHECK(std::fabs(r.at("beta_per_s").get<double>() - kBeta) < 3.0 * r.at("beta_stderr_per_s").get<double>() + 0.1 * kBeta);
+  CHECK(r.at("sigma_after_filter").get<double>() / 3600.0 / 180.0 * kPiRef == Approx(kSigma).epsilon(0.1));
+  const double arw_with = a.at("parameters").at("arw").at("value_si").get<double>() / kN;
+  CAPTURE(arw_with);
+  CHECK(std::fabs(arw_with - 1.0) < 0.05);
+  // Without the spectral search (--tone off) the same set is a misfit: the mode's oscillation at the short taus is
+  // not in the set.
+  const Run without = driftlab(s, common + " --tone off");
+  CHECK(without.code == 3);
+  const json b = json::parse(slurp(s.path("out.json")))[0];
+  CHECK(b.at("status") == "misfit");
+  CAPTURE(b.at("parameters").at("arw").at("value_si").get<double>() / kN);
+}
+
 TEST_CASE("characterise: bad input is a clear message, a non-zero exit and no output file", "[cli][characterise]") {
   Scratch s;
   std::ofstream(s.path("ok.csv")) << "gyro_x_dps,acc_x_g\n0.05,1\n0.1,1.01\n0,0.99\n0.05,1\n";

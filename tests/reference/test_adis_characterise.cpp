@@ -1,7 +1,7 @@
 // driftlab characterise on the real ADIS16405 imu1 record (10^6 samples at 100 Hz): the gyro x axis against
 // the classic Allan reading of the same axis, computed here from the raw file (classic_allan.hpp), and imu.yaml
-// (parsed by python3-yaml) against it in SI; the gyro z axis flagged (its resonance is no tone and not in the
-// sensor set) and the accelerometer x line found as a tone. Three axes fitted on the default threads (~7-10 s);
+// (parsed by python3-yaml) against it in SI; the gyro z axis's resonance fitted with its ARW within 5 % of the
+// classic sigma(1 s) of that axis, and the accelerometer x line found as a tone. Three axes fitted on the default threads (~7-10 s);
 // docs/characterise.md has every axis of imu1-3 (scripts/characterise-table.py). Skips with a message when the
 // data set is absent.
 #include <catch2/catch.hpp>
@@ -20,7 +20,7 @@
 
 using driftwatch::testing::run_json;
 
-TEST_CASE("characterise on ADIS16405 imu1 gyro x: ARW within 5 % of sigma(1 s), bias instability within 1.3x of "
+TEST_CASE("characterise on ADIS16405 imu1 gyro x and z: ARW within 5 % of sigma(1 s), bias instability within 1.3x of "
           "sigma_min/0.664, imu.yaml in SI",
           "[reference][e2e][characterise]") {
   DRIFTWATCH_REQUIRE_DATA(data, "imudata-adis16405/adis16405_imu1.csv.gz");
@@ -37,11 +37,20 @@ TEST_CASE("characterise on ADIS16405 imu1 gyro x: ARW within 5 % of sigma(1 s), 
   REQUIRE(axes.size() == 3U);
   const nlohmann::json& g = axes[0];
   const nlohmann::json& z = axes[1];
-  // The z axis is a misfit: a narrow-band resonance near 20 Hz (docs/characterise.md), neither a line (no tone
-  // kept) nor in the sensor set. It is flagged, so the exit is 3.
-  CHECK(code == 3);
-  CHECK(z.at("status") == "misfit");
+  // The z axis carries a narrow-band resonance near 20 Hz (docs/characterise.md): found in the Welch band and
+  // fitted as a `resonance`, it leaves ARW within 5 % of the classic sigma(1 s) of that axis, computed here from
+  // the raw file (the sensor set alone gives 1.19x and a misfit).
+  CHECK(z.at("status").get<std::string>().rfind("misfit", 0) != 0);
   CHECK(z.at("parameters").at("tone").at("fitted") == false);
+  const nlohmann::json& zr = z.at("parameters").at("resonance");
+  REQUIRE(zr.at("fitted") == true);
+  CHECK(zr.at("f0_hz").get<double>() > 19.0);
+  CHECK(zr.at("f0_hz").get<double>() < 21.0);
+  CHECK(zr.at("q").get<double>() > 5.0);
+  const driftwatch::testing::Classic cz = driftwatch::testing::classic_allan(data, 2, 0.01);
+  const double arw_z = z.at("parameters").at("arw").at("value").get<double>();
+  CAPTURE(arw_z, cz.sigma_1s * 60.0);
+  CHECK(std::fabs(arw_z / (cz.sigma_1s * 60.0) - 1.0) <= 0.05);
   // The accelerometer's line near 0.56 Hz is found and fitted as a tone.
   const nlohmann::json& at = axes[2].at("parameters").at("tone");
   CHECK(at.at("fitted") == true);
