@@ -40,7 +40,8 @@ Domain domain(model::Component c, std::size_t k) {
     case Component::kPoly: return Domain::kAny;
     case Component::kGmAngle:
     case Component::kGmRate:
-    case Component::kSinusoid: return k == 0 ? Domain::kNonNegative : Domain::kPositive;
+    case Component::kSinusoid:
+    case Component::kResonance: return k == 0 ? Domain::kNonNegative : Domain::kPositive;
     case Component::kBiasStep: return k == 0 ? Domain::kAny : Domain::kNonNegative;
     default: return Domain::kNonNegative;
   }
@@ -199,7 +200,7 @@ ModelFile parse_model(const std::string& text, const std::string& source) {
       if (d == Domain::kNonNegative && v[k] < 0.0) throw ModelError(pw + ": must be >= 0, got " + std::to_string(v[k]));
       if (d == Domain::kPositive && !(v[k] > 0.0)) throw ModelError(pw + ": must be > 0, got " + std::to_string(v[k]));
     }
-    m.params.set(c, v[0], v[1]);
+    m.params.set(c, v[0], v[1], v[2]);
   }
   if (full && j.contains("components")) {
     const json& list = j["components"];
