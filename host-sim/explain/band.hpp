@@ -44,10 +44,11 @@ struct BandOptions {
   unsigned threads = 2;
   std::uint64_t seed = 1;
   double lsb_rad_s = 0.0;  // quantisation of the simulated rate (0: none)
-  // How the replicas are drawn (sim/synth.hpp): kReference, the bits of driftsim's generators, is what
-  // explain's thresholds were calibrated with; kFast is ~2.6x faster but not yet shown to give the same
-  // bands (docs/benchmarks.md).
-  sim::DrawMode draws = sim::DrawMode::kReference;
+  // How the replicas are drawn (sim/synth.hpp): kFast (ziggurat normals, merged flicker innovations, the
+  // two-cell filtered_arw) by default; kReference, the bits of driftsim's generators, which explain's
+  // thresholds were first calibrated with, costs ~6x the CPU. The same law either way: both give the same
+  // decisions on the hidden-effect suite and the ADIS16405 results (docs/validation.md, docs/benchmarks.md).
+  sim::DrawMode draws = sim::DrawMode::kFast;
   // Called after each finished run with (runs finished, runs), from the worker that ran it (progress).
   std::function<void(unsigned, unsigned)> on_run;
 };

@@ -17,6 +17,12 @@
 //    (slower components look like a bias and a1 absorbs them):
 //        D^1 = (B^2 / pi) tau^2 F(omega_l tau),  F(a) = (1 - cos a) / a^2 + sin a / a - Ci(a)
 //    (= int_a^inf 2 (1 - cos u) / u^3 du; F(a) ~ 3/2 - gamma - ln a for small a).
+//    This is an approximation of what the Monte Carlo band generates (band.hpp: a stationary sum of OU rates,
+//    poles from 1/T, 2 per decade, whose lowest pole also carries power below 1/T): on the unit test's
+//    record (tests/explain, bias_instability at z = 10) the pole sum's D^1 is 1.10x this at tau = T/128,
+//    1.29x at T/16 and 1.37x at T/11, its D^2 and D^3 0.99x the ideal law at T/128 and 0.88-0.92x at T/11.
+//    The band's ln-bias term (FitData::bias_ln = band center - ln E, sf_fit.hpp) carries the difference into
+//    the fit.
 // Cost: O(N) per stationary component, O(N) Gauss-Legendre pieces for the deterministic part.
 #pragma once
 

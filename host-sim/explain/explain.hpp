@@ -62,7 +62,7 @@ struct ExplainOptions {
   unsigned max_causes = 3;
   bool holdout = true;
   bool extended_band = true;      // Monte Carlo band of the extended model too
-  sim::DrawMode band_draws = sim::DrawMode::kReference;  // the bands' replicas (band.hpp, BandOptions::draws)
+  sim::DrawMode band_draws = sim::DrawMode::kFast;  // the bands' replicas (band.hpp, BandOptions::draws)
   LoopSpec loop;
   // Called with the stage's name and the fraction of it done, from any thread (e.g. io::Progress::update);
   // empty: no progress. Output never depends on it.

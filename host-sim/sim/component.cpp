@@ -148,6 +148,82 @@ class FilteredArw final : public sim::Generator {
   Normal n_;
 };
 
+// The same filtered white rate drawn exactly for any T with 4 normals per step (DrawMode::kFast). The step
+// average is y_k = (1 / (h T)) integral w(s) K(s - (k-1) h) ds, w the white rate (intensity N^2) and
+// K(u) = |[0, h] intersect [u, u + T]| the overlap of the step with the window that ends at u + T: a trapezoid
+// on [-T, h] with breakpoints -T, h - T, 0, h. With T = (j + phi) h (j whole, 0 <= phi < 1) every breakpoint
+// falls on the sample boundaries or at the point (1 - phi) h into a step, so each step is split there into
+// two cells (A, then B of length phi h) on which K is linear. On a cell of length l and centre c the
+// integral of w against a + b (s - c) is a G0 + b G1, with G0 = integral w ~ N(0, N^2 l) and
+// G1 = integral w (s - c) ~ N(0, N^2 l^3 / 12) independent of G0 and of every other cell. So y_k is a fixed
+// linear combination of the (G0, G1) of the cells of the last ceil(T / h) + 1 steps, kept in a ring; the
+// steps before t = 0 are drawn first, so the output is stationary from the first sample. phi = 0: one
+// cell per step (2 normals). Cost per step: 4 normals and 4 (ceil(T / h) + 1) multiply-adds.
+class FilteredArwCells final : public sim::Generator {
+ public:
+  FilteredArwCells(double n_rad_sqrt_s, double inv_t, double h, Normal n) : n_(n) {
+    const double t_w = 1.0 / inv_t;
+    const double ratio = t_w / h;
+    double whole = std::floor(ratio);
+    double phi = ratio - whole;
+    if (phi > 1.0 - 1e-12) {  // T a whole number of steps up to rounding
+      whole += 1.0;
+      phi = 0.0;
+    }
+    if (phi < 1e-12) phi = 0.0;
+    if (whole == 0.0 && phi == 0.0) {  // T below 1e-12 h: the white rate itself, one cell of K = T
+      coef_.assign(2U, 0.0);
+      coef_[0] = n_rad_sqrt_s / std::sqrt(h);
+      ring_.assign(2U, 0.0);
+      return;
+    }
+    cells_ = phi > 0.0 ? 2U : 1U;
+    steps_ = static_cast<std::size_t>(whole) + (phi > 0.0 ? 1U : 0U) + 1U;  // d = 0 .. ceil(T / h)
+    const double len[2] = {(1.0 - phi) * h, phi * h};
+    // K(u) of the current step (u relative to its start).
+    auto kernel = [h, t_w](double u) { return std::max(0.0, std::min(h, u + t_w) - std::max(0.0, u)); };
+    coef_.assign(steps_ * cells_ * 2U, 0.0);
+    for (std::size_t d = 0; d < steps_; ++d) {
+      double a = -static_cast<double>(d) * h;  // start of step k - d, relative to step k's start
+      for (std::size_t c = 0; c < cells_; ++c) {
+        const double b = a + len[c];
+        const double l = len[c];
+        const double k_mid = 0.5 * (kernel(a) + kernel(b));  // K is linear on the cell
+        const double slope = (kernel(b) - kernel(a)) / l;
+        coef_[(d * cells_ + c) * 2U] = n_rad_sqrt_s * std::sqrt(l) * k_mid / (h * t_w);
+        coef_[(d * cells_ + c) * 2U + 1U] = n_rad_sqrt_s * std::sqrt(l * l * l / 12.0) * slope / (h * t_w);
+        a = b;
+      }
+    }
+    ring_.assign(steps_ * cells_ * 2U, 0.0);
+    for (std::size_t d = 1; d < steps_; ++d) push_step();
+  }
+  double step(std::uint64_t) override {
+    push_step();
+    // Ring slot of step k - d: (head - d) mod steps.
+    double y = 0.0;
+    const std::size_t per = cells_ * 2U;
+    for (std::size_t d = 0; d < steps_; ++d) {
+      const std::size_t slot = (head_ + steps_ - d) % steps_;
+      const double* g = &ring_[slot * per];
+      const double* c = &coef_[d * per];
+      for (std::size_t i = 0; i < per; ++i) y += c[i] * g[i];
+    }
+    return y;
+  }
+
+ private:
+  void push_step() {
+    head_ = (head_ + 1U) % steps_;
+    n_.fill(&ring_[head_ * cells_ * 2U], cells_ * 2U);
+  }
+
+  std::size_t cells_ = 1, steps_ = 1, head_ = 0;
+  std::vector<double> coef_;  // [d][cell][G0, G1]: the weights of the standard normals behind G0, G1
+  std::vector<double> ring_;  // [slot][cell][G0, G1] standard normals
+  Normal n_;
+};
+
 // Eq. 13: stationary OU angle, psi_k = a psi_{k-1} + sigma sqrt(1 - a^2) g_k, a = exp(-alpha h), psi_0 ~ N(0, sigma^2).
 class GmAngle final : public sim::Generator {
  public:
@@ -209,6 +285,7 @@ class Flicker final : public sim::Generator {
     double v = 0.0;
     for (const OuRateKernel& k : kernels_) v += k.l22 * k.l22;
     l22_merged_ = std::sqrt(v);
+    g_.assign(kernels_.size() + 1U, 0.0);
   }
   double step(std::uint64_t) override {
     double y = 0.0;
@@ -216,14 +293,17 @@ class Flicker final : public sim::Generator {
       for (std::size_t i = 0; i < states_.size(); ++i) y += states_[i].step(kernels_[i], n_, inv_h_);
       return y;
     }
-    for (std::size_t i = 0; i < states_.size(); ++i) {
+    // The same deviates in the same order as one next() per pole and one for the merged integral noise.
+    const std::size_t poles = states_.size();
+    n_.fill(g_.data(), poles + 1U);
+    for (std::size_t i = 0; i < poles; ++i) {
       const OuRateKernel& k = kernels_[i];
       double& rate = states_[i].rate;
-      const double g1 = n_.next();
+      const double g1 = g_[i];
       y += rate * k.mean_gain + k.l21 * g1;
       rate = k.decay * rate + k.l11 * g1;
     }
-    return (y + l22_merged_ * n_.next()) * inv_h_;
+    return (y + l22_merged_ * g_[poles]) * inv_h_;
   }
 
  private:
@@ -233,6 +313,7 @@ class Flicker final : public sim::Generator {
   Normal n_;
   std::vector<OuRateKernel> kernels_;
   std::vector<OuState> states_;
+  std::vector<double> g_;  // merged: one step's deviates
 };
 
 // Rate random walk Omega = K W(t), Omega(0) = 0. Per step: dW = sqrt(h) g1, integral of (W - W_start) over
@@ -339,7 +420,9 @@ std::unique_ptr<sim::Generator> make_generator(model::Component c, double p0, do
     case Component::kRrw: return std::make_unique<Rrw>(p0, h, n);
     case Component::kSinusoid: return std::make_unique<Sinusoid>(p0, p1, h);
     case Component::kBiasStep: return std::make_unique<BiasStep>(p0, p1, h);
-    case Component::kFilteredArw: return std::make_unique<FilteredArw>(p0, p1, h, n);
+    case Component::kFilteredArw:
+      if (draws == DrawMode::kFast) return std::make_unique<FilteredArwCells>(p0, p1, h, n);
+      return std::make_unique<FilteredArw>(p0, p1, h, n);
     case Component::kCount: break;
   }
   return nullptr;

@@ -60,28 +60,58 @@ double Normal::next_polar() {
   return u * f;
 }
 
-double Normal::next_ziggurat() {
-  const ZigguratTable& t = ziggurat_table();
+namespace {
+
+// The draws off the fast path (rare: the base layer's tail is ~1/15 of its draws, the wedges a few per cent of
+// a layer's), out of line so that the fast path stays small. The generator goes in and out by value, so that
+// its state can stay in registers on the fast path.
+struct ZigguratSlow {
+  Xoshiro256ss rng;
+  double x;
+  bool accepted;
+};
+[[gnu::noinline]] ZigguratSlow ziggurat_slow(Xoshiro256ss rng, const ZigguratTable& t, unsigned i, double x) {
+  if (i == 0U) {
+    // The tail beyond R (Marsaglia 1964): a = -ln(U1) / R, accepted when -2 ln(U2) > a^2; exact.
+    double a = 0.0;
+    double b = 0.0;
+    do {
+      a = -det::log(1.0 - rng.uniform01()) / kZigR;  // 1 - U in (0, 1]
+      b = -det::log(1.0 - rng.uniform01());
+    } while (b + b < a * a);
+    return {rng, kZigR + a, true};
+  }
+  // The wedge of layer i: a uniform height in the layer, accepted under the curve.
+  const double y = t.f[i] + rng.uniform01() * (t.f[i + 1] - t.f[i]);
+  return {rng, x, y < det::exp(-0.5 * x * x)};
+}
+
+inline double ziggurat(Xoshiro256ss& rng, const ZigguratTable& t) {
   for (;;) {
-    const std::uint64_t u = rng_.next_u64();
+    const std::uint64_t u = rng.next_u64();
     const unsigned i = static_cast<unsigned>(u & 0xFFU);
     const bool negative = ((u >> 8) & 1U) != 0U;
     const double x = static_cast<double>(u >> 11) * 0x1.0p-53 * t.x[i];
     if (x < t.x[i + 1]) return negative ? -x : x;  // inside the next layer's width: under the curve
-    if (i == 0U) {
-      // The tail beyond R (Marsaglia 1964): a = -ln(U1) / R, accepted when -2 ln(U2) > a^2; exact.
-      double a = 0.0;
-      double b = 0.0;
-      do {
-        a = -det::log(1.0 - rng_.uniform01()) / kZigR;  // 1 - U in (0, 1]
-        b = -det::log(1.0 - rng_.uniform01());
-      } while (b + b < a * a);
-      return negative ? -(kZigR + a) : kZigR + a;
-    }
-    // The wedge of layer i: a uniform height in the layer, accepted under the curve.
-    const double y = t.f[i] + rng_.uniform01() * (t.f[i + 1] - t.f[i]);
-    if (y < det::exp(-0.5 * x * x)) return negative ? -x : x;
+    const ZigguratSlow s = ziggurat_slow(rng, t, i, x);
+    rng = s.rng;
+    if (s.accepted) return negative ? -s.x : s.x;
   }
+}
+
+}  // namespace
+
+double Normal::next_ziggurat() { return ziggurat(rng_, ziggurat_table()); }
+
+void Normal::fill(double* out, std::size_t n) {
+  if (method_ != NormalMethod::kZiggurat) {
+    for (std::size_t k = 0; k < n; ++k) out[k] = next_polar();
+    return;
+  }
+  const ZigguratTable& t = ziggurat_table();
+  Xoshiro256ss rng = rng_;  // a local copy: its state stays in registers across the draws
+  for (std::size_t k = 0; k < n; ++k) out[k] = ziggurat(rng, t);
+  rng_ = rng;
 }
 
 }  // namespace driftwatch::sim

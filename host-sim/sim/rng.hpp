@@ -15,6 +15,7 @@
 //    std::normal_distribution is never used (implementation-defined).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 namespace driftwatch::sim {
@@ -63,6 +64,9 @@ class Normal {
  public:
   explicit Normal(std::uint64_t seed, NormalMethod method = NormalMethod::kPolar) : rng_(seed), method_(method) {}
   double next() { return method_ == NormalMethod::kZiggurat ? next_ziggurat() : next_polar(); }
+  // n deviates into out: the same values as n calls of next(); for kZiggurat with the generator's state in
+  // registers (about half the instructions per deviate of next()).
+  void fill(double* out, std::size_t n);
   NormalMethod method() const { return method_; }
 
  private:

@@ -81,11 +81,13 @@ struct SensorEffects {
 };
 
 // Two exact ways to draw the same processes. kReference: polar-method normals (rng.hpp) and two per OU pole
-// and step, the bits every golden pin and driftsim's output are held to. kFast: ziggurat normals, and the
-// flicker's integral noise of all its poles drawn as one normal: the poles' innovations of the interval
-// integral (l22 g2 per pole, independent of everything else) enter the output only through their sum, a
-// single Gaussian of variance sum l22^2. The same law, other bits; explain's Monte Carlo bands use it
-// (docs/benchmarks.md has the speed).
+// and step, the bits every golden pin and driftsim's output are held to. kFast: ziggurat normals; the
+// flicker's integral noise of all its poles drawn as one normal (the poles' innovations of the interval
+// integral, l22 g2 per pole, independent of everything else, enter the output only through their sum, a
+// single Gaussian of variance sum l22^2); and filtered_arw from two cells per step with T exact (4 normals
+// per step instead of the reference's 64 on a 1/32-step grid, docs/driftsim.md). The same law, other bits
+// (filtered_arw: the exact T rather than T rounded to 1/32 step); explain's Monte Carlo bands use it by
+// default (docs/benchmarks.md has the speed).
 enum class DrawMode : unsigned char { kReference, kFast };
 
 struct SynthOptions {

@@ -59,10 +59,11 @@ unsigned control_count() {
   return full_table() ? 60U : 30U;
 }
 
-// DRIFTWATCH_EXPLAIN_BAND_DRAWS=fast: the bands' replicas with sim::DrawMode::kFast (docs/benchmarks.md).
+// DRIFTWATCH_EXPLAIN_BAND_DRAWS=reference: the bands' replicas with sim::DrawMode::kReference (driftsim's
+// bits) instead of explain's default kFast (docs/benchmarks.md).
 sim::DrawMode band_draws() {
   const char* e = std::getenv("DRIFTWATCH_EXPLAIN_BAND_DRAWS");
-  return e != nullptr && std::string(e) == "fast" ? sim::DrawMode::kFast : sim::DrawMode::kReference;
+  return e != nullptr && std::string(e) == "reference" ? sim::DrawMode::kReference : sim::DrawMode::kFast;
 }
 
 explain::ExplainOptions suite_options(std::uint64_t seed) {

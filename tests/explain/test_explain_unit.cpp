@@ -18,6 +18,7 @@
 #include "io/recording.hpp"
 #include "test_data.hpp"
 #include "math_constants.hpp"
+#include "sim/sf_harness.hpp"
 
 using namespace driftwatch;
 using model::Component;
@@ -47,34 +48,75 @@ TEST_CASE("cosine integral matches tabulated values", "[explain]") {
   CHECK(explain::cosine_integral(30.0) == Approx(-0.033032417282071143).margin(1e-6));
 }
 
-// Finite-record expectation vs the mean of Monte Carlo replicas from the simulator, per component.
+// What the band's generator realises for bias_instability (its flicker poles re-derived from docs/driftsim.md,
+// not read from the library): OU rates beta_i = 2 pi f_low 10^(i/2), i = 0, 1, ... up to the first
+// f_i >= f_high, each of variance B^2 ln(10) / (2 pi), with f_low = 1/T (band.hpp) and f_high = 100 x the
+// sample rate (the default); the pole sum is stationary, so the record's D^N is its variogram's (tests/sim
+// harness closed form) plus the rest of the model's expectation.
+namespace {
+double realised_flicker_sf(const model::Params& fitted, unsigned order, double tau_s, const explain::RecordShape& shape) {
+  const double b = fitted.get(Component::kBiasInstability);
+  const double var = b * b * std::log(10.0) / 2.0 / kPi;
+  double s = 0.0;
+  for (int i = 0;; ++i) {
+    const double f = std::pow(10.0, 0.5 * i) / shape.duration_s;
+    s += testing::sf_gm_rate(order, std::sqrt(var), 2.0 * kPi * f, tau_s);
+    if (f >= 100.0 / shape.tau0_s * (1.0 - 1e-12)) break;
+  }
+  model::Params rest = fitted;
+  rest.present[static_cast<std::size_t>(Component::kBiasInstability)] = false;
+  return s + explain::expected_sf(rest, order, tau_s, shape);
+}
+}  // namespace
+
+// Finite-record expectation vs the mean of Monte Carlo replicas from the simulator, per component and for
+// both ways of drawing them. The statistic is the replicas' mean of D itself with its standard error (their
+// sd / sqrt(runs)), in ln: 4 standard errors + 5 %. (ln of the mean taken as center + sd^2 / 2 assumes a
+// normal ln D, which D^1 of flicker at long taus is not: at tau = 20 s that check failed in 11 and 10 of 50
+// disjoint 40-run blocks with the reference and the fast draws; docs/benchmarks.md.) For bias_instability the
+// replicas are compared with the pole sum the band generates, and expected_sf's ideal 1/f law cut at 1/T
+// with that pole sum, within the approximation expected_sf.hpp states.
 TEST_CASE("expected_sf agrees with the Monte Carlo mean of driftsim records", "[explain]") {
-  for (Component k : test::hidden_kinds()) {
-    const test::HiddenCase hc = test::make_case(k, 10.0, 77);
-    CAPTURE(model::info(k).name);
-    explain::RecordSf meas;
-    meas.tau0_s = 0.01;
-    meas.samples = test::kSamples;
-    for (std::uint32_t m : explain::half_octave_ladder(test::kSamples))
-      for (unsigned n = 1; n <= 3; ++n) meas.points.push_back({n, m, m * 0.01, 1.0, 1});
-    explain::BandOptions bo;
-    bo.runs = 40;
-    bo.threads = 2;
-    bo.seed = 3;
-    bo.lsb_rad_s = test::kLsbRadS;
-    // The band takes a model in explain's convention (a1 = record mean rate) and converts it back to the
-    // generator's (to_sim_params); its flicker band starts at 1/T (band.hpp), as expected_sf assumes.
-    const model::Params fitted = test::fit_convention(hc.truth);
-    const explain::Band b = explain::monte_carlo_band(fitted, meas, bo);
-    const explain::RecordShape shape{0.01, test::kSamples * 0.01};
-    for (std::size_t i = 0; i < meas.points.size(); ++i) {
-      const explain::SfPoint& p = meas.points[i];
-      if (p.tau_s > 40.0) continue;  // the top taus have few independent increments
-      const double e = explain::expected_sf(fitted, p.order, p.tau_s, shape);
-      // ln of the mean of D over the runs ~ center + sd^2/2; compare with 4 standard errors + 5 %.
-      const double ln_mean = b.center_ln[i] + 0.5 * b.sd_ln[i] * b.sd_ln[i];
-      CAPTURE(p.order, p.tau_s, e, std::exp(ln_mean), b.sd_ln[i]);
-      CHECK(std::fabs(ln_mean - std::log(e)) < 4.0 * b.sd_ln[i] / std::sqrt(40.0) + 0.05);
+  for (sim::DrawMode draws : {sim::DrawMode::kFast, sim::DrawMode::kReference}) {
+    for (Component k : test::hidden_kinds()) {
+      const test::HiddenCase hc = test::make_case(k, 10.0, 77);
+      CAPTURE(model::info(k).name, draws == sim::DrawMode::kFast);
+      explain::RecordSf meas;
+      meas.tau0_s = 0.01;
+      meas.samples = test::kSamples;
+      for (std::uint32_t m : explain::half_octave_ladder(test::kSamples))
+        for (unsigned n = 1; n <= 3; ++n) meas.points.push_back({n, m, m * 0.01, 1.0, 1});
+      explain::BandOptions bo;
+      bo.runs = 40;
+      bo.threads = 2;
+      bo.seed = 3;
+      bo.lsb_rad_s = test::kLsbRadS;
+      bo.draws = draws;
+      // The band takes a model in explain's convention (a1 = record mean rate) and converts it back to the
+      // generator's (to_sim_params); its flicker band starts at 1/T (band.hpp), as expected_sf assumes.
+      const model::Params fitted = test::fit_convention(hc.truth);
+      const explain::Band b = explain::monte_carlo_band(fitted, meas, bo);
+      const explain::RecordShape shape{0.01, test::kSamples * 0.01};
+      for (std::size_t i = 0; i < meas.points.size(); ++i) {
+        const explain::SfPoint& p = meas.points[i];
+        if (p.tau_s > 40.0) continue;  // the top taus have few independent increments
+        const double e = explain::expected_sf(fitted, p.order, p.tau_s, shape);
+        const bool flicker = k == Component::kBiasInstability;
+        const double e_gen = flicker ? realised_flicker_sf(fitted, p.order, p.tau_s, shape) : e;
+        double s = 0.0, s2 = 0.0;
+        for (const std::vector<double>& run : b.replica_ln) {
+          s += std::exp(run[i]);
+          s2 += std::exp(2.0 * run[i]);
+        }
+        const double runs = static_cast<double>(b.replica_ln.size());
+        const double mean = s / runs;
+        const double se_ln = std::sqrt(std::max(0.0, s2 / runs - mean * mean) / (runs - 1.0)) / mean;
+        CAPTURE(p.order, p.tau_s, e, e_gen, mean, se_ln);
+        CHECK(std::fabs(std::log(mean / e_gen)) < 4.0 * se_ln + 0.05);
+        // expected_sf.hpp (on this record): D^1 within 11 % of the pole sum up to T/100 and 37 % up to T/8,
+        // D^2 and D^3 within 12 %.
+        if (flicker) CHECK(std::fabs(std::log(e / e_gen)) < (p.order == 1U ? (p.tau_s <= 3.3 ? 0.12 : 0.33) : 0.13));
+      }
     }
   }
 }

@@ -235,6 +235,18 @@ double eq14_white_expected(unsigned n, std::uint32_t m) {
   return t::sf_arw(n, 2e-4, tau_of(m)) + t::sf_gm_angle(n, 5e-5, 2.0, tau_of(m)) + t::sf_white_angle(n, 1e-5);
 }
 
+// filtered_arw (N = 3e-4) with a window of t_cells cells of 1/cells_per_sample sample against the brute-force
+// kernel integral on that grid (sf_harness.hpp).
+void check_filtered_arw(const char* name, std::size_t t_cells, std::size_t cells_per_sample, const SynthOptions& opt) {
+  const double ds = kTau0 / static_cast<double>(cells_per_sample);
+  Params p;
+  p.set(Component::kFilteredArw, 3e-4, 1.0 / (static_cast<double>(t_cells) * ds));
+  CAPTURE(t_cells, cells_per_sample);
+  check_random_case(name, p, [=](unsigned n, std::uint32_t m) {
+    return t::sf_filtered_arw_numeric(n, 3e-4, t_cells, cells_per_sample * m, ds);
+  }, opt);
+}
+
 }  // namespace
 
 TEST_CASE("white_angle: D^N = C(2N, N) q^2 at every tau", "[sim][sf]") {
@@ -257,15 +269,7 @@ TEST_CASE("gm_angle: the Eq. 13 exponentially correlated angle", "[sim][sf]") {
 
 TEST_CASE("filtered_arw: white rate through a moving average of 0.75 and 2.5 samples", "[sim][sf]") {
   // Windows on the generator's 1/32-sample grid, so the synthesis is exact (no rounding of T).
-  for (const std::size_t t_quarters : {3U, 10U}) {  // T = 0.75 and 2.5 samples
-    const double t_w = static_cast<double>(t_quarters) * 0.25 * kTau0;
-    Params p;
-    p.set(Component::kFilteredArw, 3e-4, 1.0 / t_w);
-    CAPTURE(t_quarters);
-    check_random_case("filtered_arw", p, [t_quarters](unsigned n, std::uint32_t m) {
-      return t::sf_filtered_arw_numeric(n, 3e-4, t_quarters, 4U * m, 0.25 * kTau0);
-    });
-  }
+  for (const std::size_t t_quarters : {3U, 10U}) check_filtered_arw("filtered_arw", t_quarters, 4U, {});  // T = 0.75, 2.5
 }
 
 TEST_CASE("gm_rate: exponentially correlated rate", "[sim][sf]") {
@@ -321,6 +325,14 @@ TEST_CASE("fast draws (ziggurat, merged flicker innovations) carry the same law:
   b.set(Component::kBiasInstability, 1e-4);
   check_random_case("fast: bias_instability", b, flicker_expected, fast, -1);
   check_random_case("fast: arw+gm_angle+white_angle", eq14_white_params(), eq14_white_expected, fast);
+}
+
+TEST_CASE("fast draws: filtered_arw is exact for windows off the reference generator's 1/32-sample grid",
+          "[sim][sf]") {
+  // T = 0.7 and 2.3 samples (22.4 and 73.6 grid cells): the two-cell draw needs no rounding of T.
+  SynthOptions fast;
+  fast.draws = driftwatch::sim::DrawMode::kFast;
+  for (const std::size_t t_tenths : {7U, 23U}) check_filtered_arw("fast: filtered_arw", t_tenths, 10U, fast);
 }
 
 namespace {
