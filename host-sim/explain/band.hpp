@@ -46,8 +46,8 @@ struct BandOptions {
   double lsb_rad_s = 0.0;  // quantisation of the simulated rate (0: none)
   // How the replicas are drawn (sim/synth.hpp): kFast (ziggurat normals, merged flicker innovations, the
   // two-cell filtered_arw) by default; kReference, the bits of driftsim's generators, which explain's
-  // thresholds were first calibrated with, costs ~6x the CPU. The same law either way: both give the same
-  // decisions on the hidden-effect suite and the ADIS16405 results (docs/validation.md, docs/benchmarks.md).
+  // thresholds were calibrated with, costs ~7x the CPU. The same law either way; on the validation seeds
+  // the same 137/140 identifications, but 8/200 false positives on controls against 2/200 (docs/validation.md).
   sim::DrawMode draws = sim::DrawMode::kFast;
   // Called after each finished run with (runs finished, runs), from the worker that ran it (progress).
   std::function<void(unsigned, unsigned)> on_run;
