@@ -462,6 +462,28 @@ TEST_CASE("a single level shift is located in time; a random walk, a ramp and a 
 // also bend, but only by trading arw against its own white-like part. explain must name filtered_arw and
 // recover the generator's N within 5 % (the long-tau white rate of 32768 samples holds N to ~1 %) and the
 // window within 25 %.
+namespace {
+// explain on a simulated 100 Hz record of the hidden-effect suite's sensor, 30 Monte Carlo runs, no hold-out;
+// the notes go into the failure message.
+explain::ExplainResult explain_simulated(const test::HiddenCase& hc, const char* name, bool extended_band) {
+  explain::ExplainInput in;
+  in.counts = test::make_record(hc);
+  in.lsb_rad_s = test::kLsbRadS;
+  in.tau0_s = 1.0 / test::kRateHz;
+  in.name = name;
+  explain::ExplainOptions o;
+  o.mc_runs = 30;
+  o.threads = 2;
+  o.extended_band = extended_band;
+  o.holdout = false;
+  explain::ExplainResult r = explain::explain(in, o);
+  std::string notes;
+  for (const std::string& s : r.notes) notes += s + "\n";
+  UNSCOPED_INFO(notes);
+  return r;
+}
+}  // namespace
+
 TEST_CASE("explain names a moving-average output filter filtered_arw and keeps the white rate's N",
           "[explain][filter]") {
   constexpr double kN = 1e-3;       // rad/s^0.5, the generator's white rate
@@ -471,20 +493,7 @@ TEST_CASE("explain names a moving-average output filter filtered_arw and keeps t
   hc.truth.set(Component::kBias, 2e-4);
   hc.truth.set(Component::kFilteredArw, kN, 1.0 / kWindow);
   hc.truth.set(Component::kGmAngle, 5e-4, 0.5);
-  explain::ExplainInput in;
-  in.counts = test::make_record(hc);
-  in.lsb_rad_s = test::kLsbRadS;
-  in.tau0_s = 1.0 / test::kRateHz;
-  in.name = "filtered";
-  explain::ExplainOptions o;
-  o.mc_runs = 30;
-  o.threads = 2;
-  o.extended_band = false;
-  o.holdout = false;
-  const explain::ExplainResult r = explain::explain(in, o);
-  std::string notes;
-  for (const std::string& s : r.notes) notes += s + "\n";
-  CAPTURE(notes);
+  const explain::ExplainResult r = explain_simulated(hc, "filtered", false);
   REQUIRE(!r.causes.empty());
   CHECK(std::string(model::info(r.causes[0].component).name) == "filtered_arw");
   const model::Params& ext = r.extended.fit.params;
@@ -510,19 +519,7 @@ TEST_CASE("explain drops the baseline's gm_angle that splits the white rate and 
   hc.truth.set(Component::kBias, 2e-4);
   hc.truth.set(Component::kFilteredArw, kN, 1.0 / kWindow);
   hc.truth.set(Component::kBiasInstability, kB);
-  explain::ExplainInput in;
-  in.counts = test::make_record(hc);
-  in.lsb_rad_s = test::kLsbRadS;
-  in.tau0_s = 1.0 / test::kRateHz;
-  in.name = "filter + flicker";
-  explain::ExplainOptions o;
-  o.mc_runs = 30;
-  o.threads = 2;
-  o.holdout = false;
-  const explain::ExplainResult r = explain::explain(in, o);
-  std::string notes;
-  for (const std::string& s : r.notes) notes += s + "\n";
-  CAPTURE(notes);
+  const explain::ExplainResult r = explain_simulated(hc, "filter + flicker", true);
   REQUIRE(!r.causes.empty());
   CHECK(std::string(model::info(r.causes[0].component).name) == "filtered_arw");
   const model::Params& ext = r.extended.fit.params;
@@ -534,7 +531,7 @@ TEST_CASE("explain drops the baseline's gm_angle that splits the white rate and 
   CHECK(r.extended.status == "ok");
   REQUIRE(!r.gm_angle_review.empty());
   CHECK(r.gm_angle_review.back().dropped);
-  CHECK(r.gm_angle_review.back().delta_bic < o.min_delta_bic);
+  CHECK(r.gm_angle_review.back().delta_bic < explain::ExplainOptions{}.min_delta_bic);
 }
 
 // The same on measured data: ADIS16405 imu2 gyro x, its first 3 * 10^5 samples (3000 s at 100 Hz). Without the
