@@ -29,8 +29,8 @@ for path in sorted(glob.glob(os.path.join(out, "imu*_*", "result.json"))):
         continue
     rows.append((name, j))
 
-print("| record | axis | baseline chi2/dof | misfit runs (orders above / below) | causes | extended chi2/dof | hold-out error base -> ext | AIC delta | loop rms meas / base / ext (mrad) |")
-print("|---|---|---|---|---|---|---|---|---|")
+print("| record | axis | baseline chi2/dof | misfit runs (orders above / below) | causes | extended chi2/dof (limit) | status | hold-out error base -> ext | AIC delta | loop rms meas / base / ext (mrad) |")
+print("|---|---|---|---|---|---|---|---|---|---|")
 for name, j in rows:
     imu, axis = name.split("_")
     mf = j["misfit"]
@@ -39,9 +39,10 @@ for name, j in rows:
     causes = ", ".join(c["component"] for c in j["causes"]) or "none"
     g = j["gain"]
     lp = g["loop"]
-    print("| %s | %s | %.3g | %d (%s / %s) | %s | %.3g | %.3g -> %.3g | %.4g | %.3g / %.3g / %.3g |" % (
+    e = j["extended"]
+    print("| %s | %s | %.3g | %d (%s / %s) | %s | %.3g (%.3g) | %s | %.3g -> %.3g | %.4g | %.3g / %.3g / %.3g |" % (
         imu, axis, j["baseline"]["chi2_dof"], len(mf), ",".join(map(str, above)) or "-", ",".join(map(str, below)) or "-",
-        causes, j["extended"]["chi2_dof"], g["holdout_error_baseline"], g["holdout_error_extended"], g["aic_delta"],
+        causes, e["chi2_dof"], e["chi2_dof_limit"], e["status"], g["holdout_error_baseline"], g["holdout_error_extended"], g["aic_delta"],
         1e3 * lp["measured_rms_rad"], 1e3 * lp["baseline_rms_rad"], 1e3 * lp["extended_rms_rad"]))
 
 for name, j in rows:
@@ -66,10 +67,10 @@ for name, j in rows:
         print("- cause **%s** (%s; dBIC %.4g): %s." % (c["component"], params(c["params"]), c["delta_bic"], c["evidence"]))
     e = j["extended"]
     g = j["gain"]
-    print("\nExtended (%s): chi2/dof %.3g, %d remaining misfit run(s). Gain: hold-out error %.3g -> %.3g "
+    print("\nExtended (%s): chi2/dof %.3g (limit %.3g), status %s, %d remaining misfit run(s). Gain: hold-out error %.3g -> %.3g "
           "(first half -> second half %.3g -> %.3g); AIC %+.4g, BIC %+.4g; loop (%s) rms measured %.3g mrad, "
           "baseline predicts %.3g, extended %.3g.\n" % (
-              " + ".join(e["components"]), e["chi2_dof"], len(e.get("misfit", [])), g["holdout_error_baseline"],
+              " + ".join(e["components"]), e["chi2_dof"], e["chi2_dof_limit"], e["status"], len(e.get("misfit", [])), g["holdout_error_baseline"],
               g["holdout_error_extended"], g["holdout_first_to_second"]["baseline"], g["holdout_first_to_second"]["extended"],
               g["aic_delta"], g["bic_delta"], g["loop"]["h"], 1e3 * g["loop"]["measured_rms_rad"],
               1e3 * g["loop"]["baseline_rms_rad"], 1e3 * g["loop"]["extended_rms_rad"]))
