@@ -30,37 +30,6 @@ EncodeStatus encode(const NativeSample& m, CanFrame& out) {
   return EncodeStatus::kOk;
 }
 
-DecodeStatus decode(const CanFrame& in, NativeSample& m) {
-  J1939Id h;
-  const DecodeStatus s = detail::check_frame(in, kPgnNativeRate, kPgnNativeAngle + kAxisCount - 1, h);
-  if (s != DecodeStatus::kOk) return s;
-  NativeSample r;
-  if (h.pgn < kPgnNativeRate + kAxisCount) {
-    r.kind = NativeKind::kRate;
-    r.axis = static_cast<std::uint8_t>(h.pgn - kPgnNativeRate);
-  } else if (h.pgn >= kPgnNativeAngle) {
-    r.kind = NativeKind::kAngle;
-    r.axis = static_cast<std::uint8_t>(h.pgn - kPgnNativeAngle);
-  } else {
-    return DecodeStatus::kUnknownId;  // 0xFF13: the gap between rate and angle PGNs
-  }
-  if (!detail::crc_ok(in, h.pgn)) return DecodeStatus::kBadCrc;
-  // Every field written once, straight into `m` (a local copy assigned at the end cost a load and a store
-  // per field; `m` is still untouched on every error return above).
-  const std::uint64_t w = bits::load_le64(in.data);
-  m.kind = r.kind;
-  m.axis = r.axis;
-  m.rate_counts = r.kind == NativeKind::kRate ? static_cast<std::int32_t>(bits::sign_extend(bits::get(w, 0, 24), 24)) : 0;
-  m.angle_counts = r.kind == NativeKind::kRate ? 0U : static_cast<std::uint32_t>(bits::get(w, 0, 24));
-  m.sequence = static_cast<std::uint32_t>(bits::get(w, 24, 24));
-  m.saturated = bits::get(w, 48, 1) != 0;
-  m.invalid = bits::get(w, 49, 1) != 0;
-  m.initialising = bits::get(w, 50, 1) != 0;
-  m.priority = h.priority;
-  m.source_address = h.source_address;
-  return DecodeStatus::kOk;
-}
-
 EncodeStatus encode(const NativeSensorInfo& m, CanFrame& out) {
   if (m.counter > 15 || !detail::level_ok(m.state)) return EncodeStatus::kOutOfRange;
   std::uint64_t w = 0;

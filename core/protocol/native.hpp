@@ -30,7 +30,9 @@
 
 #include <cstdint>
 
+#include "protocol/bits.hpp"
 #include "protocol/can_frame.hpp"
+#include "protocol/crc8.hpp"
 #include "protocol/pgn.hpp"
 #include "protocol/status.hpp"
 
@@ -72,10 +74,56 @@ struct NativeSensorInfo {
 // kOutOfRange: axis > 2, rate outside int24, counter > 15, unknown kind. Higher bits of sequence and angle
 // are dropped by definition (wrapping fields).
 [[nodiscard]] EncodeStatus encode(const NativeSample& m, CanFrame& out);
-// Accepts both kinds and all three axes (the PGN says which).
+// Accepts both kinds and all three axes (the PGN says which). Inline: every received frame is decoded, and in
+// the receiver's frame path the fields it does not read are not written. Cost (g++ 12 -O3, x86-64): about 40
+// instructions for a frame that decodes, 7 of the 9 CRC-8 steps as table lookups (the data ID's two are one
+// lookup, kNativeIdCrc).
 [[nodiscard]] DecodeStatus decode(const CanFrame& in, NativeSample& m);
 [[nodiscard]] EncodeStatus encode(const NativeSensorInfo& m, CanFrame& out);
 [[nodiscard]] DecodeStatus decode(const CanFrame& in, NativeSensorInfo& m);
+
+namespace detail {
+// The CRC-8 register after the data ID (PGN low byte, PGN bits 8..15; e2e.hpp) of PGN 0xFF10 + k, k = 0..6
+// (the native rate and angle PGNs; k = 3 is none): the first two of a native sample's CRC steps, done once.
+struct NativeIdCrc {
+  std::uint8_t v[kPgnNativeAngle + kAxisCount - kPgnNativeRate];
+};
+constexpr NativeIdCrc make_native_id_crc() {
+  NativeIdCrc t{};
+  for (std::uint32_t k = 0; k < sizeof t.v; ++k) {
+    const std::uint32_t pgn = kPgnNativeRate + k;
+    const std::uint8_t id[2] = {static_cast<std::uint8_t>(pgn & 0xFFu), static_cast<std::uint8_t>((pgn >> 8) & 0xFFu)};
+    t.v[k] = crc8_j1850_update(kCrc8J1850Init, id, 2);
+  }
+  return t;
+}
+inline constexpr NativeIdCrc kNativeIdCrc = make_native_id_crc();
+}  // namespace detail
+
+inline DecodeStatus decode(const CanFrame& in, NativeSample& m) {
+  if (!in.extended || in.id > kEffMask) return DecodeStatus::kUnknownId;
+  // PGN - 0xFF10 without the J1939 PDU1 masking: a PDU1 identifier (PF < 240) is outside 0xFF10..0xFF16 either way.
+  const std::uint32_t k = ((in.id >> 8) & 0x3FFFFu) - kPgnNativeRate;
+  if (k >= sizeof detail::kNativeIdCrc.v) return DecodeStatus::kUnknownId;
+  if (in.dlc != 8) return DecodeStatus::kWrongDlc;
+  if (k == kPgnNativeAngle - 1 - kPgnNativeRate) return DecodeStatus::kUnknownId;  // 0xFF13: between rate and angle
+  const std::uint8_t reg = crc8_j1850_update(detail::kNativeIdCrc.v[k], in.data, 7);
+  if (static_cast<std::uint8_t>(reg ^ kCrc8J1850XorOut) != in.data[7]) return DecodeStatus::kBadCrc;
+  // Every field written once, straight into `m` (untouched on every error return above).
+  const std::uint64_t w = bits::load_le64(in.data);
+  const bool rate = k < kAxisCount;
+  m.kind = rate ? NativeKind::kRate : NativeKind::kAngle;
+  m.axis = static_cast<std::uint8_t>(rate ? k : k - (kPgnNativeAngle - kPgnNativeRate));
+  m.rate_counts = rate ? static_cast<std::int32_t>(bits::sign_extend(bits::get(w, 0, 24), 24)) : 0;
+  m.angle_counts = rate ? 0U : static_cast<std::uint32_t>(bits::get(w, 0, 24));
+  m.sequence = static_cast<std::uint32_t>(bits::get(w, 24, 24));
+  m.saturated = bits::get(w, 48, 1) != 0;
+  m.invalid = bits::get(w, 49, 1) != 0;
+  m.initialising = bits::get(w, 50, 1) != 0;
+  m.priority = static_cast<std::uint8_t>((in.id >> 26) & 0x7u);
+  m.source_address = static_cast<std::uint8_t>(in.id & 0xFFu);
+  return DecodeStatus::kOk;
+}
 
 // Difference of two 24-bit wrapping values as a signed count in -2^23..2^23-1 (angle deltas, sequence deltas).
 constexpr std::int32_t wrap_delta24(std::uint32_t newer, std::uint32_t older) {
