@@ -25,11 +25,20 @@ bool passes(const InputFilter& f, std::uint32_t id, bool extended, bool rtr) {
 }
 
 namespace {
-// The lines of a stream through one buffer, without the newline (the last one also without): std::getline
-// into a string cost more than parsing the line.
+// The lines of a stream through one buffer, read in place: most of them by hal::parse_candump_repeat() straight
+// from the buffer (the bytes in hand, at least kAhead of them unless the input ends), the others split off
+// without their newline (the last one also without) for hal::parse_candump_line(). std::getline into a string
+// cost more than parsing the line.
 class LineReader {
  public:
+  static constexpr std::size_t kAhead = hal::CandumpRecord::Repeat::kIfaceMax + 47U;  // the longest repeat line
   explicit LineReader(std::istream& in) : in_(in), buf_(std::size_t{1} << 16) {}
+  const char* begin() {
+    if (end_ - pos_ < kAhead && !eof_) refill();
+    return buf_.data() + pos_;
+  }
+  const char* end() const { return buf_.data() + end_; }
+  void skip(std::size_t n) { pos_ += n; }
   bool next(std::string_view& line) {
     for (;;) {
       const char* const start = buf_.data() + pos_;
@@ -46,17 +55,22 @@ class LineReader {
         pos_ = end_;
         return true;
       }
-      std::memmove(buf_.data(), start, end_ - pos_);
-      end_ -= pos_;
-      pos_ = 0;
-      if (end_ == buf_.size()) buf_.resize(buf_.size() * 2U);  // a line longer than the buffer
-      in_.read(buf_.data() + end_, static_cast<std::streamsize>(buf_.size() - end_));
-      end_ += static_cast<std::size_t>(in_.gcount());
-      if (!in_) eof_ = true;  // end of input (or a read error: the caller checks bad())
+      if (pos_ == 0U && end_ == buf_.size()) buf_.resize(buf_.size() * 2U);  // a line longer than the buffer
+      refill();
     }
   }
 
  private:
+  // The bytes not yet taken to the front, then as many more as the buffer holds.
+  void refill() {
+    std::memmove(buf_.data(), buf_.data() + pos_, end_ - pos_);
+    end_ -= pos_;
+    pos_ = 0;
+    in_.read(buf_.data() + end_, static_cast<std::streamsize>(buf_.size() - end_));
+    end_ += static_cast<std::size_t>(in_.gcount());
+    if (!in_) eof_ = true;  // end of input (or a read error: the caller checks bad())
+  }
+
   std::istream& in_;
   std::vector<char> buf_;
   std::size_t pos_ = 0;
@@ -109,7 +123,39 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
     out.flush();
     return err;
   };
-  while (reader.next(line)) {
+  // A frame at its time: the time order checked, the ticks due before it, the receive filter, the monitor.
+  auto take = [&](std::int64_t t, const protocol::CanFrame& f, bool rtr) {
+    if (t != last_ns) {
+      if (t < last_ns) {
+        stop() << "driftwatch: " << log_name << ":" << line_no << ": timestamp " << t / 1'000'000'000 << "."
+            << t % 1'000'000'000 / 1000 << " is earlier than the previous line's (the replay needs the log in time order)\n";
+        return false;
+      }
+      last_ns = t;
+      ticks.before_frame(t, tick);
+    }
+    if (passes(filter, f.id, f.extended, rtr)) {
+      now_ns = t;
+      monitor.on_frame(f, t);
+    }
+    return true;
+  };
+  std::vector<hal::CandumpFrame> batch(256);
+  for (;;) {
+    // The lines that repeat the kept fields (most of a log) in place, a batch at a time; their seconds were
+    // checked on the line that set them.
+    const char* at = reader.begin();
+    const char* const from = at;
+    const std::size_t got = hal::parse_candump_repeats(at, reader.end(), r, batch.data(), batch.size());
+    if (got != 0U) {
+      reader.skip(static_cast<std::size_t>(at - from));
+      for (std::size_t i = 0; i < got; ++i) {
+        ++line_no;
+        if (!take(static_cast<std::int64_t>(batch[i].time_ns), batch[i].frame, false)) return 1;
+      }
+      continue;
+    }
+    if (!reader.next(line)) break;
     ++line_no;
     if (line.empty() || (line.size() == 1U && line[0] == '\r')) continue;
     if (!hal::parse_candump_line(line, r, why)) {
@@ -121,16 +167,7 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
       return 1;
     }
     const auto t = static_cast<std::int64_t>(r.sec) * 1'000'000'000 + static_cast<std::int64_t>(r.usec) * 1000;
-    if (last_ns >= 0 && t < last_ns) {
-      stop() << "driftwatch: " << log_name << ":" << line_no << ": timestamp " << r.sec << "." << r.usec
-          << " is earlier than the previous line's (the replay needs the log in time order)\n";
-      return 1;
-    }
-    last_ns = t;
-    ticks.before_frame(t, tick);
-    if (!passes(filter, r.frame.id, r.frame.extended, r.rtr)) continue;
-    now_ns = t;
-    monitor.on_frame(r.frame, t);
+    if (!take(t, r.frame, r.rtr)) return 1;
   }
   if (log.bad()) {
     stop() << "driftwatch: " << log_name << ": read error after line " << line_no << '\n';

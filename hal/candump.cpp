@@ -3,11 +3,15 @@
 #include <algorithm>
 #include <cstring>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace driftwatch::hal {
 
 namespace {
 
-// The fixed-layout helpers below are a few instructions each: inlined into parse_common, not called.
+// The fixed-layout helpers below are a few instructions each: inlined into parse_candump_repeat(), not called.
 #if defined(__GNUC__)
 #define DRIFTWATCH_CANDUMP_INLINE inline __attribute__((always_inline))
 #else
@@ -45,11 +49,8 @@ bool fail(std::string& error, std::size_t pos, const std::string& what) {
   return false;
 }
 
-// Eight decimal digits at p (SWAR, little-endian): true and their value, or false (any non-digit).
-DRIFTWATCH_CANDUMP_INLINE bool eight_digits(const char* p, std::uint64_t& value) {
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-  std::uint64_t v;
-  std::memcpy(&v, p, 8);
+// Eight decimal digits, the first in the low byte of `v` (SWAR): true and their value, or false (any non-digit).
+DRIFTWATCH_CANDUMP_INLINE bool eight_digits(std::uint64_t v, std::uint64_t& value) {
   const std::uint64_t d = v - 0x3030303030303030ULL;
   // Every byte 0x30..0x39: the high nibble is 3 and the low nibble plus 6 does not carry.
   if ((v & 0xF0F0F0F0F0F0F0F0ULL) != 0x3030303030303030ULL || ((d + 0x0606060606060606ULL) & 0xF0F0F0F0F0F0F0F0ULL) != 0U)
@@ -58,18 +59,9 @@ DRIFTWATCH_CANDUMP_INLINE bool eight_digits(const char* p, std::uint64_t& value)
   x = (x * 100U + (x >> 16)) & 0x0000FFFF0000FFFFULL;               // quads
   value = (x * 10000U + (x >> 32)) & 0xFFFFFFFFULL;
   return true;
-#else
-  std::uint64_t x = 0;
-  for (int k = 0; k < 8; ++k) {
-    const auto v = static_cast<unsigned>(p[k] - '0');
-    if (v >= 10U) return false;
-    x = x * 10U + v;
-  }
-  value = x;
-  return true;
-#endif
 }
 
+#if !defined(__SSE2__)
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
 constexpr std::uint64_t kOnes = 0x0101010101010101ULL;
 constexpr std::uint64_t kHighBits = 0x8080808080808080ULL;
@@ -108,151 +100,146 @@ constexpr std::uint64_t nibble_pairs(std::uint64_t nibbles) {
   return ((nibbles << 4) + (nibbles >> 8)) & 0x00FF00FF00FF00FFULL;
 }
 
-// Eight hex digits as a number (the first digit most significant).
-DRIFTWATCH_CANDUMP_INLINE std::uint32_t hex_number(std::uint64_t nibbles) {
-  const std::uint64_t pairs = nibble_pairs(nibbles);
-  const std::uint64_t quads = ((pairs << 8) + (pairs >> 16)) & 0x0000FFFF0000FFFFULL;
-  return static_cast<std::uint32_t>(((quads << 16) + (quads >> 32)) & 0xFFFFFFFFULL);
-}
-
 // Eight hex digits as four bytes in text order.
 DRIFTWATCH_CANDUMP_INLINE void hex_bytes(std::uint64_t nibbles, std::uint8_t* out) {
   const std::uint64_t pairs = nibble_pairs(nibbles);
   const std::uint64_t y = (pairs | (pairs >> 8)) & 0x0000FFFF0000FFFFULL;
   const std::uint64_t z = (y | (y >> 16)) & 0xFFFFFFFFULL;
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
   const auto bytes = static_cast<std::uint32_t>(z);
-  std::memcpy(out, &bytes, 4);  // byte 0 first
-#else
-  for (int k = 0; k < 4; ++k) out[k] = static_cast<std::uint8_t>(z >> (8 * k));
-#endif
+  std::memcpy(out, &bytes, 4);  // byte 0 first (little-endian only: the caller's condition)
 }
 
-// Ten bytes equal (memcmp of a constant 10 is a library call with g++ 12).
-DRIFTWATCH_CANDUMP_INLINE bool same_ten(const char* a, const char* b) {
-  std::uint64_t x = 0;
-  std::uint64_t y = 0;
-  std::uint16_t u = 0;
-  std::uint16_t v = 0;
-  std::memcpy(&x, a, 8);
-  std::memcpy(&y, b, 8);
-  std::memcpy(&u, a + 8, 2);
-  std::memcpy(&v, b + 8, 2);
-  return x == y && u == v;
-}
+#endif  // !__SSE2__
 
-// The common shape of a `candump -L` line, "(SEC.USEC) IFACE XXXXXXXX#HH..HH" (one space each, 29-bit
-// identifier, 0..8 data bytes, nothing after), in one pass without bounds checks per character. Anything
-// else, valid or not, returns false and goes through the general parser below, which also words the errors.
-bool parse_common(std::string_view line, CandumpRecord& out) {
-  const char* c = line.data();
-  const char* const e = c + line.size();
-  if (c == e || *c != '(') return false;
-  ++c;
-  // candump's 10-digit seconds: those of the previous line again, or 8 of them at once, then 2.
-  if (e - c < 20) return false;
-  CandumpRecord::Repeat& rep = out.repeat;
-  std::uint64_t sec = rep.sec;
-  if (sec == ~std::uint64_t{0} || !same_ten(c, rep.sec_digits)) {
-    if (!eight_digits(c, sec)) return false;
-    const auto s8 = static_cast<unsigned>(c[8] - '0');
-    const auto s9 = static_cast<unsigned>(c[9] - '0');
-    if (s8 >= 10U || s9 >= 10U) return false;
-    sec = sec * 100U + s8 * 10U + s9;
-    std::memcpy(rep.sec_digits, c, sizeof rep.sec_digits);
-    rep.sec = sec;
-  }
-  c += 10;
-  if (*c != '.' || c[7] != ')' || c[8] != ' ') return false;
-  // The 6 digits and ") " as 8 bytes, the last two replaced by '0': 100 x the microseconds.
-  char usec8[8];
-  std::memcpy(usec8, c + 1, 8);
-  usec8[6] = '0';
-  usec8[7] = '0';
-  std::uint64_t usec100 = 0;
-  if (!eight_digits(usec8, usec100)) return false;
-  const auto usec = static_cast<std::uint32_t>(usec100 / 100U);
-  c += 9;
-  const char* const i0 = c;
-  // The interface name: most lines repeat the previous line's (then no search and no copy).
-  const std::size_t known = out.iface.size();
-  bool same = false;
-  if (rep.iface_mask != 0U && e - c >= 8) {
-    std::uint64_t w = 0;
-    std::memcpy(&w, c, 8);
-    same = ((w ^ rep.iface_word) & rep.iface_mask) == 0U;
-  } else {
-    same = known != 0U && static_cast<std::size_t>(e - c) > known && c[known] == ' ' && std::memcmp(c, out.iface.data(), known) == 0;
-  }
-  const char* sp = same ? c + known : static_cast<const char*>(std::memchr(c, ' ', static_cast<std::size_t>(e - c)));
-  if (sp == nullptr || sp == i0) return false;
-  c = sp + 1;
-  if (e - c < 9 || c[8] != '#') return false;
-  // The identifier: one of the few a log repeats (the sensor's axes), or 8 hex digits at once.
-  std::uint64_t id_text = 0;
-  std::memcpy(&id_text, c, 8);
-  std::size_t slot = 0;
-  while (slot < rep.id_count && rep.id_text[slot] != id_text) ++slot;
-  std::uint32_t id = 0;
-  if (slot < rep.id_count) {
-    id = rep.id_value[slot];
-  } else {
-    std::uint64_t nibbles = 0;
-    if (!eight_hex_nibbles(c, nibbles)) return false;
-    id = hex_number(nibbles);
-    if (id > protocol::kEffMask) return false;  // (an error frame's flag, bit 29, is beyond the mask)
-    rep.id_text[rep.id_next] = id_text;
-    rep.id_value[rep.id_next] = id;
-    rep.id_next = (rep.id_next + 1U) % CandumpRecord::Repeat::kIds;
-    if (rep.id_count < CandumpRecord::Repeat::kIds) ++rep.id_count;
-  }
-  c += 9;
-  protocol::CanFrame f;
-  f.extended = true;
-  f.id = id;
-  const auto digits = static_cast<std::size_t>(e - c);
-  if (digits % 2U != 0U || digits > 16U) return false;
-  const std::size_t len = digits / 2U;
-  int bad = 0;
-  if (len == 8U) {  // the protocol's frames: 16 digits as two groups of 8
-    std::uint64_t first = 0;
-    std::uint64_t second = 0;
-    if (!eight_hex_nibbles(c, first) || !eight_hex_nibbles(c + 8, second)) return false;
-    hex_bytes(first, f.data);
-    hex_bytes(second, f.data + 4);
-  } else {
-    for (std::size_t k = 0; k < len; ++k) {
-      const int hi = hex_value(c[2 * k]);
-      const int lo = hex_value(c[2 * k + 1]);
-      bad |= hi | lo;
-      f.data[k] = static_cast<std::uint8_t>((static_cast<unsigned>(hi & 0xF) << 4) | static_cast<unsigned>(lo & 0xF));
-    }
-  }
-  if (bad < 0) return false;
-  f.dlc = static_cast<std::uint8_t>(len);
-  out.sec = sec;
-  out.usec = usec;
-  if (!same) {
-    out.iface.assign(i0, static_cast<std::size_t>(sp - i0));
-    rep.iface_mask = 0;
-  }
-  if (rep.iface_mask == 0U) {
-    // "IFACE " as one word when it fits 8 bytes (the line holds at least 25 more after it).
-    const auto n = static_cast<std::size_t>(sp - i0);
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-    if (n + 1U <= 8U) {
-      rep.iface_word = 0;
-      std::memcpy(&rep.iface_word, i0, n + 1U);
-      rep.iface_mask = n + 1U == 8U ? ~std::uint64_t{0} : (std::uint64_t{1} << (8U * (n + 1U))) - 1U;
-    }
-#endif
-  }
-  out.frame = f;
-  out.rtr = false;
+// Sixteen hex digits (either case) at p as eight bytes: true, or false (any non-hex character).
+DRIFTWATCH_CANDUMP_INLINE bool sixteen_hex(const char* p, std::uint8_t* out) {
+#if defined(__SSE2__)
+  // One 16-byte register: a byte is a digit or (case folded) a letter a..f; its nibble is its low 4 bits, + 9
+  // for a letter; the pairs (first digit high) are packed from the 16-bit lanes.
+  const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+  const __m128i digit = _mm_and_si128(_mm_cmpgt_epi8(v, _mm_set1_epi8('0' - 1)), _mm_cmplt_epi8(v, _mm_set1_epi8('9' + 1)));
+  const __m128i folded = _mm_or_si128(v, _mm_set1_epi8(0x20));  // bytes >= 0x80 stay negative: neither class
+  const __m128i letter =
+      _mm_and_si128(_mm_cmpgt_epi8(folded, _mm_set1_epi8('a' - 1)), _mm_cmplt_epi8(folded, _mm_set1_epi8('f' + 1)));
+  if (_mm_movemask_epi8(_mm_or_si128(digit, letter)) != 0xFFFF) return false;
+  const __m128i nibble = _mm_add_epi8(_mm_and_si128(v, _mm_set1_epi8(0x0F)), _mm_and_si128(letter, _mm_set1_epi8(9)));
+  const __m128i pairs =
+      _mm_and_si128(_mm_or_si128(_mm_slli_epi16(nibble, 4), _mm_srli_epi16(nibble, 8)), _mm_set1_epi16(0x00FF));
+  _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(pairs, pairs));
   return true;
+#else
+  std::uint64_t first = 0;
+  std::uint64_t second = 0;
+  if (!eight_hex_nibbles(p, first) || !eight_hex_nibbles(p + 8, second)) return false;
+  hex_bytes(first, out);
+  hex_bytes(second, out + 4);
+  return true;
+#endif
+}
+
+// After parse_candump_line() took `line`: what parse_candump_repeat() needs to read the lines that repeat it.
+// `iface_start`/`id_start`/`id_len` are where the line held them; `iface_changed`: the record's interface is
+// another than before the line.
+void remember(std::string_view line, std::size_t iface_start, std::size_t id_start, std::size_t id_len, bool iface_changed,
+              CandumpRecord& out) {
+  CandumpRecord::Repeat& rep = out.repeat;
+  auto digits = [&line](std::size_t from, std::size_t to) {
+    for (std::size_t k = from; k < to; ++k)
+      if (line[k] < '0' || line[k] > '9') return false;
+    return true;
+  };
+  // "(" 10 digits "." 6 digits ") ": then these were the seconds and microseconds the line set.
+  if (line.size() >= 20 && line[11] == '.' && line[18] == ')' && line[19] == ' ' && digits(1, 11) && digits(12, 18)) {
+    std::memcpy(rep.time_text, line.data(), sizeof rep.time_text);
+    rep.sec = out.sec;
+    rep.usec = out.usec;
+  }
+  const std::size_t len = out.iface.size();
+  if (iface_changed || rep.iface_len != len) {
+    std::memset(rep.key, 0, sizeof rep.key);
+    rep.iface_len = 0;
+    // A name with a newline is never on a line the reader split (and parse_candump_repeat() reads up to one).
+    if (len <= CandumpRecord::Repeat::kIfaceMax && std::memchr(out.iface.data(), '\n', len) == nullptr) {
+      rep.iface_len = len;
+      rep.key_mask = ~std::uint64_t{0} << (8U * (CandumpRecord::Repeat::kIfaceMax - len));
+    }
+  }
+  // "IFACE XXXXXXXX#" at byte 20 (one space each): the key of this identifier.
+  if (rep.iface_len != 0U && iface_start == 20U && id_len == 8U && id_start == 21U + len) {
+    const auto slot = static_cast<unsigned char>(line[id_start + 5]) % CandumpRecord::Repeat::kKeys;
+    char* key = rep.key[slot];
+    const std::size_t skip = CandumpRecord::Repeat::kIfaceMax - len;
+    std::memset(key, 0, skip);
+    std::memcpy(key + skip, line.data() + 20, len + 10U);
+    rep.id_value[slot] = out.frame.id;
+  }
+}
+
+std::uint64_t load_u64(const char* p) {
+  std::uint64_t v = 0;
+  std::memcpy(&v, p, sizeof v);
+  return v;
 }
 
 }  // namespace
+
+std::size_t parse_candump_repeats(const char*& p, const char* end, CandumpRecord& rec, CandumpFrame* out, std::size_t max) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  CandumpRecord::Repeat& rep = rec.repeat;
+  const std::size_t len = rep.iface_len;  // 0: no key can match (all zeros)
+  const std::size_t n = len + 47U;        // "(SSSSSSSSSS.UUUUUU) " IFACE " XXXXXXXX#" 16 digits "\n"
+  const std::uint64_t key_mask = rep.key_mask;
+  const std::uint64_t sec_ns = rep.sec * 1'000'000'000U;
+  std::uint64_t time_ns = sec_ns + rep.usec * std::uint64_t{1000};
+  const char* q = p;
+  std::size_t count = 0;
+  for (; count < max && static_cast<std::size_t>(end - q) >= n && q[n - 1U] == '\n'; ++count, q += n) {
+    // The time: the kept text again (most lines: a log stamps several frames alike), or its seconds with other
+    // microseconds.
+    const std::uint64_t t0 = load_u64(q) ^ load_u64(rep.time_text);
+    const std::uint64_t t1 = load_u64(q + 8) ^ load_u64(rep.time_text + 8);
+    const std::uint64_t t2 = load_u64(q + 12) ^ load_u64(rep.time_text + 12);
+    if ((t0 | (t1 & 0xFFFFFFFFU)) != 0U) break;  // another second (or no kept time)
+    const bool new_usec = (t1 | t2) >> 32 != 0U;  // bytes 12..19 (t1's high half is bytes 12..15)
+    std::uint64_t usec = 0;
+    if (new_usec) {
+      const std::uint64_t v = load_u64(q + 12);  // 6 digits, ") "
+      if (v >> 48 != 0x2029U || !eight_digits((v << 16) | 0x3030U, usec)) break;  // "00" and the 6 digits
+    }
+    // "IFACE XXXXXXXX#": one of the keys (bytes 20 .. len + 29, read as the 16 bytes that end there).
+    const std::size_t slot = static_cast<unsigned char>(q[len + 26U]) % CandumpRecord::Repeat::kKeys;
+    const char* const key = rep.key[slot];
+    const char* const k = q + len + 14U;
+    if ((((load_u64(k) ^ load_u64(key)) & key_mask) | (load_u64(k + 8) ^ load_u64(key + 8))) != 0U) break;
+    CandumpFrame& f = out[count];
+    if (!sixteen_hex(q + len + 30U, f.frame.data)) break;
+    if (new_usec) {
+      std::memcpy(rep.time_text + 12, q + 12, 8);
+      rep.usec = static_cast<std::uint32_t>(usec);
+      time_ns = sec_ns + usec * 1000U;
+    }
+    f.time_ns = time_ns;
+    f.frame.id = rep.id_value[slot];
+    f.frame.extended = true;
+    f.frame.dlc = 8;
+  }
+  if (count != 0U) {
+    p = q;
+    rec.sec = rep.sec;
+    rec.usec = rep.usec;
+    rec.frame = out[count - 1U].frame;
+    rec.rtr = false;
+  }
+  return count;
+#else
+  (void)p;
+  (void)end;
+  (void)rec;
+  (void)out;
+  (void)max;
+  return 0;
+#endif
+}
 
 std::size_t format_candump(std::uint64_t sec, std::uint32_t usec, std::string_view iface, const protocol::CanFrame& f, bool rtr,
                            char* out, std::size_t capacity) {
@@ -321,7 +308,6 @@ CandumpRecord candump_record(std::uint64_t time_ns, const std::string& iface, co
 
 bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& error) {
   while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.remove_suffix(1);
-  if (parse_common(line, out)) return true;
   std::size_t p = 0;
   const std::size_t n = line.size();
   if (n == 0 || line[0] != '(') return fail(error, 0, "expected '(' (not a frame line)");
@@ -422,10 +408,11 @@ bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& 
   if (p != n) return fail(error, p, "unexpected text after frame");
   out.sec = r.sec;
   out.usec = r.usec;
-  out.iface.assign(iface.data(), iface.size());  // reuses the caller's buffer line after line
-  out.repeat.iface_mask = 0;                      // the fixed-layout path compares with out.iface again
+  const bool iface_changed = out.iface != iface;
+  if (iface_changed) out.iface.assign(iface.data(), iface.size());  // reuses the caller's buffer line after line
   out.frame = r.frame;
   out.rtr = r.rtr;
+  remember(line, iface_start, id_start, id_len, iface_changed, out);
   return true;
 }
 

@@ -24,21 +24,22 @@ struct CandumpRecord {
   std::string iface = "vcan0";
   protocol::CanFrame frame;
   bool rtr = false;
-  // Kept by parse_candump_line() for the next line of the same log, not part of the record's value: the
-  // seconds digits of the last line, the first bytes of "IFACE " with their mask and the last identifiers, so
-  // that a line of the same second on the same interface with a known identifier (most lines of a log) skips
-  // their parse and their search. A caller that changes `iface` between two parses resets it (`repeat = {}`).
+  // Kept by parse_candump_line() for parse_candump_repeats(), not part of the record's value: the last line's
+  // "(SEC.USEC) " text with its values, and "IFACE XXXXXXXX#" of the identifiers met on that interface, so that a
+  // line repeating them (most lines of a log) is read by compares. A caller that changes the record between two
+  // parses resets it (`repeat = {}`).
   struct Repeat {
-    char sec_digits[10] = {};
-    std::uint64_t sec = ~std::uint64_t{0};  // ~0: none yet
-    std::uint64_t iface_word = 0;           // "IFACE " little-endian, when it has at most 8 bytes
-    std::uint64_t iface_mask = 0;           // 0: not kept (a longer name is compared with memcmp)
-    // The last kIds distinct 29-bit identifiers' 8 hex digits (as read, either case) and their values.
-    static constexpr std::size_t kIds = 4;
-    std::uint64_t id_text[kIds] = {};
-    std::uint32_t id_value[kIds] = {};
-    std::size_t id_count = 0;  // slots filled
-    std::size_t id_next = 0;   // the slot the next new identifier takes
+    static constexpr std::size_t kIfaceMax = 6;  // longer names are read by parse_candump_line() only
+    static constexpr std::size_t kKeys = 16;     // by the low 4 bits of the identifier's 6th digit
+    char time_text[20] = {};                     // "(" 10 digits "." 6 digits ") "; zeros: none
+    std::uint64_t sec = 0;
+    std::uint32_t usec = 0;
+    std::size_t iface_len = 0;                   // 1..kIfaceMax: the keys' interface (record's `iface`); 0: none
+    // Key k: bytes 6 - iface_len .. 15 are "IFACE XXXXXXXX#" (the bytes before it are zero and not compared:
+    // `key_mask` clears them in the first 8 bytes read little-endian); all zeros: empty (never equal to a line).
+    char key[kKeys][16] = {};
+    std::uint32_t id_value[kKeys] = {};
+    std::uint64_t key_mask = 0;
   } repeat;
 };
 
@@ -54,5 +55,20 @@ CandumpRecord candump_record(std::uint64_t time_ns, const std::string& iface, co
 
 // true and `out` set, or false and `error` saying what is wrong and at which column (1-based).
 bool parse_candump_line(std::string_view line, CandumpRecord& out, std::string& error);
+
+// A frame read by parse_candump_repeats() and its time (sec * 10^9 + usec * 1000; 10-digit seconds always fit).
+struct CandumpFrame {
+  std::uint64_t time_ns = 0;
+  protocol::CanFrame frame;
+};
+
+// The lines from `p` on (in a buffer of lines ending at `end`) while each repeats the shape and the fields kept
+// from the lines `rec` took before: "(SEC.USEC) IFACE XXXXXXXX#HHHHHHHHHHHHHHHH\n" with the seconds (10 digits)
+// of the kept time, its interface and an identifier already met, one space each, 8 data bytes, the newline right
+// after them. At most `max` of them: their frames into `out`, `p` moved past them, `rec` set as
+// parse_candump_line() would have left it after the last; returns how many. It stops before the first other line,
+// valid or not (the caller then splits it off and hands it to parse_candump_line(), which also words the errors),
+// and before a line that does not end in the buffer. Per line a few compares and one 16-digit hex decode.
+std::size_t parse_candump_repeats(const char*& p, const char* end, CandumpRecord& rec, CandumpFrame* out, std::size_t max);
 
 }  // namespace driftwatch::hal
