@@ -114,17 +114,18 @@ DRIFTWATCH_CANDUMP_INLINE void hex_bytes(std::uint64_t nibbles, std::uint8_t* ou
 // Sixteen hex digits (either case) at p as eight bytes: true, or false (any non-hex character).
 DRIFTWATCH_CANDUMP_INLINE bool sixteen_hex(const char* p, std::uint8_t* out) {
 #if defined(__SSE2__)
-  // One 16-byte register: a byte is a digit or (case folded) a letter a..f; its nibble is its low 4 bits, + 9
-  // for a letter; the pairs (first digit high) are packed from the 16-bit lanes.
+  // One 16-byte register, unsigned byte compares as max(x, k) == k: a digit is v - '0' <= 9, a letter (case
+  // folded) (v | 0x20) - 'a' <= 5; the nibble is the smaller of v - '0' and (v | 0x20) - 'a' + 10 (the other
+  // is above 15 for either class), the pairs (first digit high) are packed from the 16-bit lanes.
   const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
-  const __m128i digit = _mm_and_si128(_mm_cmpgt_epi8(v, _mm_set1_epi8('0' - 1)), _mm_cmplt_epi8(v, _mm_set1_epi8('9' + 1)));
-  const __m128i folded = _mm_or_si128(v, _mm_set1_epi8(0x20));  // bytes >= 0x80 stay negative: neither class
-  const __m128i letter =
-      _mm_and_si128(_mm_cmpgt_epi8(folded, _mm_set1_epi8('a' - 1)), _mm_cmplt_epi8(folded, _mm_set1_epi8('f' + 1)));
-  if (_mm_movemask_epi8(_mm_or_si128(digit, letter)) != 0xFFFF) return false;
-  const __m128i nibble = _mm_add_epi8(_mm_and_si128(v, _mm_set1_epi8(0x0F)), _mm_and_si128(letter, _mm_set1_epi8(9)));
-  const __m128i pairs =
-      _mm_and_si128(_mm_or_si128(_mm_slli_epi16(nibble, 4), _mm_srli_epi16(nibble, 8)), _mm_set1_epi16(0x00FF));
+  const __m128i d = _mm_sub_epi8(v, _mm_set1_epi8('0'));
+  const __m128i l = _mm_sub_epi8(_mm_or_si128(v, _mm_set1_epi8(0x20)), _mm_set1_epi8('a'));
+  const __m128i nine = _mm_set1_epi8(9);
+  const __m128i five = _mm_set1_epi8(5);
+  const __m128i ok = _mm_or_si128(_mm_cmpeq_epi8(_mm_max_epu8(d, nine), nine), _mm_cmpeq_epi8(_mm_max_epu8(l, five), five));
+  if (_mm_movemask_epi8(ok) != 0xFFFF) return false;
+  const __m128i nibble = _mm_min_epu8(d, _mm_add_epi8(l, _mm_set1_epi8(10)));
+  const __m128i pairs = _mm_or_si128(_mm_srli_epi16(_mm_slli_epi16(nibble, 12), 8), _mm_srli_epi16(nibble, 8));
   _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_packus_epi16(pairs, pairs));
   return true;
 #else
@@ -199,11 +200,11 @@ std::size_t parse_candump_repeats(const char*& p, const char* end, CandumpRecord
     const std::uint64_t t0 = load_u64(q) ^ load_u64(rep.time_text);
     const std::uint64_t t1 = load_u64(q + 8) ^ load_u64(rep.time_text + 8);
     const std::uint64_t t2 = load_u64(q + 12) ^ load_u64(rep.time_text + 12);
-    if ((t0 | (t1 & 0xFFFFFFFFU)) != 0U) break;  // another second (or no kept time)
-    const bool new_usec = (t1 | t2) >> 32 != 0U;  // bytes 12..19 (t1's high half is bytes 12..15)
+    const bool new_usec = (t0 | t1 | t2) != 0U;
     std::uint64_t usec = 0;
     if (new_usec) {
-      const std::uint64_t v = load_u64(q + 12);  // 6 digits, ") "
+      if ((t0 | (t1 & 0xFFFFFFFFU)) != 0U) break;  // another second (or no kept time)
+      const std::uint64_t v = load_u64(q + 12);    // 6 digits, ") "
       if (v >> 48 != 0x2029U || !eight_digits((v << 16) | 0x3030U, usec)) break;  // "00" and the 6 digits
     }
     // "IFACE XXXXXXXX#": one of the keys (bytes 20 .. len + 29, read as the 16 bytes that end there).

@@ -284,3 +284,145 @@ TEST_CASE("feed.candump: one record through more identifiers than it keeps, in b
     CHECK(r.frame.extended);
   }
 }
+
+namespace {
+// The values a parse leaves in a record (the kept fields aside).
+void check_same_record(const CandumpRecord& got, const CandumpRecord& want) {
+  CHECK(got.sec == want.sec);
+  CHECK(got.usec == want.usec);
+  CHECK(got.iface == want.iface);
+  CHECK(got.frame == want.frame);
+  CHECK(got.frame.dlc == want.frame.dlc);
+  CHECK(got.rtr == want.rtr);
+}
+
+// The replay's way through a buffer: the lines parse_candump_repeats() takes in place (one at a time here), the
+// others split off at their newline for parse_candump_line(). Returns false at the first refused line.
+struct InPlaceReader {
+  CandumpRecord rec;
+  std::string why;
+  std::size_t in_place = 0;  // lines taken by parse_candump_repeats()
+  bool line(const std::string& buffer, std::size_t& at) {
+    const char* p = buffer.data() + at;
+    CandumpFrame f;
+    if (parse_candump_repeats(p, buffer.data() + buffer.size(), rec, &f, 1) == 1U) {
+      const std::size_t nl = buffer.find('\n', at);
+      REQUIRE(nl != std::string::npos);
+      CHECK(static_cast<std::size_t>(p - buffer.data()) == nl + 1U);  // exactly one line, through its newline
+      CHECK(f.frame == rec.frame);
+      CHECK(f.time_ns == rec.sec * 1000000000ULL + rec.usec * 1000ULL);
+      at = nl + 1U;
+      ++in_place;
+      return true;
+    }
+    const std::size_t nl = buffer.find('\n', at);
+    const std::size_t end = nl == std::string::npos ? buffer.size() : nl;
+    const bool ok = parse_candump_line(std::string_view(buffer).substr(at, end - at), rec, why);
+    at = end == buffer.size() ? end : end + 1U;
+    return ok;
+  }
+};
+
+std::string hex8(std::uint64_t v, int digits, bool lower) {
+  std::string s;
+  for (int k = digits - 1; k >= 0; --k) s += (lower ? "0123456789abcdef" : "0123456789ABCDEF")[(v >> (4 * k)) & 0xFU];
+  return s;
+}
+}  // namespace
+
+TEST_CASE("feed.candump: lines read in place read as parse_candump_line reads them", "[feed][candump][property]") {
+  // Logs of random lines, most of the repeating shape (a few seconds, a few interfaces and identifiers, either
+  // case, time going both ways), some of other valid shapes between: after every line the record read the
+  // replay's way holds what parse_candump_line() alone gives.
+  const std::uint64_t seed = driftwatch::test::test_seed();
+  INFO("seed " << seed);
+  std::mt19937_64 g(seed);
+  const char* const ifaces[] = {"vcan0", "can0", "c", "slcan0", "vcan12", "can_long1"};
+  const std::uint32_t ids[] = {0x0CFF10E2, 0x0CFF11E2, 0x0CFF12E2, 0x18FF18E2, 0x0CF02AE2, 0x0CFF2080, 0x1FFFFFFF, 0x00000000};
+  std::size_t in_place = 0;
+  std::size_t lines = 0;
+  for (int log = 0; log < 200; ++log) {
+    std::string buffer;
+    const std::size_t n = 20 + g() % 200;
+    std::uint64_t sec = g() % 3 == 0 ? g() % 10000000000ULL : g() % 4;
+    std::uint32_t usec = static_cast<std::uint32_t>(g() % 1000000);
+    const char* iface = ifaces[g() % 6];
+    for (std::size_t i = 0; i < n; ++i) {
+      if (g() % 50 == 0) sec = g() % 10000000000ULL;
+      if (g() % 40 == 0) iface = ifaces[g() % 6];
+      if (g() % 3 == 0) usec = static_cast<std::uint32_t>(g() % 1000000);
+      char ts[40];
+      std::snprintf(ts, sizeof ts, "(%010llu.%06u) ", static_cast<unsigned long long>(sec), static_cast<unsigned>(usec));
+      const bool lower = g() % 8 == 0;
+      std::string line = ts + std::string(iface) + " " + hex8(ids[g() % 8], 8, lower) + "#" + hex8(g(), 16, lower);
+      switch (g() % 16) {  // other valid shapes now and then
+        case 0: line = ts + std::string(iface) + " " + hex8(g() & 0x7FFU, 3, lower) + "#" + hex8(g(), 16, lower); break;
+        case 1: line += " T"; break;
+        case 2: line = ts + std::string(iface) + " " + hex8(ids[0], 8, lower) + "#" + hex8(g(), 2 * static_cast<int>(g() % 8), lower); break;
+        case 3: line = "(" + std::to_string(sec) + "." + std::string(ts).substr(12, 6) + ") " + iface + " " + hex8(ids[1], 8, lower) + "#R"; break;
+        case 4: line += "\r"; break;
+        default: break;
+      }
+      buffer += line + "\n";
+    }
+    InPlaceReader replay;
+    CandumpRecord reference;
+    std::string why;
+    std::size_t at = 0;
+    std::size_t ref_at = 0;
+    while (at < buffer.size()) {
+      const std::size_t nl = buffer.find('\n', ref_at);
+      const std::string line = buffer.substr(ref_at, nl - ref_at);
+      ref_at = nl + 1U;
+      INFO(line);
+      REQUIRE(parse_candump_line(line, reference, why));
+      REQUIRE(replay.line(buffer, at));
+      REQUIRE(at == ref_at);
+      check_same_record(replay.rec, reference);
+      ++lines;
+    }
+    in_place += replay.in_place;
+  }
+  INFO(in_place << " of " << lines << " lines in place");
+  CHECK(in_place * 5U > lines);  // the in-place path is what was tested (a fifth: shapes and names vary)
+}
+
+TEST_CASE("feed.candump: every single-byte change of a line read in place is refused or read as parse_candump_line reads it",
+          "[feed][candump]") {
+  // After two lines that set the kept fields, every position of a third line of the repeating shape (its
+  // newline included) takes every byte value: the replay's way accepts exactly what parse_candump_line()
+  // accepts on the first line of the changed text, with the same record, and refuses the rest.
+  const std::string warm = "(0000001234.000000) can0 0CFF10E2#0102030405060708\n(0000001234.001000) can0 0cff11e2#1112131415161718\n";
+  const std::string bases[] = {"(0000001234.001000) can0 0CFF10E2#BE0200000000F819\n",
+                               "(0000001234.002000) can0 0cff11e2#be0200000000f819\n"};
+  std::size_t accepted_in_place = 0;
+  for (const std::string& base : bases) {
+    for (std::size_t pos = 0; pos < base.size(); ++pos) {
+      for (int c = 0; c < 256; ++c) {
+        std::string changed = base;
+        changed[pos] = static_cast<char>(c);
+        const std::string buffer = warm + changed + "\n";  // a changed newline merges with an empty next line
+        CAPTURE(pos, c);
+        InPlaceReader replay;
+        CandumpRecord reference;
+        std::string why;
+        std::size_t at = 0;
+        REQUIRE(replay.line(buffer, at));
+        REQUIRE(replay.line(buffer, at));
+        REQUIRE(parse_candump_line(warm.substr(0, warm.find('\n')), reference, why));
+        REQUIRE(parse_candump_line(warm.substr(warm.find('\n') + 1, warm.size() - warm.find('\n') - 2), reference, why));
+        const std::size_t before = replay.in_place;
+        const std::string first = changed.substr(0, changed.find('\n'));
+        const bool want = parse_candump_line(first, reference, why);
+        const bool got = replay.line(buffer, at);
+        CHECK(got == want);
+        if (got && want) check_same_record(replay.rec, reference);
+        if (replay.in_place != before) {
+          CHECK(want);
+          ++accepted_in_place;
+        }
+      }
+    }
+  }
+  CHECK(accepted_in_place > 2U * 16U * 16U);  // every hex digit's other values (and more) took the in-place path
+}
