@@ -107,7 +107,7 @@ inline DecodeStatus decode(const CanFrame& in, NativeSample& m) {
   if (k >= sizeof detail::kNativeIdCrc.v) return DecodeStatus::kUnknownId;
   if (in.dlc != 8) return DecodeStatus::kWrongDlc;
   if (k == kPgnNativeAngle - 1 - kPgnNativeRate) return DecodeStatus::kUnknownId;  // 0xFF13: between rate and angle
-  const std::uint8_t reg = crc8_j1850_update(detail::kNativeIdCrc.v[k], in.data, 7);
+  const std::uint8_t reg = crc8_j1850_update7(detail::kNativeIdCrc.v[k], in.data);
   if (static_cast<std::uint8_t>(reg ^ kCrc8J1850XorOut) != in.data[7]) return DecodeStatus::kBadCrc;
   // Every field written once, straight into `m` (untouched on every error return above).
   const std::uint64_t w = bits::load_le64(in.data);

@@ -73,3 +73,30 @@ TEST_CASE("protocol.j1939_id: PDU1 keeps the destination out of the PGN", "[prot
   CHECK(back.destination == 0x17);
   CHECK(back.source_address == 0xF9);
 }
+
+TEST_CASE("protocol.crc8: the 7-byte continuation equals the byte table on every bit and on random payloads", "[protocol][crc]") {
+  // crc8_j1850_update7() takes the carry-less multiplication path on an x86-64 CPU with PCLMULQDQ, the table
+  // elsewhere. Both sides are linear in (register, bytes 0..6), so the single bits and zero pin it; random
+  // payloads (byte 7 random too: it is not read) and registers on top.
+  auto check = [](std::uint8_t reg, const std::uint8_t (&bytes)[8]) {
+    CAPTURE(reg, bytes[0], bytes[1], bytes[2], bytes[3], bytes[4], bytes[5], bytes[6], bytes[7]);
+    REQUIRE(driftwatch::protocol::crc8_j1850_update7(reg, bytes) == driftwatch::protocol::crc8_j1850_update_bytewise(reg, bytes, 7));
+  };
+  std::uint8_t zero[8] = {};
+  check(0, zero);
+  for (unsigned b = 0; b < 8; ++b) check(static_cast<std::uint8_t>(1u << b), zero);
+  for (unsigned i = 0; i < 7; ++i)
+    for (unsigned b = 0; b < 8; ++b) {
+      std::uint8_t one[8] = {};
+      one[i] = static_cast<std::uint8_t>(1u << b);
+      check(0, one);
+    }
+  std::mt19937 g(20261218);
+  for (int n = 0; n < 100000; ++n) {
+    std::uint8_t bytes[8];
+    for (auto& v : bytes) v = static_cast<std::uint8_t>(g());
+    check(static_cast<std::uint8_t>(g()), bytes);
+    // From the standard start, against the bitwise reference.
+    REQUIRE(static_cast<std::uint8_t>(driftwatch::protocol::crc8_j1850_update7(0xFF, bytes) ^ 0xFF) == ref_crc8(bytes, 7));
+  }
+}
