@@ -343,7 +343,7 @@ TEST_CASE("feed.candump: lines read in place read as parse_candump_line reads th
   std::size_t lines = 0;
   for (int log = 0; log < 200; ++log) {
     std::string buffer;
-    const std::size_t n = 20 + g() % 200;
+    const auto n = static_cast<std::size_t>(20 + g() % 200);
     std::uint64_t sec = g() % 3 == 0 ? g() % 10000000000ULL : g() % 4;
     std::uint32_t usec = static_cast<std::uint32_t>(g() % 1000000);
     const char* iface = ifaces[g() % 6];
