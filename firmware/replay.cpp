@@ -123,36 +123,40 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
     out.flush();
     return err;
   };
-  // A frame at its time: the time order checked, the ticks due before it, the receive filter, the monitor.
-  auto take = [&](std::int64_t t, const protocol::CanFrame& f, bool rtr) {
-    if (t != last_ns) {
-      if (t < last_ns) {
-        stop() << "driftwatch: " << log_name << ":" << line_no << ": timestamp " << t / 1'000'000'000 << "."
-            << t % 1'000'000'000 / 1000 << " is earlier than the previous line's (the replay needs the log in time order)\n";
-        return false;
-      }
-      last_ns = t;
-      ticks.before_frame(t, tick);
+  // A line stamped other than the line before: the time order, then the ticks due before it.
+  auto new_time = [&](std::int64_t t) {
+    if (t < last_ns) {
+      stop() << "driftwatch: " << log_name << ":" << line_no << ": timestamp " << t / 1'000'000'000 << "."
+          << t % 1'000'000'000 / 1000 << " is earlier than the previous line's (the replay needs the log in time order)\n";
+      return false;
     }
-    if (passes(filter, f.id, f.extended, rtr)) {
-      now_ns = t;
-      monitor.on_frame(f, t);
-    }
+    last_ns = t;
+    ticks.before_frame(t, tick);
     return true;
   };
   std::vector<hal::CandumpFrame> batch(256);
   for (;;) {
     // The lines that repeat the kept fields (most of a log) in place, a batch at a time; their seconds were
-    // checked on the line that set them.
+    // checked on the line that set them, and they are extended data frames.
     const char* at = reader.begin();
     const char* const from = at;
     const std::size_t got = hal::parse_candump_repeats(at, reader.end(), r, batch.data(), batch.size());
     if (got != 0U) {
       reader.skip(static_cast<std::size_t>(at - from));
+      const std::uint64_t first_line = line_no + 1U;
       for (std::size_t i = 0; i < got; ++i) {
-        ++line_no;
-        if (!take(static_cast<std::int64_t>(batch[i].time_ns), batch[i].frame, false)) return 1;
+        const hal::CandumpFrame& f = batch[i];
+        const auto t = static_cast<std::int64_t>(f.time_ns);
+        if (t != last_ns) {
+          line_no = first_line + i;
+          if (!new_time(t)) return 1;
+        }
+        if (passes(filter, f.frame.id, true, false)) {
+          now_ns = t;
+          monitor.on_frame(f.frame, t);
+        }
       }
+      line_no = first_line + got - 1U;
       continue;
     }
     if (!reader.next(line)) break;
@@ -167,7 +171,10 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
       return 1;
     }
     const auto t = static_cast<std::int64_t>(r.sec) * 1'000'000'000 + static_cast<std::int64_t>(r.usec) * 1000;
-    if (!take(t, r.frame, r.rtr)) return 1;
+    if (t != last_ns && !new_time(t)) return 1;
+    if (!passes(filter, r.frame.id, r.frame.extended, r.rtr)) continue;
+    now_ns = t;
+    monitor.on_frame(r.frame, t);
   }
   if (log.bad()) {
     stop() << "driftwatch: " << log_name << ": read error after line " << line_no << '\n';
