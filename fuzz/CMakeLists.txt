@@ -1,6 +1,6 @@
-# libFuzzer targets (clang only, -DDRIFTWATCH_FUZZ=ON): every CAN frame decoder, the daemon's monitor, its config parser
-# (and the model JSON reader), the state-file decoder, the estimator's state validator (sf::Estimator::check_state),
-# the host tools' recording reader (with its line cap). The code under test is compiled into each target with
+# libFuzzer targets (clang only, -DDRIFTWATCH_FUZZ=ON): every CAN frame decoder, the replay's candump reader, the
+# daemon's monitor, its config parser (and the model JSON reader), the state-file decoder, the estimator's state
+# validator (sf::Estimator::check_state), the host tools' recording reader (with its line cap). The code under test is compiled into each target with
 # -fsanitize=fuzzer,address,undefined. ctest label `fuzz`: each target runs for DRIFTWATCH_FUZZ_SECONDS
 # (default 20) from its seed corpus; any crash, leak or sanitizer report fails the test.
 # Added from firmware/CMakeLists.txt (the top level does not list fuzz/).
@@ -31,6 +31,8 @@ function(driftwatch_fuzz name)
 endfunction()
 
 driftwatch_fuzz(fuzz_frames SOURCES fuzz_frames.cpp ${_fz_protocol_src})
+# The candump reader of the offline replay: in place and line by line agree on every input.
+driftwatch_fuzz(fuzz_candump SOURCES fuzz_candump.cpp ${PROJECT_SOURCE_DIR}/hal/candump.cpp INCLUDES ${PROJECT_SOURCE_DIR}/hal)
 driftwatch_fuzz(fuzz_state SOURCES fuzz_state.cpp ${_fz_fw}/state_file.cpp ${_fz_fw}/regular_file.cpp INCLUDES ${_fz_fw})
 driftwatch_fuzz(fuzz_state_validator SOURCES fuzz_state_validator.cpp ${PROJECT_SOURCE_DIR}/core/sf/estimator.cpp)
 find_package(CLI11 REQUIRED)

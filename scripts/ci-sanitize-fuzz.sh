@@ -18,5 +18,5 @@ ctest --test-dir "$asan" --no-tests=error -j "$jobs" -E "_NOT_BUILT" -LE vcan --
 echo "== libFuzzer targets, ${DRIFTWATCH_FUZZ_SECONDS:-15} s each"
 CC=clang CXX=clang++ cmake -S "$top" -B "$fuzz" -DDRIFTWATCH_FUZZ=ON -DDRIFTWATCH_BENCH=OFF -DDRIFTWATCH_TESTS=OFF \
   -DDRIFTWATCH_FUZZ_SECONDS="${DRIFTWATCH_FUZZ_SECONDS:-15}" >/dev/null
-cmake --build "$fuzz" -j "$jobs" --target fuzz_frames fuzz_config fuzz_state fuzz_state_validator fuzz_monitor fuzz_reader
+cmake --build "$fuzz" -j "$jobs" --target fuzz_frames fuzz_candump fuzz_config fuzz_state fuzz_state_validator fuzz_monitor fuzz_reader
 ctest --test-dir "$fuzz" -L fuzz --no-tests=error --output-on-failure
