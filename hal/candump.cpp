@@ -49,13 +49,13 @@ bool fail(std::string& error, std::size_t pos, const std::string& what) {
   return false;
 }
 
-// Eight decimal digits, the first in the low byte of `v` (SWAR): true and their value, or false (any non-digit).
-DRIFTWATCH_CANDUMP_INLINE bool eight_digits(std::uint64_t v, std::uint64_t& value) {
-  const std::uint64_t d = v - 0x3030303030303030ULL;
-  // Every byte 0x30..0x39: the high nibble is 3 and the low nibble plus 6 does not carry.
-  if ((v & 0xF0F0F0F0F0F0F0F0ULL) != 0x3030303030303030ULL || ((d + 0x0606060606060606ULL) & 0xF0F0F0F0F0F0F0F0ULL) != 0U)
-    return false;
-  std::uint64_t x = (d * 10U + (d >> 8)) & 0x00FF00FF00FF00FFULL;  // pairs (the first byte is the high digit)
+// "DDDDDD) " (the first digit in the low byte of `v`; SWAR): true and the 6 digits' value, or false.
+DRIFTWATCH_CANDUMP_INLINE bool usec_digits(std::uint64_t v, std::uint64_t& value) {
+  const std::uint64_t d = v ^ 0x2029303030303030ULL;  // ") " to zero, a digit to 0..9 (a byte 0x30..0x3F to 0..15)
+  // Bytes 6 and 7 zero and no digit byte above 15; then one above 9 carries into its high nibble when 6 is added.
+  if ((d & 0xFFFFF0F0F0F0F0F0ULL) != 0U || ((d + 0x0000060606060606ULL) & 0x0000F0F0F0F0F0F0ULL) != 0U) return false;
+  std::uint64_t x = d << 16;                                        // "00DDDDDD": two zero digits first
+  x = (x * 10U + (x >> 8)) & 0x00FF00FF00FF00FFULL;                 // pairs (the first byte is the high digit)
   x = (x * 100U + (x >> 16)) & 0x0000FFFF0000FFFFULL;               // quads
   value = (x * 10000U + (x >> 32)) & 0xFFFFFFFFULL;
   return true;
@@ -193,8 +193,10 @@ std::size_t parse_candump_repeats(const char*& p, const char* end, CandumpRecord
   const std::uint64_t sec_ns = rep.sec * 1'000'000'000U;
   std::uint64_t time_ns = sec_ns + rep.usec * std::uint64_t{1000};
   const char* q = p;
+  const std::size_t whole = static_cast<std::size_t>(end - p) / n;  // lines of this length that fit
+  const std::size_t lines = whole < max ? whole : max;
   std::size_t count = 0;
-  for (; count < max && static_cast<std::size_t>(end - q) >= n && q[n - 1U] == '\n'; ++count, q += n) {
+  for (; count < lines && q[n - 1U] == '\n'; ++count, q += n) {
     // The time: the kept text again (most lines: a log stamps several frames alike), or its seconds with other
     // microseconds.
     const std::uint64_t t0 = load_u64(q) ^ load_u64(rep.time_text);
@@ -204,8 +206,7 @@ std::size_t parse_candump_repeats(const char*& p, const char* end, CandumpRecord
     std::uint64_t usec = 0;
     if (new_usec) {
       if ((t0 | (t1 & 0xFFFFFFFFU)) != 0U) break;  // another second (or no kept time)
-      const std::uint64_t v = load_u64(q + 12);    // 6 digits, ") "
-      if (v >> 48 != 0x2029U || !eight_digits((v << 16) | 0x3030U, usec)) break;  // "00" and the 6 digits
+      if (!usec_digits(load_u64(q + 12), usec)) break;
     }
     // "IFACE XXXXXXXX#": one of the keys (bytes 20 .. len + 29, read as the 16 bytes that end there).
     const std::size_t slot = static_cast<unsigned char>(q[len + 26U]) % CandumpRecord::Repeat::kKeys;
