@@ -5,9 +5,10 @@ target_include_directories(driftwatch_core_headers INTERFACE ${CMAKE_CURRENT_SOU
 target_compile_definitions(driftwatch_core_headers INTERFACE DRIFTWATCH_SF_MAX_ORDER=${DRIFTWATCH_SF_MAX_ORDER})
 if(DRIFTWATCH_BARE_METAL)
   # push_block() keeps a chunk of angle points on the stack, 8 * (2 history + 1.5 points) bytes:
-  # 4 KiB with 64 + 256 here (54 KiB with the hosted 256 + 4096).
+  # 4 KiB with 64 + 256 here (54 KiB with the hosted 256 + 4096). The monitor buffers 256 samples per axis
+  # for it (2 KiB each; 1024 hosted, one evaluation block per push_block()).
   target_compile_definitions(driftwatch_core_headers INTERFACE DRIFTWATCH_SF_BLOCK_POINTS=256
-                             DRIFTWATCH_SF_BLOCK_HISTORY=64)
+                             DRIFTWATCH_SF_BLOCK_HISTORY=64 DRIFTWATCH_MONITOR_PUSH_BATCH=256)
 endif()
 
 # Each subfolder with a CMakeLists.txt defines its own target(s).

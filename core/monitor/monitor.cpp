@@ -148,6 +148,8 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
   };
   full_scale_counts_ = counts_of(config.full_scale_rad_s);
   max_step_counts_ = counts_of(config.max_step_rad_s);
+  full_scale_span_ = full_scale_counts_ > 0 ? 2U * static_cast<std::uint64_t>(full_scale_counts_) : ~std::uint64_t{0};
+  max_step_span_ = max_step_counts_ > 0 ? 2U * static_cast<std::uint64_t>(max_step_counts_) : ~std::uint64_t{0};
   event_count_ = 0;
   events_dropped_ = 0;
 
@@ -352,7 +354,11 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
         ++counters_.foreign;
         return;
       }
-      on_native(axes_[s.axis], s, now_ns);
+      Axis& a = axes_[s.axis];
+      if (takes_next(a, s))
+        take_next(a, s, now_ns);
+      else
+        on_native(a, s, now_ns);
       return;
     }
   }
@@ -433,7 +439,7 @@ bool Monitor::steps_too_far(const protocol::NativeSample& from, const protocol::
 
 bool Monitor::conflicts(const Axis& a, const protocol::NativeSample& s) {
   const Axis::Recent& r = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
-  return r.used && r.sequence == s.sequence && r.payload != payload_of(s);
+  return r.sequence == s.sequence && r.payload != payload_of(s);
 }
 
 void Monitor::integrity_fault(Axis& a, const protocol::NativeSample& s, const char* against) {
@@ -474,7 +480,60 @@ void Monitor::note(const Event& e) {
     ++events_dropped_;
 }
 
-DRIFTWATCH_FRAME_PATH void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+// The common frame: the next sequence after the newest, which is also the last value taken, nothing held, a
+// plain sample (not saturated, invalid or initialising) within full scale and within max_step of the last one,
+// and no frame recently taken for its sequence. on_native() would take it through every check above without
+// holding or dropping it; take_next() does what it would do, in the same order.
+DRIFTWATCH_FRAME_PATH bool Monitor::takes_next(const Axis& a, const protocol::NativeSample& s) const {
+  const std::int64_t v = s.rate_counts;
+  const Axis::Recent& r = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
+  return s.sequence == a.fast_next && !(s.saturated || s.invalid || s.initialising) &&
+         static_cast<std::uint64_t>(v + full_scale_counts_) <= full_scale_span_ &&
+         static_cast<std::uint64_t>(v - static_cast<std::int64_t>(a.last.rate_counts) + max_step_counts_) <= max_step_span_ &&
+         r.sequence != s.sequence;
+}
+
+DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+  ++a.next_index;  // s.sequence is the newest + 1
+  Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
+  recent.sequence = s.sequence;
+  recent.payload = payload_of(s);
+  a.last = s;
+  a.fast_next = (s.sequence + 1U) & protocol::kSequenceMask;
+  if (++a.unsynced >= kSyncSpan) sync_sequence(a);
+  a.take_valid(s.rate_counts);
+  ++a.samples;
+  ++counters_.samples;
+  if (a.monitor.on_sample(s.rate_counts, false, now_ns)) evaluate(a);
+}
+
+void Monitor::refresh_fast_path(Axis& a) {
+  const std::uint32_t newest = newest_sequence(a);
+  a.fast_next = a.sequence.started() && !a.held && a.have_last && a.last.sequence == newest
+                    ? (newest + 1U) & protocol::kSequenceMask
+                    : kNoFastPath;
+}
+
+// The tracker takes the n frames take_next() took (each the newest + 1, the last one fast_next - 1): one push
+// ahead by n (newest += n, bit 0), then the n - 1 before it as late ones (bits 1 .. n - 1, at most the window):
+// the state n pushes in order leave.
+void Monitor::sync_sequence(Axis& a) {
+  const std::uint32_t n = a.unsynced;
+  if (n == 0U) return;
+  a.unsynced = 0;
+  const std::uint32_t newest = (a.fast_next - 1U) & protocol::kSequenceMask;
+  (void)a.sequence.push(newest);
+  const std::uint32_t k = n < protocol::SequenceTracker::kWindow ? n : protocol::SequenceTracker::kWindow;
+  for (std::uint32_t j = 1; j < k; ++j) (void)a.sequence.push((newest - j) & protocol::kSequenceMask);
+}
+
+void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+  sync_sequence(a);
+  judge_native(a, s, now_ns);
+  refresh_fast_path(a);
+}
+
+DRIFTWATCH_FRAME_PATH void Monitor::judge_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
   // Beyond full scale: never a sample, whatever else holds; a held frame waits for the next plausible one.
   if (beyond_full_scale(s)) {
     implausible(a, s, "beyond [sensor] full_scale_rad_s");
@@ -503,7 +562,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::on_native(Axis& a, const protocol::NativeSam
           e.break_samples = break_samples_;
           note(e);
           a.sequence.reset();
-          for (Axis::Recent& r : a.recent) r.used = false;
+          for (Axis::Recent& r : a.recent) r.sequence = kNoFastPath;
           a.have_last = false;
           a.monitor.on_lost(1);
           for (std::uint32_t k = 0; k < break_samples_; ++k) a.est().push(0, sf::SampleStatus::kMissing);
@@ -596,7 +655,6 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_native(Axis& a, const protocol::NativeS
   Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
   recent.sequence = s.sequence;
   recent.payload = payload_of(s);
-  recent.used = true;
   if (s.invalid || s.initialising) {
     ++counters_.invalid;
     a.est().push(0, sf::SampleStatus::kMissing);
@@ -879,8 +937,10 @@ bool Monitor::import_estimator(unsigned axis, const unsigned char* data, std::si
 
 void Monitor::resume_axis(unsigned axis, std::int64_t next_index, std::uint64_t samples) {
   Axis& a = axes_[axis];
+  sync_sequence(a);
   a.next_index = next_index;
   a.samples = samples;
+  refresh_fast_path(a);
   a.shift_prev_valid = false;  // the imported cumulative sums are no block's
 }
 

@@ -97,6 +97,12 @@
 #include "sf/readout.hpp"
 #include "stats/interval.hpp"
 
+// Valid samples buffered per axis (Monitor::kPushBatchMax): one evaluation block (block_samples = 1000 by
+// default) goes into the estimator as one push_block() on a host; the bare-metal build sets 256 (2 KiB per axis).
+#ifndef DRIFTWATCH_MONITOR_PUSH_BATCH
+#define DRIFTWATCH_MONITOR_PUSH_BATCH 1024
+#endif
+
 namespace driftwatch::monitor {
 
 struct Counters {
@@ -207,7 +213,7 @@ class Monitor {
   static constexpr std::uint32_t kMaxGapPush = 1U << 20;
   // Valid samples buffered per axis before one push_block() into its estimator (a full buffer, or any read of
   // the estimator: evaluation, tick, telemetry, state export, status, gaps, resyncs, other sample states).
-  static constexpr std::size_t kPushBatchMax = 256;
+  static constexpr std::size_t kPushBatchMax = DRIFTWATCH_MONITOR_PUSH_BATCH;
   // Rare events kept until take_events(); more are only counted (events_dropped()).
   static constexpr std::size_t kMaxEvents = 8;
   static constexpr std::size_t kStorageAlign = sf::Estimator::kStorageAlign;
@@ -292,6 +298,7 @@ class Monitor {
   const ReportPacer& pacer() const { return pacer_; }
 
  private:
+  static constexpr std::uint32_t kNoFastPath = 0xFFFFFFFFU;  // never a 24-bit sequence
   struct Axis {
     unsigned index = 0;
     // Valid samples wait in `pending` and go into the estimator by push_block() (byte-identical to push() per
@@ -319,6 +326,13 @@ class Monitor {
       if (pending_n >= batch) flush();
     }
     protocol::SequenceTracker sequence;
+    // The sequence a frame must carry to take the common path (take_next()): the newest + 1 while nothing is
+    // held and the newest frame is also the step check's base; kNoFastPath otherwise (every frame through
+    // on_native()). Refreshed after every frame on_native() judges and at resume_axis().
+    std::uint32_t fast_next = kNoFastPath;
+    // Frames take_next() took that `sequence` has not been told of: each one the newest + 1, so the tracker
+    // takes them at once (sync_sequence()) before on_native() reads it, and every kSyncSpan frames.
+    std::uint32_t unsynced = 0;
     bool held = false;           // a frame with a far sequence or a far step waits for the next frame's confirmation
     bool held_for_step = false;  // held because of its value, not its sequence
     protocol::NativeSample held_sample;
@@ -326,9 +340,8 @@ class Monitor {
     // The frames taken most recently, by sequence modulo kWindow: a repeated sequence within the tracker's
     // window is compared with what was taken for it (sequences further back are stale and dropped anyway).
     struct Recent {
-      std::uint32_t sequence = 0;
-      std::uint32_t payload = 0;  // payload_of()
-      bool used = false;
+      std::uint32_t sequence = kNoFastPath;  // kNoFastPath: no frame taken for this slot
+      std::uint32_t payload = 0;             // payload_of()
     };
     Recent recent[protocol::SequenceTracker::kWindow];
     bool have_last = false;  // a valid sample taken since the start or the last resync: the step check's base
@@ -346,7 +359,13 @@ class Monitor {
   };
 
   void push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns);
+  bool takes_next(const Axis& a, const protocol::NativeSample& s) const;
+  void take_next(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
+  static void refresh_fast_path(Axis& a);
+  static constexpr std::uint32_t kSyncSpan = 1024;
+  static void sync_sequence(Axis& a);
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
+  void judge_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync);
   bool beyond_full_scale(const protocol::NativeSample& s) const;
   bool steps_too_far(const protocol::NativeSample& from, const protocol::NativeSample& to, std::uint32_t samples) const;
@@ -398,6 +417,10 @@ class Monitor {
   std::uint32_t break_samples_ = 0;     // a resync's break: max_order * max_m missing samples
   std::int64_t full_scale_counts_ = 0;  // full_scale_rad_s in counts; 0: no check
   std::int64_t max_step_counts_ = 0;    // max_step_rad_s in counts; 0: no check
+  // The common path's bounds as one unsigned compare each: |v| <= full scale iff v + fs <= 2 fs (unsigned),
+  // |step| <= max step iff step + ms <= 2 ms; all ones when the check is off.
+  std::uint64_t full_scale_span_ = ~std::uint64_t{0};
+  std::uint64_t max_step_span_ = ~std::uint64_t{0};
   Event events_[kMaxEvents];
   std::size_t event_count_ = 0;
   std::uint64_t events_dropped_ = 0;

@@ -434,3 +434,31 @@ TEST_CASE("the first frame after a resume is judged against the state: a forged 
     CHECK(r.mon.counters().samples == 500U);
   }
 }
+
+TEST_CASE("after a run of in-order frames the sequence window knows every one of them", "[monitor][sequence]") {
+  // The common path tells the sequence tracker of its frames in bulk; a repeat of any of the last 64 must still
+  // be a duplicate, one further back a far frame (held, then an outlier), whatever the run's length around the
+  // window and the bulk span.
+  for (const std::uint32_t n : {1U, 2U, 63U, 64U, 65U, 1023U, 1024U, 1025U, 3000U}) {
+    for (const std::uint32_t j : {1U, 2U, 62U, 63U, 64U, 200U}) {
+      if (j >= n) continue;
+      Rig r(5);
+      std::vector<protocol::CanFrame> taken;
+      for (std::uint32_t i = 0; i < n; ++i) {
+        taken.push_back(r.frame(static_cast<std::int32_t>(r.synth.next().counts), r.seq++));
+        r.mon.on_frame(taken.back(), r.t_ns += 1'000'000);
+      }
+      r.mon.on_frame(taken[n - 1U - j], r.t_ns);  // the frame taken j before the newest, byte for byte
+      INFO("run of " << n << ", repeat of newest - " << j);
+      CHECK(r.mon.counters().duplicates == (j < 64U ? 1U : 0U));
+      CHECK(r.mon.held_frames() == (j < 64U ? 0U : 1U));
+      CHECK(r.mon.counters().late == 0U);
+      CHECK(r.mon.counters().integrity == 0U);
+      r.mon.on_frame(r.frame(3, r.seq++), r.t_ns += 1'000'000);  // the stream goes on
+      CHECK(r.mon.counters().outliers == (j < 64U ? 0U : 1U));
+      CHECK(r.mon.axis_next_index(0) == static_cast<std::int64_t>(n) + 1);
+      CHECK(r.mon.counters().samples == n + 1U);
+      CHECK(r.mon.counters().gaps == 0U);
+    }
+  }
+}
