@@ -267,6 +267,7 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
   }
   axis_count_ = config.axes;
   counters_ = Counters{};
+  for (stats::ChiQuantiles& q : check_quantiles_) q.fast = true;
 
   // The report's frames in send order: model parameters (per axis), then per axis, window (live, cumulative),
   // order and tau the SF estimates. The values are filled at each snapshot.

@@ -398,7 +398,8 @@ class Monitor {
   PublishGrid publish_grid_;  // the periodic health frames' instants (publish_grid.hpp)
   int check_alpha_[3] = {0, -1, -2};  // noise type assumed by the EDF of the arw, bias_instability, rrw checks
   // The last chi-square quantiles of each of those checks (stats::sf_interval): the axes evaluate in step, so
-  // the second and third axis find the first one's (same count, same EDF).
+  // the second and third axis find the first one's (same count, same EDF). From chi2_quantile_fast() (set at
+  // init): the EDF changes at nearly every block, and an exact quantile costs ~10 CDF evaluations.
   stats::ChiQuantiles check_quantiles_[3];
   // Telemetry: report_ holds one report's frames in send order (in the caller's storage, refilled at each
   // snapshot).

@@ -190,6 +190,22 @@ double chi2_quantile(double p, double dof) {
   return x;
 }
 
+double chi2_quantile_fast(double p, double dof) {
+  if (!(p > 0.0 && p < 1.0) || !(dof > 0.0) || !std::isfinite(dof)) return kNaN;
+  if (dof < kChi2FastHalleyDof) return chi2_quantile(p, dof);
+  const double x = chi2_cornish_fisher(p, dof);
+  if (dof >= kChi2FastCfDof || !(x > 0.0)) return x > 0.0 ? x : chi2_quantile(p, dof);
+  // One Halley step on CDF(x) - p (from the smaller tail), as in chi2_quantile().
+  const double a = 0.5 * dof;
+  const double xh = 0.5 * x;
+  const double f = p > 0.5 ? (1.0 - p) - gamma_q(a, xh) : gamma_p(a, xh) - p;
+  const double pdf = std::exp(log_prefactor(a, xh)) / x;
+  if (!(pdf > 0.0) || !std::isfinite(pdf)) return chi2_quantile(p, dof);
+  const double step = f / pdf;
+  const double denom = 1.0 - 0.5 * step * 0.5 * ((a - 1.0) / xh - 1.0);
+  return denom > 0.5 && denom < 2.0 ? x - step / denom : chi2_quantile(p, dof);
+}
+
 double chi2_quantile_stable32(double p, double dof) {
   if (!(p > 0.0 && p < 1.0) || !(dof > 0.0) || !std::isfinite(dof)) return kNaN;
   if (dof <= 100.0) return chi2_quantile(p, dof);

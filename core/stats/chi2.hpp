@@ -37,6 +37,20 @@ double chi2_cdf(double x, double dof);
 // NaN for invalid arguments.
 double chi2_quantile(double p, double dof);
 
+// The same quantile at a fraction of the cost, for callers that ask for a new dof at every step (the monitor's
+// checks, whose EDF follows the live window's count). Relative error <= 1e-9 against chi2_quantile() for
+// p in [0.005, 0.995] and every dof > 0 (tests/stats/test_chi2.cpp checks the bound on a grid of dof 0.5 .. 1e6
+// and p; measured worst 5.3e-10):
+//  - dof >= kChi2FastCfDof (1000): the Cornish-Fisher expansion A&S 26.4.18 alone (truncation error 2.2e-10
+//    at dof 1000 for p = 0.025 and 0.975, falling about as dof^-2.5);
+//  - 20 <= dof < 1000: the same start (within 1e-4 there) and one Halley step on the exact CDF (one gamma_p or
+//    gamma_q), which is cubic: 7e-13 at dof 20 for p = 0.025 and 0.975;
+//  - dof < 20: chi2_quantile() itself.
+// Cost: O(1) for dof >= 1000, one CDF evaluation (O(sqrt(dof))) for 20 <= dof < 1000, else chi2_quantile's.
+inline constexpr double kChi2FastCfDof = 1000.0;
+inline constexpr double kChi2FastHalleyDof = 20.0;
+double chi2_quantile_fast(double p, double dof);
+
 // Stable32 emulation, for comparison with Stable32 output ONLY (never for our own intervals).
 // Stable32 1.5x/1.6x computes its inverse chi-square by an iterative method for dof <= 100 (agreeing with
 // the exact value to ~4 digits; here: the exact quantile) and, for dof > 100, by A&S 26.4.17 with the

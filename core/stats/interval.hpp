@@ -41,6 +41,9 @@ struct ChiQuantiles {
   double confidence = std::numeric_limits<double>::quiet_NaN();
   double hi = 0.0;  // chi2_quantile((1 + confidence) / 2, edf)
   double lo = 0.0;  // chi2_quantile((1 - confidence) / 2, edf)
+  // true: the quantiles from chi2_quantile_fast() (relative error <= 1e-9, chi2.hpp), for a caller whose edf
+  // changes at nearly every call (the monitor's checks follow the live window's count).
+  bool fast = false;
 };
 
 // CI of a variance-like estimate `sf` (e.g. D^N) with `edf` degrees of freedom, NIST SP 1065 Eq. (45); the
@@ -54,8 +57,8 @@ inline Interval sf_interval(double sf, double edf, double confidence, ChiQuantil
   }
   out.value = sf;
   if (!(cache.edf == edf && cache.confidence == confidence)) {
-    cache.hi = chi2_quantile(0.5 * (1.0 + confidence), edf);
-    cache.lo = chi2_quantile(0.5 * (1.0 - confidence), edf);
+    cache.hi = cache.fast ? chi2_quantile_fast(0.5 * (1.0 + confidence), edf) : chi2_quantile(0.5 * (1.0 + confidence), edf);
+    cache.lo = cache.fast ? chi2_quantile_fast(0.5 * (1.0 - confidence), edf) : chi2_quantile(0.5 * (1.0 - confidence), edf);
     cache.edf = edf;
     cache.confidence = confidence;
   }

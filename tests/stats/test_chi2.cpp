@@ -243,3 +243,28 @@ TEST_CASE("Stable32 chi-square emulation stays within the documented 1e-3 of the
   }
   CHECK(chi2_quantile_stable32(0.8413447460685429, 100.0) == chi2_quantile(0.8413447460685429, 100.0));
 }
+
+TEST_CASE("chi2_quantile_fast stays within its stated 1e-9 of chi2_quantile over dof 0.5 .. 1e6", "[stats][chi2]") {
+  // The reference is chi2_quantile (itself checked against the mpmath table above to 1e-10): dof from 0.5 to
+  // 1e6 in steps of 10^(1/100), both sides of each method's threshold, and the p of two-sided intervals at
+  // confidences 0.99 .. 0.5 plus the centre.
+  const double ps[] = {0.005, 0.025, 0.05, 0.1, 0.25, 0.5, 0.75, 0.9, 0.95, 0.975, 0.995};
+  double worst = 0.0;
+  auto check = [&](double dof) {
+    for (const double p : ps) {
+      const double exact = chi2_quantile(p, dof);
+      const double fast = chi2_quantile_fast(p, dof);
+      const double err = std::fabs(fast / exact - 1.0);
+      worst = std::max(worst, err);
+      CAPTURE(p, dof, exact, fast);
+      CHECK(err <= 1e-9);
+    }
+  };
+  for (int k = 0; k <= 630; ++k) check(0.5 * std::pow(10.0, k / 100.0));
+  for (const double dof : {kChi2FastHalleyDof * (1.0 - 1e-12), kChi2FastHalleyDof, kChi2FastCfDof * (1.0 - 1e-12), kChi2FastCfDof})
+    check(dof);
+  WARN("chi2_quantile_fast: worst relative error " << worst);
+  CHECK(std::isnan(chi2_quantile_fast(0.0, 10.0)));
+  CHECK(std::isnan(chi2_quantile_fast(0.5, 0.0)));
+  CHECK(std::isnan(chi2_quantile_fast(0.5, std::numeric_limits<double>::infinity())));
+}
