@@ -23,10 +23,12 @@
 //     the estimator's sliding window (the window is entirely post-fault after 2W points).
 //   silent: silent_timeout_ns + raise_after ticks (wall time).
 // Clearing after recovery takes clear_after evaluations more (plus the window refill for drift flags).
-// Cost: O(1) per sample; per evaluation O(kFlagCount) plus the level-shift runs, O(n k) (level_shift.hpp).
+// Cost: O(1) per sample (on_samples(): a compare per sample while no neighbours repeat); per evaluation
+// O(kFlagCount) plus the level-shift runs, O(n k) (level_shift.hpp).
 // State: sizeof(AxisMonitor), about 3.8 KB (two LevelShiftTrackers of 1 680 B and ~ 400 B of flags, config).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "health/flags.hpp"
@@ -168,20 +170,37 @@ class AxisMonitor {
       ++block_saturated_;
       ++counters_.saturated;
     }
-    if (run_length_ > 0 && raw_counts == last_raw_) {
-      if (run_length_ < 0xFFFFFFFFU) ++run_length_;
-    } else {
-      if (run_length_ >= config_.stuck_samples) block_shift_ = true;  // a stuck run ended: a level shift
-      run_length_ = 1;
-      last_raw_ = raw_counts;
-    }
-    if (run_length_ == config_.stuck_samples) {
-      ++counters_.stuck_runs;
-      block_shift_ = true;  // a stuck run began (in this block or the one before): a level shift
-    }
-    if (run_length_ >= config_.stuck_samples) block_stuck_ = true;
+    run_step(raw_counts);
     ++block_count_;
-    return block_count_ >= (config_.block_samples == 0 ? 1U : config_.block_samples);
+    return block_count_ >= block_samples();
+  }
+
+  // n unsaturated samples in order, the last one at now_ns: the state n calls of on_sample() leave, at O(1)
+  // per sample with no branch per sample when no two neighbours are equal (the common case: a stuck run needs
+  // equal values). n must not go past the block's end (samples_to_block_end()); returns true when it reaches
+  // it (call evaluate_block()).
+  bool on_samples(const std::int64_t* raw_counts, std::size_t n, std::int64_t now_ns) {
+    if (n == 0U) return false;
+    counters_.samples += n;
+    last_sample_ns_ = now_ns;
+    have_sample_ = true;
+    bool repeats = run_length_ > 0 && raw_counts[0] == last_raw_;
+    for (std::size_t i = 1; i < n; ++i) repeats |= raw_counts[i] == raw_counts[i - 1U];
+    if (repeats || config_.stuck_samples < 2U) {
+      for (std::size_t i = 0; i < n; ++i) run_step(raw_counts[i]);
+    } else {
+      // Every sample starts a run of 1, below stuck_samples: only the run before the first one can end stuck.
+      if (run_length_ >= config_.stuck_samples) block_shift_ = true;
+      run_length_ = 1;
+      last_raw_ = raw_counts[n - 1U];
+    }
+    block_count_ += static_cast<std::uint32_t>(n);
+    return block_count_ >= block_samples();
+  }
+
+  // Samples until the current block is complete (>= 1).
+  std::uint32_t samples_to_block_end() const {
+    return block_count_ < block_samples() ? block_samples() - block_count_ : 1U;
   }
 
   // Samples this axis should have had but did not (sequence gaps, overflow, rejected frames).
@@ -248,6 +267,22 @@ class AxisMonitor {
   const AttributedReference& attributed() const { return attributed_; }
 
  private:
+  std::uint32_t block_samples() const { return config_.block_samples == 0 ? 1U : config_.block_samples; }
+  // The stuck-run bookkeeping of one sample.
+  void run_step(std::int64_t raw_counts) {
+    if (run_length_ > 0 && raw_counts == last_raw_) {
+      if (run_length_ < 0xFFFFFFFFU) ++run_length_;
+    } else {
+      if (run_length_ >= config_.stuck_samples) block_shift_ = true;  // a stuck run ended: a level shift
+      run_length_ = 1;
+      last_raw_ = raw_counts;
+    }
+    if (run_length_ == config_.stuck_samples) {
+      ++counters_.stuck_runs;
+      block_shift_ = true;  // a stuck run began (in this block or the one before): a level shift
+    }
+    if (run_length_ >= config_.stuck_samples) block_stuck_ = true;
+  }
   void set(Flag f, Level instant) {
     const auto i = static_cast<std::size_t>(f);
     flags_.level[i] = state_[i].update(instant, config_.hysteresis[i]);

@@ -263,6 +263,7 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
     res.estimator = a.est().init(ec, bytes + i * per_axis, per_axis);
     if (res.estimator != sf::ConfigStatus::kOk) return fail(InitStatus::kEstimatorInit);
     a.monitor.configure(config.monitor, ref);
+    a.until_block = a.monitor.samples_to_block_end();
     a.batch = push_batch_;
   }
   axis_count_ = config.axes;
@@ -331,7 +332,10 @@ DRIFTWATCH_FRAME_PATH void Monitor::push_sample(Axis& a, std::int64_t counts, sf
   ++a.samples;
   ++counters_.samples;
   if (saturated) ++counters_.saturated;
-  if (a.monitor.on_sample(counts, saturated, now_ns)) evaluate(a);
+  flush_health(a);
+  const bool block_done = a.monitor.on_sample(counts, saturated, now_ns);
+  a.until_block = a.monitor.samples_to_block_end();
+  if (block_done) evaluate(a);
 }
 
 void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
@@ -505,7 +509,15 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, const protocol::NativeSam
   a.take_valid(s.rate_counts);
   ++a.samples;
   ++counters_.samples;
-  if (a.monitor.on_sample(s.rate_counts, false, now_ns)) evaluate(a);
+  a.health_raw[a.health_n++] = s.rate_counts;
+  a.health_ns = now_ns;
+  if (--a.until_block == 0U) {
+    (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // the block's end
+    a.health_n = 0;
+    evaluate(a);
+  } else if (a.health_n == Axis::kHealthBatch) {
+    flush_health(a);
+  }
 }
 
 void Monitor::refresh_fast_path(Axis& a) {
@@ -692,6 +704,7 @@ sf::Scale Monitor::scale() const {
 }
 
 void Monitor::evaluate(Axis& a) {
+  flush_health(a);
   const sf::Scale scale = this->scale();
   auto level_of = [](std::uint32_t m) { return static_cast<std::size_t>(log2_u32(m)); };
   auto sf_check = [&](std::uint32_t m, int alpha, stats::ChiQuantiles& quantiles) {
@@ -755,6 +768,7 @@ void Monitor::evaluate(Axis& a) {
   a.last_obs = obs;
   ++counters_.evaluations;
   if (a.monitor.evaluate_block(obs)) a.dirty = true;
+  a.until_block = a.monitor.samples_to_block_end();
 }
 
 void Monitor::publish(Axis& a) {
@@ -780,6 +794,7 @@ void Monitor::tick(std::int64_t now_ns) {
   const bool periodic = publish_grid_.due(now_ns);
   for (unsigned i = 0; i < axis_count_; ++i) {
     Axis& a = axes_[i];
+    flush_health(a);
     if (a.monitor.tick(now_ns, bus)) a.dirty = true;
     if (a.dirty || periodic) {
       publish(a);

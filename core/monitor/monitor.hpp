@@ -347,6 +347,14 @@ class Monitor {
     bool have_last = false;  // a valid sample taken since the start or the last resync: the step check's base
     protocol::NativeSample last;
     health::AxisMonitor monitor;
+    // Samples of the common path (take_next()) wait here for the health monitor's run bookkeeping, taken in one
+    // on_samples() when full, at the block's end (until_block: samples to it, these included) and before
+    // anything else reaches the monitor's sample state (another sample, a tick, an evaluation).
+    static constexpr std::size_t kHealthBatch = 64;
+    std::int64_t health_raw[kHealthBatch];
+    std::size_t health_n = 0;
+    std::int64_t health_ns = 0;  // the newest one's time
+    std::uint32_t until_block = 1;
     health::ModelObservation last_obs;
     // The cumulative sums at the bias_instability and rrw checks at the last evaluation (level shifts: each
     // block's increments are the difference); none after init or a resume.
@@ -364,6 +372,10 @@ class Monitor {
   static void refresh_fast_path(Axis& a);
   static constexpr std::uint32_t kSyncSpan = 1024;
   static void sync_sequence(Axis& a);
+  static void flush_health(Axis& a) {
+    (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // never the block's end: until_block >= 1
+    a.health_n = 0;
+  }
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void judge_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync);

@@ -229,3 +229,58 @@ TEST_CASE("bus monitor: bus-off and link down are faults, passive degrades, rest
   b.set_link(true);
   CHECK(b.verdict() == Level::kNominal);
 }
+
+TEST_CASE("on_samples leaves the monitor as the same samples through on_sample, one by one", "[health]") {
+  // Streams with stuck stretches around stuck_samples, chance repeats and plain noise, fed one by one to one
+  // monitor and in chunks of random length (never past the block's end) to another: every evaluation must see
+  // the same flags, counters and level-shift attribution.
+  const std::uint64_t seed = 20261218;
+  INFO("seed " << seed);
+  std::mt19937_64 rng(seed);
+  for (const std::uint32_t stuck : {2U, 3U, 200U}) {
+    AxisMonitorConfig c;
+    c.block_samples = 100;
+    c.stuck_samples = stuck;
+    Reference ref;
+    ref.arw_sf = ref.bias_instability_sf = ref.rrw_sf = 1.0;
+    AxisMonitor one(c, ref);
+    AxisMonitor chunked(c, ref);
+    std::vector<std::int64_t> xs;
+    while (xs.size() < 20000U) {
+      const std::uint64_t kind = rng() % 4U;
+      const std::size_t len = kind == 0U ? stuck - 1U + rng() % 3U : (kind == 1U ? 1U + rng() % 500U : 1U + rng() % 50U);
+      const auto v = static_cast<std::int64_t>(rng() % 1000U) - 500;
+      for (std::size_t i = 0; i < len; ++i)
+        xs.push_back(kind == 0U ? v : (kind == 1U ? static_cast<std::int64_t>(rng() % 100000U) : static_cast<std::int64_t>(rng() % 3U)));
+    }
+    ModelObservation obs;
+    obs.bias_instability_shift = LevelShiftInput{true, 1.0, 100, 40.0, 4000, 10};
+    obs.rrw_shift = obs.bias_instability_shift;
+    std::size_t i = 0;
+    std::int64_t t_ns = 0;
+    std::size_t evaluations = 0;
+    while (i < xs.size()) {
+      const std::size_t room = chunked.samples_to_block_end();
+      const std::size_t n = std::min<std::size_t>({1U + rng() % 80U, room, xs.size() - i});
+      bool done_one = false;
+      for (std::size_t k = 0; k < n; ++k) done_one = one.on_sample(xs[i + k], false, t_ns + static_cast<std::int64_t>(k));
+      const bool done_chunked = chunked.on_samples(xs.data() + i, n, t_ns + static_cast<std::int64_t>(n) - 1);
+      i += n;
+      t_ns += static_cast<std::int64_t>(n);
+      REQUIRE(done_one == done_chunked);
+      CHECK(one.counters().samples == chunked.counters().samples);
+      CHECK(one.counters().stuck_runs == chunked.counters().stuck_runs);
+      if (!done_one) continue;
+      ++evaluations;
+      CHECK(one.evaluate_block(obs) == chunked.evaluate_block(obs));
+      CHECK(one.flags() == chunked.flags());
+      CHECK(one.attributed().bias_instability_shift_sf == chunked.attributed().bias_instability_shift_sf);
+      CHECK(one.attributed().rrw_shift_sf == chunked.attributed().rrw_shift_sf);
+    }
+    CHECK(evaluations >= 190U);
+    CHECK(one.counters().stuck_runs > 0U);
+    // Silence is judged from the last sample's time in both.
+    CHECK(one.tick(t_ns + c.silent_timeout_ns, Level::kNominal) == chunked.tick(t_ns + c.silent_timeout_ns, Level::kNominal));
+    CHECK(one.flags() == chunked.flags());
+  }
+}
