@@ -503,7 +503,9 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, const protocol::NativeSam
   Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
   recent.sequence = s.sequence;
   recent.payload = payload_of(s);
-  a.last = s;
+  // The step check's base: of a.last only the value, the sequence and the (clear) invalid bits are read.
+  a.last.rate_counts = s.rate_counts;
+  a.last.sequence = s.sequence;
   a.fast_next = (s.sequence + 1U) & protocol::kSequenceMask;
   if (++a.unsynced >= kSyncSpan) sync_sequence(a);
   a.take_valid(s.rate_counts);
@@ -707,18 +709,26 @@ void Monitor::evaluate(Axis& a) {
   flush_health(a);
   const sf::Scale scale = this->scale();
   auto level_of = [](std::uint32_t m) { return static_cast<std::size_t>(log2_u32(m)); };
-  auto sf_check = [&](std::uint32_t m, int alpha, stats::ChiQuantiles& quantiles) {
+  auto sf_check = [&](std::uint32_t m, int alpha, CheckEdf& edf, stats::ChiQuantiles& quantiles) {
     const sf::RawEstimate raw = a.est().live(level_of(m), 2);
     const sf::Readout r = sf::read(raw, scale);
     if (!r.valid) return stats::Interval{};
     // Greenhall & Riley 2003 EDF (core/stats) for the noise that dominates this tau in the reference model;
     // NIST SP 1065 Eq. 45.
-    return stats::sf_interval(r.sf, stats::edf_sf(alpha, 2, m, r.count, raw.decimation), config_.confidence, quantiles);
+    // The EDF depends on (alpha, m) (fixed per check), the count and the decimation: the axes evaluate in step,
+    // so the second and third axis find the first one's.
+    if (!(edf.count == r.count && edf.decimation == raw.decimation && edf.valid)) {
+      edf.value = stats::edf_sf(alpha, 2, m, r.count, raw.decimation);
+      edf.count = r.count;
+      edf.decimation = raw.decimation;
+      edf.valid = true;
+    }
+    return stats::sf_interval(r.sf, edf.value, config_.confidence, quantiles);
   };
   health::ModelObservation obs;
-  obs.arw_sf = sf_check(config_.arw_m, check_alpha_[0], check_quantiles_[0]);
-  obs.bias_instability_sf = sf_check(config_.bias_instability_m, check_alpha_[1], check_quantiles_[1]);
-  obs.rrw_sf = sf_check(config_.rrw_m, check_alpha_[2], check_quantiles_[2]);
+  obs.arw_sf = sf_check(config_.arw_m, check_alpha_[0], check_edf_[0], check_quantiles_[0]);
+  obs.bias_instability_sf = sf_check(config_.bias_instability_m, check_alpha_[1], check_edf_[1], check_quantiles_[1]);
+  obs.rrw_sf = sf_check(config_.rrw_m, check_alpha_[2], check_edf_[2], check_quantiles_[2]);
   {
     // Eq. 8 deterministic term: a rate ramp a2 makes E[d^2 Phi] = a2 tau^2.
     const sf::Readout r = sf::read(a.est().live(level_of(config_.ramp_m), 2), scale);

@@ -370,7 +370,7 @@ class Monitor {
   bool takes_next(const Axis& a, const protocol::NativeSample& s) const;
   void take_next(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   static void refresh_fast_path(Axis& a);
-  static constexpr std::uint32_t kSyncSpan = 1024;
+  static constexpr std::uint32_t kSyncSpan = 4096;
   static void sync_sequence(Axis& a);
   static void flush_health(Axis& a) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // never the block's end: until_block >= 1
@@ -413,6 +413,13 @@ class Monitor {
   // the second and third axis find the first one's (same count, same EDF). From chi2_quantile_fast() (set at
   // init): the EDF changes at nearly every block, and an exact quantile costs ~10 CDF evaluations.
   stats::ChiQuantiles check_quantiles_[3];
+  struct CheckEdf {
+    std::uint64_t count = 0;
+    std::uint32_t decimation = 0;
+    bool valid = false;
+    double value = 0.0;
+  };
+  CheckEdf check_edf_[3];  // the last EDF of each check, by (count, decimation)
   // Telemetry: report_ holds one report's frames in send order (in the caller's storage, refilled at each
   // snapshot).
   ReportFrame* report_ = nullptr;

@@ -439,7 +439,7 @@ TEST_CASE("after a run of in-order frames the sequence window knows every one of
   // The common path tells the sequence tracker of its frames in bulk; a repeat of any of the last 64 must still
   // be a duplicate, one further back a far frame (held, then an outlier), whatever the run's length around the
   // window and the bulk span.
-  for (const std::uint32_t n : {1U, 2U, 63U, 64U, 65U, 1023U, 1024U, 1025U, 3000U}) {
+  for (const std::uint32_t n : {1U, 2U, 63U, 64U, 65U, 3000U, 4095U, 4096U, 4097U, 9000U}) {
     for (const std::uint32_t j : {1U, 2U, 62U, 63U, 64U, 200U}) {
       if (j >= n) continue;
       Rig r(5);
