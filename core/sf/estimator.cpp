@@ -663,6 +663,8 @@ __attribute__((target("avx2"))) void run_kernel_avx2(const std::int64_t* const* 
   const __m256i off = _mm256_set1_epi64x(static_cast<long long>(Wide ? kWideHalfBound : kHalfBound));
   const __m256i mask = _mm256_set1_epi64x(static_cast<long long>(kWideLowMask));
   std::size_t j = 0;
+  // Two steps per loop trip: the loop's own count, compare and branch are a sixth of a step's instructions.
+#pragma GCC unroll 2
   for (; j + 4U <= len; j += 4U) {
     __m256i p[V + 1];
     for (unsigned i = 0; i <= V; ++i) p[i] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src[i] + j));
