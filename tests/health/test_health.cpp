@@ -248,7 +248,7 @@ TEST_CASE("on_samples leaves the monitor as the same samples through on_sample, 
     std::vector<std::int64_t> xs;
     while (xs.size() < 20000U) {
       const std::uint64_t kind = rng() % 4U;
-      const std::size_t len = kind == 0U ? stuck - 1U + rng() % 3U : (kind == 1U ? 1U + rng() % 500U : 1U + rng() % 50U);
+      const auto len = static_cast<std::size_t>(kind == 0U ? stuck - 1U + rng() % 3U : (kind == 1U ? 1U + rng() % 500U : 1U + rng() % 50U));
       const auto v = static_cast<std::int64_t>(rng() % 1000U) - 500;
       for (std::size_t i = 0; i < len; ++i)
         xs.push_back(kind == 0U ? v : (kind == 1U ? static_cast<std::int64_t>(rng() % 100000U) : static_cast<std::int64_t>(rng() % 3U)));
@@ -261,7 +261,7 @@ TEST_CASE("on_samples leaves the monitor as the same samples through on_sample, 
     std::size_t evaluations = 0;
     while (i < xs.size()) {
       const std::size_t room = chunked.samples_to_block_end();
-      const std::size_t n = std::min<std::size_t>({1U + rng() % 80U, room, xs.size() - i});
+      const std::size_t n = std::min<std::size_t>({static_cast<std::size_t>(1U + rng() % 80U), room, xs.size() - i});
       bool done_one = false;
       for (std::size_t k = 0; k < n; ++k) done_one = one.on_sample(xs[i + k], false, t_ns + static_cast<std::int64_t>(k));
       const bool done_chunked = chunked.on_samples(xs.data() + i, n, t_ns + static_cast<std::int64_t>(n) - 1);
