@@ -508,7 +508,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, const protocol::NativeSam
   a.last.sequence = s.sequence;
   a.fast_next = (s.sequence + 1U) & protocol::kSequenceMask;
   if (++a.unsynced >= kSyncSpan) sync_sequence(a);
-  a.take_valid(s.rate_counts);
+  a.take_buffered(s.rate_counts);  // batch >= 1: fast_next says so
   ++a.samples;
   ++counters_.samples;
   a.health_raw[a.health_n++] = s.rate_counts;
@@ -524,7 +524,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, const protocol::NativeSam
 
 void Monitor::refresh_fast_path(Axis& a) {
   const std::uint32_t newest = newest_sequence(a);
-  a.fast_next = a.sequence.started() && !a.held && a.have_last && a.last.sequence == newest
+  a.fast_next = a.batch != 0U && a.sequence.started() && !a.held && a.have_last && a.last.sequence == newest
                     ? (newest + 1U) & protocol::kSequenceMask
                     : kNoFastPath;
 }
@@ -685,6 +685,8 @@ void Monitor::set_push_batch(std::size_t samples) {
   for (unsigned i = 0; i < axis_count_; ++i) {
     axes_[i].flush();
     axes_[i].batch = push_batch_;
+    sync_sequence(axes_[i]);
+    refresh_fast_path(axes_[i]);
   }
 }
 

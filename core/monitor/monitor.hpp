@@ -324,13 +324,17 @@ class Monitor {
         estimator.push(counts, sf::SampleStatus::kValid);
         return;
       }
+      take_buffered(counts);
+    }
+    void take_buffered(std::int64_t counts) {  // batch >= 1
       pending[pending_n++] = counts;
       if (pending_n >= batch) flush();
     }
     protocol::SequenceTracker sequence;
     // The sequence a frame must carry to take the common path (take_next()): the newest + 1 while nothing is
-    // held and the newest frame is also the step check's base; kNoFastPath otherwise (every frame through
-    // on_native()). Refreshed after every frame on_native() judges and at resume_axis().
+    // held and the newest frame is also the step check's base; kNoFastPath otherwise, and always with batch 0
+    // (every frame through on_native(): the per-sample reference the common path is tested against).
+    // Refreshed after every frame on_native() judges, at resume_axis() and set_push_batch().
     std::uint32_t fast_next = kNoFastPath;
     // Frames take_next() took that `sequence` has not been told of: each one the newest + 1, so the tracker
     // takes them at once (sync_sequence()) before on_native() reads it, and every kSyncSpan frames.

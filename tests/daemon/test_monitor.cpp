@@ -462,3 +462,22 @@ TEST_CASE("after a run of in-order frames the sequence window knows every one of
     }
   }
 }
+
+TEST_CASE("a ramp whose total exceeds max_step is judged step by step against the previous sample", "[monitor][sequence]") {
+  // Each frame moves 5 000 counts (5 mrad/s), far below max_step (1 rad/s = 10^6 counts); after 1 000 frames the
+  // rate is 5 rad/s from where it started. No frame may be held or dropped: the step check's base is the last
+  // sample taken, on the common path as on the judged one.
+  Rig r(3);
+  REQUIRE(r.mon.counters().implausible == 0U);
+  for (std::int32_t i = 0; i < 1000; ++i) {
+    r.mon.on_frame(r.frame(5000 * i, r.seq++), r.t_ns += 1'000'000);
+    REQUIRE(r.mon.held_frames() == 0U);
+  }
+  CHECK(r.mon.counters().implausible == 0U);
+  CHECK(r.mon.counters().samples == 1000U);
+  // A real spike at the end is still held (and dropped when the next frame does not confirm it).
+  r.mon.on_frame(r.frame(5000 * 999 + 2'000'000, r.seq++), r.t_ns += 1'000'000);
+  CHECK(r.mon.held_frames() == 1U);
+  r.mon.on_frame(r.frame(5000 * 1000, r.seq++), r.t_ns += 1'000'000);
+  CHECK(r.mon.counters().implausible == 1U);
+}
