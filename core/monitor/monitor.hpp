@@ -71,10 +71,10 @@
 // per tick O(axes) plus the due telemetry frames. The common frame (the next sequence after the newest, nothing
 // held, a plain sample within full scale and max_step of the last, no recent frame for its sequence) takes
 // take_next(): what on_native() would do with it, without the checks that cannot fire. Measured (callgrind,
-// g++ 12 -O3, x86-64): on_frame() 315 instructions per frame inclusive, evaluations included: the frame's own
-// path (dispatch, sequence policy, health monitor's step) 124, the decode 95, push_block() 82, the evaluations
+// g++ 12 -O3, x86-64): on_frame() 312 instructions per frame inclusive, evaluations included: the frame's own
+// path (dispatch, sequence policy, health monitor's step) 121, the decode 95, push_block() 82, the evaluations
 // 14 (scripts/bench-replay.sh: the difference of 60 s and 120 s of driftwatch --replay at the daemon's
-// defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 734 per frame for the whole
+// defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 732 per frame for the whole
 // pipeline on the recorded golden stream (firmware/baremetal monitor_cm4, docs/benchmarks.md).
 //
 // Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
