@@ -148,6 +148,8 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
   };
   full_scale_counts_ = counts_of(config.full_scale_rad_s);
   max_step_counts_ = counts_of(config.max_step_rad_s);
+  full_scale_span_ = full_scale_counts_ > 0 ? 2U * static_cast<std::uint64_t>(full_scale_counts_) : ~std::uint64_t{0};
+  max_step_span_ = max_step_counts_ > 0 ? 2U * static_cast<std::uint64_t>(max_step_counts_) : ~std::uint64_t{0};
   event_count_ = 0;
   events_dropped_ = 0;
 
@@ -261,10 +263,12 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
     res.estimator = a.est().init(ec, bytes + i * per_axis, per_axis);
     if (res.estimator != sf::ConfigStatus::kOk) return fail(InitStatus::kEstimatorInit);
     a.monitor.configure(config.monitor, ref);
+    a.until_block = a.monitor.samples_to_block_end();
     a.batch = push_batch_;
   }
   axis_count_ = config.axes;
   counters_ = Counters{};
+  for (stats::ChiQuantiles& q : check_quantiles_) q.fast = true;
 
   // The report's frames in send order: model parameters (per axis), then per axis, window (live, cumulative),
   // order and tau the SF estimates. The values are filled at each snapshot.
@@ -328,7 +332,10 @@ DRIFTWATCH_FRAME_PATH void Monitor::push_sample(Axis& a, std::int64_t counts, sf
   ++a.samples;
   ++counters_.samples;
   if (saturated) ++counters_.saturated;
-  if (a.monitor.on_sample(counts, saturated, now_ns)) evaluate(a);
+  flush_health(a);
+  const bool block_done = a.monitor.on_sample(counts, saturated, now_ns);
+  a.until_block = a.monitor.samples_to_block_end();
+  if (block_done) evaluate(a);
 }
 
 void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
@@ -352,7 +359,11 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
         ++counters_.foreign;
         return;
       }
-      on_native(axes_[s.axis], s, now_ns);
+      Axis& a = axes_[s.axis];
+      if (takes_next(a, s))
+        take_next(a, s, now_ns);
+      else
+        on_native(a, s, now_ns);
       return;
     }
   }
@@ -433,7 +444,7 @@ bool Monitor::steps_too_far(const protocol::NativeSample& from, const protocol::
 
 bool Monitor::conflicts(const Axis& a, const protocol::NativeSample& s) {
   const Axis::Recent& r = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
-  return r.used && r.sequence == s.sequence && r.payload != payload_of(s);
+  return r.sequence == s.sequence && r.payload != payload_of(s);
 }
 
 void Monitor::integrity_fault(Axis& a, const protocol::NativeSample& s, const char* against) {
@@ -474,7 +485,70 @@ void Monitor::note(const Event& e) {
     ++events_dropped_;
 }
 
-DRIFTWATCH_FRAME_PATH void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+// The common frame: the next sequence after the newest, which is also the last value taken, nothing held, a
+// plain sample (not saturated, invalid or initialising) within full scale and within max_step of the last one,
+// and no frame recently taken for its sequence. on_native() would take it through every check above without
+// holding or dropping it; take_next() does what it would do, in the same order.
+DRIFTWATCH_FRAME_PATH bool Monitor::takes_next(const Axis& a, const protocol::NativeSample& s) const {
+  const std::int64_t v = s.rate_counts;
+  const Axis::Recent& r = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
+  return s.sequence == a.fast_next && !(s.saturated || s.invalid || s.initialising) &&
+         static_cast<std::uint64_t>(v + full_scale_counts_) <= full_scale_span_ &&
+         static_cast<std::uint64_t>(v - static_cast<std::int64_t>(a.last.rate_counts) + max_step_counts_) <= max_step_span_ &&
+         r.sequence != s.sequence;
+}
+
+DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+  ++a.next_index;  // s.sequence is the newest + 1
+  Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
+  recent.sequence = s.sequence;
+  recent.payload = payload_of(s);
+  // The step check's base: of a.last only the value, the sequence and the (clear) invalid bits are read.
+  a.last.rate_counts = s.rate_counts;
+  a.last.sequence = s.sequence;
+  a.fast_next = (s.sequence + 1U) & protocol::kSequenceMask;
+  if (++a.unsynced >= kSyncSpan) sync_sequence(a);
+  a.take_buffered(s.rate_counts);  // batch >= 1: fast_next says so
+  ++a.samples;
+  ++counters_.samples;
+  a.health_raw[a.health_n++] = s.rate_counts;
+  a.health_ns = now_ns;
+  if (--a.until_block == 0U) {
+    (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // the block's end
+    a.health_n = 0;
+    evaluate(a);
+  } else if (a.health_n == Axis::kHealthBatch) {
+    flush_health(a);
+  }
+}
+
+void Monitor::refresh_fast_path(Axis& a) {
+  const std::uint32_t newest = newest_sequence(a);
+  a.fast_next = a.batch != 0U && a.sequence.started() && !a.held && a.have_last && a.last.sequence == newest
+                    ? (newest + 1U) & protocol::kSequenceMask
+                    : kNoFastPath;
+}
+
+// The tracker takes the n frames take_next() took (each the newest + 1, the last one fast_next - 1): one push
+// ahead by n (newest += n, bit 0), then the n - 1 before it as late ones (bits 1 .. n - 1, at most the window):
+// the state n pushes in order leave.
+void Monitor::sync_sequence(Axis& a) {
+  const std::uint32_t n = a.unsynced;
+  if (n == 0U) return;
+  a.unsynced = 0;
+  const std::uint32_t newest = (a.fast_next - 1U) & protocol::kSequenceMask;
+  (void)a.sequence.push(newest);
+  const std::uint32_t k = n < protocol::SequenceTracker::kWindow ? n : protocol::SequenceTracker::kWindow;
+  for (std::uint32_t j = 1; j < k; ++j) (void)a.sequence.push((newest - j) & protocol::kSequenceMask);
+}
+
+void Monitor::on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
+  sync_sequence(a);
+  judge_native(a, s, now_ns);
+  refresh_fast_path(a);
+}
+
+DRIFTWATCH_FRAME_PATH void Monitor::judge_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
   // Beyond full scale: never a sample, whatever else holds; a held frame waits for the next plausible one.
   if (beyond_full_scale(s)) {
     implausible(a, s, "beyond [sensor] full_scale_rad_s");
@@ -503,7 +577,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::on_native(Axis& a, const protocol::NativeSam
           e.break_samples = break_samples_;
           note(e);
           a.sequence.reset();
-          for (Axis::Recent& r : a.recent) r.used = false;
+          for (Axis::Recent& r : a.recent) r.sequence = kNoFastPath;
           a.have_last = false;
           a.monitor.on_lost(1);
           for (std::uint32_t k = 0; k < break_samples_; ++k) a.est().push(0, sf::SampleStatus::kMissing);
@@ -596,7 +670,6 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_native(Axis& a, const protocol::NativeS
   Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
   recent.sequence = s.sequence;
   recent.payload = payload_of(s);
-  recent.used = true;
   if (s.invalid || s.initialising) {
     ++counters_.invalid;
     a.est().push(0, sf::SampleStatus::kMissing);
@@ -612,6 +685,8 @@ void Monitor::set_push_batch(std::size_t samples) {
   for (unsigned i = 0; i < axis_count_; ++i) {
     axes_[i].flush();
     axes_[i].batch = push_batch_;
+    sync_sequence(axes_[i]);
+    refresh_fast_path(axes_[i]);
   }
 }
 
@@ -633,20 +708,29 @@ sf::Scale Monitor::scale() const {
 }
 
 void Monitor::evaluate(Axis& a) {
+  flush_health(a);
   const sf::Scale scale = this->scale();
   auto level_of = [](std::uint32_t m) { return static_cast<std::size_t>(log2_u32(m)); };
-  auto sf_check = [&](std::uint32_t m, int alpha, stats::ChiQuantiles& quantiles) {
+  auto sf_check = [&](std::uint32_t m, int alpha, CheckEdf& edf, stats::ChiQuantiles& quantiles) {
     const sf::RawEstimate raw = a.est().live(level_of(m), 2);
     const sf::Readout r = sf::read(raw, scale);
     if (!r.valid) return stats::Interval{};
     // Greenhall & Riley 2003 EDF (core/stats) for the noise that dominates this tau in the reference model;
     // NIST SP 1065 Eq. 45.
-    return stats::sf_interval(r.sf, stats::edf_sf(alpha, 2, m, r.count, raw.decimation), config_.confidence, quantiles);
+    // The EDF depends on (alpha, m) (fixed per check), the count and the decimation: the axes evaluate in step,
+    // so the second and third axis find the first one's.
+    if (!(edf.count == r.count && edf.decimation == raw.decimation && edf.valid)) {
+      edf.value = stats::edf_sf(alpha, 2, m, r.count, raw.decimation);
+      edf.count = r.count;
+      edf.decimation = raw.decimation;
+      edf.valid = true;
+    }
+    return stats::sf_interval(r.sf, edf.value, config_.confidence, quantiles);
   };
   health::ModelObservation obs;
-  obs.arw_sf = sf_check(config_.arw_m, check_alpha_[0], check_quantiles_[0]);
-  obs.bias_instability_sf = sf_check(config_.bias_instability_m, check_alpha_[1], check_quantiles_[1]);
-  obs.rrw_sf = sf_check(config_.rrw_m, check_alpha_[2], check_quantiles_[2]);
+  obs.arw_sf = sf_check(config_.arw_m, check_alpha_[0], check_edf_[0], check_quantiles_[0]);
+  obs.bias_instability_sf = sf_check(config_.bias_instability_m, check_alpha_[1], check_edf_[1], check_quantiles_[1]);
+  obs.rrw_sf = sf_check(config_.rrw_m, check_alpha_[2], check_edf_[2], check_quantiles_[2]);
   {
     // Eq. 8 deterministic term: a rate ramp a2 makes E[d^2 Phi] = a2 tau^2.
     const sf::Readout r = sf::read(a.est().live(level_of(config_.ramp_m), 2), scale);
@@ -696,6 +780,7 @@ void Monitor::evaluate(Axis& a) {
   a.last_obs = obs;
   ++counters_.evaluations;
   if (a.monitor.evaluate_block(obs)) a.dirty = true;
+  a.until_block = a.monitor.samples_to_block_end();
 }
 
 void Monitor::publish(Axis& a) {
@@ -721,6 +806,7 @@ void Monitor::tick(std::int64_t now_ns) {
   const bool periodic = publish_grid_.due(now_ns);
   for (unsigned i = 0; i < axis_count_; ++i) {
     Axis& a = axes_[i];
+    flush_health(a);
     if (a.monitor.tick(now_ns, bus)) a.dirty = true;
     if (a.dirty || periodic) {
       publish(a);
@@ -879,8 +965,10 @@ bool Monitor::import_estimator(unsigned axis, const unsigned char* data, std::si
 
 void Monitor::resume_axis(unsigned axis, std::int64_t next_index, std::uint64_t samples) {
   Axis& a = axes_[axis];
+  sync_sequence(a);
   a.next_index = next_index;
   a.samples = samples;
+  refresh_fast_path(a);
   a.shift_prev_valid = false;  // the imported cumulative sums are no block's
 }
 

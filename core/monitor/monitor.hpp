@@ -62,18 +62,20 @@
 //   axes * windows * orders * levels SF frames (0 without telemetry). Plus sizeof(Monitor) for the object
 //   itself (three Axis slots whatever `axes` is). Figures for the daemon's defaults (3 axes, max_m 4096,
 //   N = 1..2, full overlap, W = 8192, telemetry of D^1, D^2 both windows, a reference with arw and rrw):
-//   storage_bytes() = 212 352 B, sizeof(Monitor) = 23 208 B on x86-64 (22 984 B on the M4; 17 520 B of
-//   storage for the M4 image's configuration, docs/benchmarks.md).
+//   storage_bytes() = 212 352 B, sizeof(Monitor) = 42 616 B on x86-64 (three 1 024-sample push buffers; 23 960 B
+//   on the M4 with 256-sample ones; 17 520 B of storage for the M4 image's configuration, docs/benchmarks.md).
 //
 // Cost per frame: a sample's share of one push_block() (sf/estimator.hpp) plus O(1) for decoding, the
 // sequence policy and the health monitor's counters; every block_samples samples of an axis one evaluation
 // (five estimate readouts, their EDF and chi-square quantiles, level-shift runs: O(n k), level_shift.hpp);
-// per tick O(axes) plus the due telemetry frames. Measured (callgrind, g++ 12 -O3, x86-64): on_frame() 498
-// instructions per frame inclusive, evaluations included, 233 of them the frame's own path (dispatch, sequence
-// policy, health monitor's step) and 95 the decode (scripts/bench-replay.sh: the difference of 60 s and 120 s
-// of driftwatch --replay at the daemon's defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu
-// -icount): 6 363 per frame for the whole pipeline on the recorded golden stream (firmware/baremetal
-// monitor_cm4), most of it the evaluations' software double arithmetic (docs/benchmarks.md).
+// per tick O(axes) plus the due telemetry frames. The common frame (the next sequence after the newest, nothing
+// held, a plain sample within full scale and max_step of the last, no recent frame for its sequence) takes
+// take_next(): what on_native() would do with it, without the checks that cannot fire. Measured (callgrind,
+// g++ 12 -O3, x86-64): on_frame() 312 instructions per frame inclusive, evaluations included: the frame's own
+// path (dispatch, sequence policy, health monitor's step) 121, the decode 95, push_block() 82, the evaluations
+// 14 (scripts/bench-replay.sh: the difference of 60 s and 120 s of driftwatch --replay at the daemon's
+// defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 732 per frame for the whole
+// pipeline on the recorded golden stream (firmware/baremetal monitor_cm4, docs/benchmarks.md).
 //
 // Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
 // sf/estimator.hpp; a socket read's batch is any length (on_frames() takes its frames in order, one time).
@@ -96,6 +98,12 @@
 #include "sf/estimator.hpp"
 #include "sf/readout.hpp"
 #include "stats/interval.hpp"
+
+// Valid samples buffered per axis (Monitor::kPushBatchMax): one evaluation block (block_samples = 1000 by
+// default) goes into the estimator as one push_block() on a host; the bare-metal build sets 256 (2 KiB per axis).
+#ifndef DRIFTWATCH_MONITOR_PUSH_BATCH
+#define DRIFTWATCH_MONITOR_PUSH_BATCH 1024
+#endif
 
 namespace driftwatch::monitor {
 
@@ -207,7 +215,7 @@ class Monitor {
   static constexpr std::uint32_t kMaxGapPush = 1U << 20;
   // Valid samples buffered per axis before one push_block() into its estimator (a full buffer, or any read of
   // the estimator: evaluation, tick, telemetry, state export, status, gaps, resyncs, other sample states).
-  static constexpr std::size_t kPushBatchMax = 256;
+  static constexpr std::size_t kPushBatchMax = DRIFTWATCH_MONITOR_PUSH_BATCH;
   // Rare events kept until take_events(); more are only counted (events_dropped()).
   static constexpr std::size_t kMaxEvents = 8;
   static constexpr std::size_t kStorageAlign = sf::Estimator::kStorageAlign;
@@ -292,6 +300,7 @@ class Monitor {
   const ReportPacer& pacer() const { return pacer_; }
 
  private:
+  static constexpr std::uint32_t kNoFastPath = 0xFFFFFFFFU;  // never a 24-bit sequence
   struct Axis {
     unsigned index = 0;
     // Valid samples wait in `pending` and go into the estimator by push_block() (byte-identical to push() per
@@ -315,10 +324,21 @@ class Monitor {
         estimator.push(counts, sf::SampleStatus::kValid);
         return;
       }
+      take_buffered(counts);
+    }
+    void take_buffered(std::int64_t counts) {  // batch >= 1
       pending[pending_n++] = counts;
       if (pending_n >= batch) flush();
     }
     protocol::SequenceTracker sequence;
+    // The sequence a frame must carry to take the common path (take_next()): the newest + 1 while nothing is
+    // held and the newest frame is also the step check's base; kNoFastPath otherwise, and always with batch 0
+    // (every frame through on_native(): the per-sample reference the common path is tested against).
+    // Refreshed after every frame on_native() judges, at resume_axis() and set_push_batch().
+    std::uint32_t fast_next = kNoFastPath;
+    // Frames take_next() took that `sequence` has not been told of: each one the newest + 1, so the tracker
+    // takes them at once (sync_sequence()) before on_native() reads it, and every kSyncSpan frames.
+    std::uint32_t unsynced = 0;
     bool held = false;           // a frame with a far sequence or a far step waits for the next frame's confirmation
     bool held_for_step = false;  // held because of its value, not its sequence
     protocol::NativeSample held_sample;
@@ -326,14 +346,21 @@ class Monitor {
     // The frames taken most recently, by sequence modulo kWindow: a repeated sequence within the tracker's
     // window is compared with what was taken for it (sequences further back are stale and dropped anyway).
     struct Recent {
-      std::uint32_t sequence = 0;
-      std::uint32_t payload = 0;  // payload_of()
-      bool used = false;
+      std::uint32_t sequence = kNoFastPath;  // kNoFastPath: no frame taken for this slot
+      std::uint32_t payload = 0;             // payload_of()
     };
     Recent recent[protocol::SequenceTracker::kWindow];
     bool have_last = false;  // a valid sample taken since the start or the last resync: the step check's base
     protocol::NativeSample last;
     health::AxisMonitor monitor;
+    // Samples of the common path (take_next()) wait here for the health monitor's run bookkeeping, taken in one
+    // on_samples() when full, at the block's end (until_block: samples to it, these included) and before
+    // anything else reaches the monitor's sample state (another sample, a tick, an evaluation).
+    static constexpr std::size_t kHealthBatch = 64;
+    std::int64_t health_raw[kHealthBatch];
+    std::size_t health_n = 0;
+    std::int64_t health_ns = 0;  // the newest one's time
+    std::uint32_t until_block = 1;
     health::ModelObservation last_obs;
     // The cumulative sums at the bias_instability and rrw checks at the last evaluation (level shifts: each
     // block's increments are the difference); none after init or a resume.
@@ -346,7 +373,17 @@ class Monitor {
   };
 
   void push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns);
+  bool takes_next(const Axis& a, const protocol::NativeSample& s) const;
+  void take_next(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
+  static void refresh_fast_path(Axis& a);
+  static constexpr std::uint32_t kSyncSpan = 4096;
+  static void sync_sequence(Axis& a);
+  static void flush_health(Axis& a) {
+    (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // never the block's end: until_block >= 1
+    a.health_n = 0;
+  }
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
+  void judge_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync);
   bool beyond_full_scale(const protocol::NativeSample& s) const;
   bool steps_too_far(const protocol::NativeSample& from, const protocol::NativeSample& to, std::uint32_t samples) const;
@@ -379,8 +416,16 @@ class Monitor {
   PublishGrid publish_grid_;  // the periodic health frames' instants (publish_grid.hpp)
   int check_alpha_[3] = {0, -1, -2};  // noise type assumed by the EDF of the arw, bias_instability, rrw checks
   // The last chi-square quantiles of each of those checks (stats::sf_interval): the axes evaluate in step, so
-  // the second and third axis find the first one's (same count, same EDF).
+  // the second and third axis find the first one's (same count, same EDF). From chi2_quantile_fast() (set at
+  // init): the EDF changes at nearly every block, and an exact quantile costs ~10 CDF evaluations.
   stats::ChiQuantiles check_quantiles_[3];
+  struct CheckEdf {
+    std::uint64_t count = 0;
+    std::uint32_t decimation = 0;
+    bool valid = false;
+    double value = 0.0;
+  };
+  CheckEdf check_edf_[3];  // the last EDF of each check, by (count, decimation)
   // Telemetry: report_ holds one report's frames in send order (in the caller's storage, refilled at each
   // snapshot).
   ReportFrame* report_ = nullptr;
@@ -398,6 +443,10 @@ class Monitor {
   std::uint32_t break_samples_ = 0;     // a resync's break: max_order * max_m missing samples
   std::int64_t full_scale_counts_ = 0;  // full_scale_rad_s in counts; 0: no check
   std::int64_t max_step_counts_ = 0;    // max_step_rad_s in counts; 0: no check
+  // The common path's bounds as one unsigned compare each: |v| <= full scale iff v + fs <= 2 fs (unsigned),
+  // |step| <= max step iff step + ms <= 2 ms; all ones when the check is off.
+  std::uint64_t full_scale_span_ = ~std::uint64_t{0};
+  std::uint64_t max_step_span_ = ~std::uint64_t{0};
   Event events_[kMaxEvents];
   std::size_t event_count_ = 0;
   std::uint64_t events_dropped_ = 0;
