@@ -92,7 +92,7 @@ Band monte_carlo_band(const model::Params& params, const RecordSf& meas, const B
   parallel_for(runs, options.threads, [&](std::size_t r) {
     std::vector<std::int64_t> counts(static_cast<std::size_t>(meas.samples));
     sim::Synth s(sim_params, rate_hz, options.seed + r, fx, so);
-    for (std::size_t k = 0; k < counts.size(); ++k) counts[k] = s.next().counts;
+    s.next_counts(counts.data(), counts.size());
     const RecordSf x = batch_sf(counts, m_list, lsb, meas.tau0_s);
     for (const SfPoint& p : x.points) {
       auto it = where.find({p.order, p.m});

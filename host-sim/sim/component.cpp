@@ -33,6 +33,9 @@ class Bias final : public sim::Generator {
  public:
   explicit Bias(double a1) : a1_(a1) {}
   double step(std::uint64_t) override { return a1_; }
+  void add_block(std::uint64_t, double* y, std::size_t n) override {
+    for (std::size_t i = 0; i < n; ++i) y[i] += a1_;
+  }
 
  private:
   double a1_;
@@ -83,12 +86,17 @@ class WhiteAngle final : public sim::Generator {
 // White rate, two-sided PSD N^2: the interval average of N dW/dt is N (W(kh) - W((k-1)h)) / h.
 class Arw final : public sim::Generator {
  public:
-  Arw(double n_rad_sqrt_s, double h, Normal n) : scale_(n_rad_sqrt_s / std::sqrt(h)), n_(n) {}
+  Arw(double n_rad_sqrt_s, double h, Normal n) : scale_(n_rad_sqrt_s / std::sqrt(h)), n_(n), g_(kBlock) {}
   double step(std::uint64_t) override { return scale_ * n_.next(); }
+  void add_block(std::uint64_t, double* y, std::size_t n) override {
+    n_.fill(g_.data(), n);
+    for (std::size_t i = 0; i < n; ++i) y[i] += scale_ * g_[i];
+  }
 
  private:
   double scale_;
   Normal n_;
+  std::vector<double> g_;  // one block's deviates
 };
 
 // White rate (PSD N^2) through a moving average of width T (the sensor's output filter), averaged over each
@@ -174,7 +182,7 @@ class FilteredArwCells final : public sim::Generator {
     if (whole == 0.0 && phi == 0.0) {  // T below 1e-12 h: the white rate itself, one cell of K = T
       coef_.assign(2U, 0.0);
       coef_[0] = n_rad_sqrt_s / std::sqrt(h);
-      ring_.assign(2U, 0.0);
+      hist_.assign(kBlock * 2U, 0.0);
       return;
     }
     cells_ = phi > 0.0 ? 2U : 1U;
@@ -195,54 +203,77 @@ class FilteredArwCells final : public sim::Generator {
         a = b;
       }
     }
-    ring_.assign(steps_ * cells_ * 2U, 0.0);
-    for (std::size_t d = 1; d < steps_; ++d) push_step();
+    const std::size_t per = cells_ * 2U;
+    hist_.assign((steps_ - 1U + kBlock) * per, 0.0);
+    n_.fill(hist_.data(), (steps_ - 1U) * per);  // the steps before t = 0, oldest first
   }
   double step(std::uint64_t) override {
-    push_step();
-    // Ring slot of step k - d: (head - d) mod steps.
-    double y = 0.0;
+    draw(1U);
+    const double y = output(steps_ - 1U);
+    keep_last(1U);
+    return y;
+  }
+  void add_block(std::uint64_t, double* y, std::size_t n) override {
+    draw(n);
+    for (std::size_t i = 0; i < n; ++i) y[i] += output(steps_ - 1U + i);
+    keep_last(n);
+  }
+
+ private:
+  // hist_ holds the deviates by step, oldest first: the steps_ - 1 steps before the block, then the block's.
+  void draw(std::size_t n) {
     const std::size_t per = cells_ * 2U;
+    n_.fill(&hist_[(steps_ - 1U) * per], n * per);
+  }
+  // The output of the step at hist_ position s: step s - d weighted by coef_[d], d = 0 .. steps_ - 1.
+  double output(std::size_t s) const {
+    const std::size_t per = cells_ * 2U;
+    double y = 0.0;
     for (std::size_t d = 0; d < steps_; ++d) {
-      const std::size_t slot = (head_ + steps_ - d) % steps_;
-      const double* g = &ring_[slot * per];
+      const double* g = &hist_[(s - d) * per];
       const double* c = &coef_[d * per];
       for (std::size_t i = 0; i < per; ++i) y += c[i] * g[i];
     }
     return y;
   }
-
- private:
-  void push_step() {
-    head_ = (head_ + 1U) % steps_;
-    n_.fill(&ring_[head_ * cells_ * 2U], cells_ * 2U);
+  // After n steps: their last steps_ - 1 move to the front, the history of the next block.
+  void keep_last(std::size_t n) {
+    const std::size_t per = cells_ * 2U;
+    std::copy(hist_.begin() + static_cast<std::ptrdiff_t>(n * per),
+              hist_.begin() + static_cast<std::ptrdiff_t>((n + steps_ - 1U) * per), hist_.begin());
   }
 
-  std::size_t cells_ = 1, steps_ = 1, head_ = 0;
+  std::size_t cells_ = 1, steps_ = 1;
   std::vector<double> coef_;  // [d][cell][G0, G1]: the weights of the standard normals behind G0, G1
-  std::vector<double> ring_;  // [slot][cell][G0, G1] standard normals
+  std::vector<double> hist_;  // [step][cell][G0, G1] standard normals, (steps_ - 1 + kBlock) steps
   Normal n_;
 };
 
 // Eq. 13: stationary OU angle, psi_k = a psi_{k-1} + sigma sqrt(1 - a^2) g_k, a = exp(-alpha h), psi_0 ~ N(0, sigma^2).
 class GmAngle final : public sim::Generator {
  public:
-  GmAngle(double sigma, double alpha, double h, Normal n) : h_(h), n_(n) {
+  GmAngle(double sigma, double alpha, double h, Normal n) : h_(h), n_(n), g_(kBlock) {
     const double e1 = -det::expm1(-alpha * h);  // 1 - a
     a_ = 1.0 - e1;
     innov_ = sigma * std::sqrt(e1 * (2.0 - e1));
     prev_ = sigma * n_.next();
   }
-  double step(std::uint64_t) override {
-    const double psi = a_ * prev_ + innov_ * n_.next();
+  double step(std::uint64_t) override { return advance(n_.next()); }
+  void add_block(std::uint64_t, double* y, std::size_t n) override {
+    n_.fill(g_.data(), n);
+    for (std::size_t i = 0; i < n; ++i) y[i] += advance(g_[i]);
+  }
+
+ private:
+  double advance(double g) {
+    const double psi = a_ * prev_ + innov_ * g;
     const double y = (psi - prev_) / h_;
     prev_ = psi;
     return y;
   }
-
- private:
   double h_, a_ = 0.0, innov_ = 0.0, prev_ = 0.0;
   Normal n_;
+  std::vector<double> g_;  // one block's deviates
 };
 
 // One OU rate state advanced exactly by the kernel; returns the average over the step.
@@ -251,6 +282,10 @@ struct OuState {
   double step(const OuRateKernel& kk, Normal& n, double inv_h) {
     const double g1 = n.next();
     const double g2 = n.next();
+    return advance(kk, g1, g2, inv_h);
+  }
+  // The same step from given deviates (g1 the rate's, g2 the integral's own).
+  double advance(const OuRateKernel& kk, double g1, double g2, double inv_h) {
     const double integral = rate * kk.mean_gain + kk.l21 * g1 + kk.l22 * g2;
     rate = kk.decay * rate + kk.l11 * g1;
     return integral * inv_h;
@@ -260,16 +295,21 @@ struct OuState {
 class GmRate final : public sim::Generator {
  public:
   GmRate(double sigma, double beta, double h, Normal n)
-      : k_(OuRateKernel::make(sigma, beta, h)), inv_h_(1.0 / h), n_(n) {
+      : k_(OuRateKernel::make(sigma, beta, h)), inv_h_(1.0 / h), n_(n), g_(2U * kBlock) {
     s_.rate = k_.sigma * n_.next();
   }
   double step(std::uint64_t) override { return s_.step(k_, n_, inv_h_); }
+  void add_block(std::uint64_t, double* y, std::size_t n) override {
+    n_.fill(g_.data(), 2U * n);
+    for (std::size_t i = 0; i < n; ++i) y[i] += s_.advance(k_, g_[2U * i], g_[2U * i + 1U], inv_h_);
+  }
 
  private:
   OuRateKernel k_;
   double inv_h_;
   Normal n_;
   OuState s_;
+  std::vector<double> g_;  // one block's deviates, (g1, g2) per step
 };
 
 // Flicker rate as a sum of OU rates on a log-spaced pole grid (docs/driftsim.md for the accuracy).
@@ -285,35 +325,52 @@ class Flicker final : public sim::Generator {
     double v = 0.0;
     for (const OuRateKernel& k : kernels_) v += k.l22 * k.l22;
     l22_merged_ = std::sqrt(v);
-    g_.assign(kernels_.size() + 1U, 0.0);
+    chunk_ = std::max<std::size_t>(1U, std::min(kBlock, kMaxChunkDeviates / per_step()));
+    g_.assign(chunk_ * per_step(), 0.0);
   }
   double step(std::uint64_t) override {
-    double y = 0.0;
-    if (!merged_) {
-      for (std::size_t i = 0; i < states_.size(); ++i) y += states_[i].step(kernels_[i], n_, inv_h_);
-      return y;
+    n_.fill(g_.data(), per_step());
+    return advance(g_.data());
+  }
+  void add_block(std::uint64_t, double* y, std::size_t n) override {
+    const std::size_t per = per_step();
+    for (std::size_t first = 0; first < n; first += chunk_) {
+      const std::size_t m = std::min(chunk_, n - first);
+      n_.fill(g_.data(), m * per);
+      for (std::size_t i = 0; i < m; ++i) y[first + i] += advance(&g_[i * per]);
     }
-    // The same deviates in the same order as one next() per pole and one for the merged integral noise.
-    const std::size_t poles = states_.size();
-    n_.fill(g_.data(), poles + 1U);
-    for (std::size_t i = 0; i < poles; ++i) {
-      const OuRateKernel& k = kernels_[i];
-      double& rate = states_[i].rate;
-      const double g1 = g_[i];
-      y += rate * k.mean_gain + k.l21 * g1;
-      rate = k.decay * rate + k.l11 * g1;
-    }
-    return (y + l22_merged_ * g_[poles]) * inv_h_;
   }
 
  private:
+  // Deviates a step takes, in draw order: merged, one g1 per pole then the merged integral noise; else
+  // (g1, g2) per pole.
+  std::size_t per_step() const { return merged_ ? states_.size() + 1U : 2U * states_.size(); }
+  double advance(const double* g) {
+    double y = 0.0;
+    const std::size_t poles = states_.size();
+    if (!merged_) {
+      for (std::size_t i = 0; i < poles; ++i) y += states_[i].advance(kernels_[i], g[2U * i], g[2U * i + 1U], inv_h_);
+      return y;
+    }
+    for (std::size_t i = 0; i < poles; ++i) {
+      const OuRateKernel& k = kernels_[i];
+      double& rate = states_[i].rate;
+      const double g1 = g[i];
+      y += rate * k.mean_gain + k.l21 * g1;
+      rate = k.decay * rate + k.l11 * g1;
+    }
+    return (y + l22_merged_ * g[poles]) * inv_h_;
+  }
+
+  static constexpr std::size_t kMaxChunkDeviates = 8192;  // g_'s size: 64 KB whatever the pole count
   double inv_h_;
   bool merged_;
+  std::size_t chunk_ = 1;  // steps per fill of g_
   double l22_merged_ = 0.0;
   Normal n_;
   std::vector<OuRateKernel> kernels_;
   std::vector<OuState> states_;
-  std::vector<double> g_;  // merged: one step's deviates
+  std::vector<double> g_;  // chunk_ steps' deviates, per_step() a step
 };
 
 // Rate random walk Omega = K W(t), Omega(0) = 0. Per step: dW = sqrt(h) g1, integral of (W - W_start) over
@@ -321,20 +378,28 @@ class Flicker final : public sim::Generator {
 class Rrw final : public sim::Generator {
  public:
   Rrw(double k, double h, Normal n)
-      : k_(k), sqrt_h_(std::sqrt(h)), c2_(std::sqrt(h / 12.0)), n_(n) {}
+      : k_(k), sqrt_h_(std::sqrt(h)), c2_(std::sqrt(h / 12.0)), n_(n), g_(2U * kBlock) {}
   double step(std::uint64_t) override {
     const double g1 = n_.next();
     const double g2 = n_.next();
+    return advance(g1, g2);
+  }
+  void add_block(std::uint64_t, double* y, std::size_t n) override {
+    n_.fill(g_.data(), 2U * n);
+    for (std::size_t i = 0; i < n; ++i) y[i] += advance(g_[2U * i], g_[2U * i + 1U]);
+  }
+
+ private:
+  double advance(double g1, double g2) {
     // average of K (W - W_start) over the step = K (dW / 2 + sqrt(h/12) g2), dW = sqrt(h) g1
     const double dw = sqrt_h_ * g1;
     const double y = rate_ + k_ * (0.5 * dw + c2_ * g2);
     rate_ += k_ * dw;
     return y;
   }
-
- private:
   double k_, sqrt_h_, c2_, rate_ = 0.0;
   Normal n_;
+  std::vector<double> g_;  // one block's deviates, (g1, g2) per step
 };
 
 // A sin(2 pi f t): average over ((k-1)h, kh] = A sinc(pi f h) sin(2 pi f (k - 1/2) h).
@@ -428,6 +493,10 @@ class Resonance final : public sim::Generator {
 };
 
 }  // namespace
+
+void Generator::add_block(std::uint64_t k0, double* y, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i) y[i] += step(k0 + i);
+}
 
 OuRateKernel OuRateKernel::make(double sigma, double beta, double h) {
   OuRateKernel k;

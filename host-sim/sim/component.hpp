@@ -1,6 +1,9 @@
 // One generator per model component (the classes behind sim::Synth). Each returns, for interval
 // k = 1, 2, ... of length h (internal sample period), the exact average of its drift rate over
 // ((k-1) h, k h], in rad/s; docs/driftsim.md gives every definition with its derivation.
+// Two ways to ask: step() one interval at a time, add_block() up to kBlock intervals at once (Synth's block
+// path, synth.hpp: the deviates drawn with Normal::fill, no virtual call per sample). Both give the same
+// values from the same draws, so a generator may be driven by either, or by both in turn.
 #pragma once
 
 #include <cstddef>
@@ -19,7 +22,13 @@ class Generator {
   virtual ~Generator() = default;
   // Average rate over interval k (k >= 1, called with k = 1, 2, 3, ... in order).
   virtual double step(std::uint64_t k) = 0;
+  // Intervals k0, k0 + 1, ..., k0 + n - 1 (n <= kBlock, next in order): adds each one's average to y[i],
+  // the value step(k0 + i) would return, bit for bit. Default: n calls of step().
+  virtual void add_block(std::uint64_t k0, double* y, std::size_t n);
 };
+
+// The most intervals one add_block() call takes (the generators' scratch is sized for it at construction).
+inline constexpr std::size_t kBlock = 256;
 
 // Exact discretisation of a stationary Ornstein-Uhlenbeck rate (variance sigma^2, rate constant beta)
 // over a step h: the joint Gaussian of (rate at the end, integral over the step) given the rate at the start.

@@ -1,7 +1,9 @@
 // The normal generators of rng.hpp. Compiled with -ffp-contract=off (CMakeLists.txt).
 #include "sim/rng.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "sim/det_math.hpp"
 
@@ -18,6 +20,13 @@ constexpr unsigned kZigLayers = 256;
 struct ZigguratTable {
   double x[kZigLayers + 1];  // x[0] = V / f(R) (base layer's width), x[1] = R, decreasing, x[256] = 0
   double f[kZigLayers + 1];  // f(x[i]); f[256] = 1
+  // Layer i's wedge test, y < f(x) on [x[i+1], x[i]], first against the chord through the layer's corners,
+  // chord(x) = f[i+1] + (x - x[i+1]) slope[i]: f is within chord_err[i] of it (linear interpolation's
+  // max|f''| dx^2 / 8, times 1.01, plus 1e-13 for the rounding of the chord, of the table and of det::exp,
+  // all below 1e-15). Only a y within chord_err[i] of the chord needs det::exp, and the outcome is the
+  // same as with det::exp alone.
+  double slope[kZigLayers];
+  double chord_err[kZigLayers];
   ZigguratTable() {
     const double fr = det::exp(-0.5 * kZigR * kZigR);
     x[0] = kZigV / fr;
@@ -31,6 +40,19 @@ struct ZigguratTable {
     }
     x[kZigLayers] = 0.0;
     f[kZigLayers] = 1.0;
+    // |f''(x)| = |x^2 - 1| f(x) falls on [0, 1], rises on [1, sqrt 3] and falls beyond: on a layer its
+    // largest value is at an end or at sqrt 3.
+    const double sqrt3 = std::sqrt(3.0);
+    slope[0] = 0.0;
+    chord_err[0] = 0.0;
+    for (unsigned i = 1; i < kZigLayers; ++i) {
+      const double a = x[i + 1];
+      const double b = x[i];
+      slope[i] = (f[i] - f[i + 1]) / (b - a);
+      double m = std::max(std::fabs(a * a - 1.0) * f[i + 1], std::fabs(b * b - 1.0) * f[i]);
+      if (a < sqrt3 && sqrt3 < b) m = std::max(m, 2.0 * det::exp(-1.5));
+      chord_err[i] = 1.01 * m * (b - a) * (b - a) / 8.0 + 1e-13;
+    }
   }
 };
 
@@ -83,19 +105,32 @@ struct ZigguratSlow {
   }
   // The wedge of layer i: a uniform height in the layer, accepted under the curve.
   const double y = t.f[i] + rng.uniform01() * (t.f[i + 1] - t.f[i]);
+  const double chord = t.f[i + 1] + (x - t.x[i + 1]) * t.slope[i];
+  if (y < chord - t.chord_err[i]) return {rng, x, true};
+  if (y > chord + t.chord_err[i]) return {rng, x, false};
   return {rng, x, y < det::exp(-0.5 * x * x)};
+}
+
+// x >= 0 with the sign bit `sign` (0 or 1 << 63): -x when it is set, bit for bit, without a branch (the sign
+// is a fair coin: a branch on it is mispredicted half the time).
+inline double with_sign(double x, std::uint64_t sign) {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &x, sizeof bits);
+  bits |= sign;
+  std::memcpy(&x, &bits, sizeof bits);
+  return x;
 }
 
 inline double ziggurat(Xoshiro256ss& rng, const ZigguratTable& t) {
   for (;;) {
     const std::uint64_t u = rng.next_u64();
     const unsigned i = static_cast<unsigned>(u & 0xFFU);
-    const bool negative = ((u >> 8) & 1U) != 0U;
+    const std::uint64_t sign = (u & 0x100U) << 55U;  // bit 8, the sign, moved to bit 63
     const double x = static_cast<double>(u >> 11) * 0x1.0p-53 * t.x[i];
-    if (x < t.x[i + 1]) return negative ? -x : x;  // inside the next layer's width: under the curve
+    if (x < t.x[i + 1]) return with_sign(x, sign);  // inside the next layer's width: under the curve
     const ZigguratSlow s = ziggurat_slow(rng, t, i, x);
     rng = s.rng;
-    if (s.accepted) return negative ? -s.x : s.x;
+    if (s.accepted) return with_sign(s.x, sign);
   }
 }
 

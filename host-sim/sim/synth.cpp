@@ -156,6 +156,10 @@ Sample Synth::next() {
       y = u;
     }
   }
+  return finish(y);
+}
+
+Sample Synth::finish(double y) {
   ++out_index_;
   ++counters_.samples;
   Sample out;
@@ -178,6 +182,23 @@ Sample Synth::next() {
   const Temperature& t = effects_.temperature;
   out.temperature_c = t.enabled ? temperature_at(t, static_cast<double>(out_index_) / rate_hz_) : t.ambient_c;
   return out;
+}
+
+void Synth::next_counts(std::int64_t* counts, std::size_t n) {
+  // The block path needs one internal step per output sample and nothing that depends on the time itself.
+  if (effects_.decimation != 1U || !lp_state_.empty() || effects_.temperature.enabled) {
+    for (std::size_t k = 0; k < n; ++k) counts[k] = next().counts;
+    return;
+  }
+  double y[kBlock];
+  for (std::size_t first = 0; first < n; first += kBlock) {
+    const std::size_t m = std::min(kBlock, n - first);
+    std::fill(y, y + m, 0.0);
+    // The components in the order step_internal() adds them, each into the block: the same sums.
+    for (auto& p : parts_) p->add_block(int_index_ + 1U, y, m);
+    int_index_ += m;
+    for (std::size_t i = 0; i < m; ++i) counts[first + i] = finish(y[i]).counts;
+  }
 }
 
 MultiSynth::MultiSynth(const model::Params& params, std::size_t axes, double rate_hz, std::uint64_t seed,

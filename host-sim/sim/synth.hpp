@@ -139,6 +139,11 @@ class Synth {
   Synth& operator=(const Synth&) = delete;
 
   Sample next();                         // the next output sample
+  // The counts of the next n output samples: the same values as n calls of next().counts, and the Synth
+  // goes on from the same state. Without decimation, low-pass and temperature (the Monte Carlo bands' case)
+  // each component generates kBlock samples at a time (component.hpp, Generator::add_block): about half the
+  // instructions of next() per sample; otherwise a loop of next().
+  void next_counts(std::int64_t* counts, std::size_t n);
   double next_rate_rad_s() { return next().rate_rad_s; }
 
   double rate_hz() const { return rate_hz_; }
@@ -149,6 +154,7 @@ class Synth {
 
  private:
   double step_internal();  // one internal-rate sample of the model + temperature term (rad/s)
+  Sample finish(double y);  // effects (4)-(5) on an output-rate sample, counters, temperature channel
 
   double rate_hz_ = 1.0;
   double h_s_ = 1.0;  // internal sample period

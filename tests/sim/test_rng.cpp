@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <utility>
 #include <vector>
 
 #include "sim/det_math.hpp"
@@ -213,6 +214,25 @@ TEST_CASE("Normal, ziggurat: the first 100000 deviates of seed 1 are pinned bit 
   Fnv f;
   for (int i = 0; i < 100000; ++i) f.f64(g.next());
   CHECK(f.h == 0x32763A280BAC205AULL);
+}
+
+TEST_CASE("Normal, ziggurat: the wedges' chord test decides as det::exp alone (2e7 deviates of two seeds)",
+          "[sim][rng][golden]") {
+  // The hashes (FNV-1a 64 of the deviates' bits, drawn with fill() in blocks of 1000) were computed with the
+  // wedge test y < det::exp(-x^2 / 2) alone, before the chord bounds that now settle most wedge draws
+  // without det::exp: 2e7 deviates hold ~3e5 wedge tests, so a chord bound that is not one shows here.
+  const std::pair<std::uint64_t, std::uint64_t> pins[] = {{1U, 0x7A8811FED142AF6EULL}, {12345U, 0xDE81B74FD5307D78ULL}};
+  for (const auto& pin : pins) {
+    Normal g(pin.first, driftwatch::sim::NormalMethod::kZiggurat);
+    Fnv f;
+    std::vector<double> buf(1000);
+    for (int b = 0; b < 20000; ++b) {
+      g.fill(buf.data(), buf.size());
+      for (double d : buf) f.f64(d);
+    }
+    CAPTURE(pin.first);
+    CHECK(f.h == pin.second);
+  }
 }
 
 TEST_CASE("det::log, exp, expm1 agree with the C library to a few ulp", "[sim][det]") {

@@ -130,6 +130,62 @@ TEST_CASE("quantisation: counts = round-half-even(rate / lsb), rate = counts * l
   }
 }
 
+TEST_CASE("next_counts: the same counts as next() for every component, both draws, across blocks", "[sim][block]") {
+  // The block path (Generator::add_block, 256 samples a block) against one next() per sample: every
+  // generator with its own add_block, filtered_arw at T on and off the sample grid and below it, flicker
+  // merged (fast) and per pole (reference); calls of both kinds interleaved, so each must leave the state
+  // where the other expects it. Quantised finely (1e-9 rad/s) so that a wrong last bit of a rate changes a count.
+  Params all = everything();
+  std::vector<Params> models = {all};
+  for (double t_samples : {0.7, 1.7, 2.0, 2.3, 1e-14}) {
+    Params f;
+    f.set(Component::kFilteredArw, 1e-4, 100.0 / t_samples);
+    f.set(Component::kGmAngle, 1e-5, 0.5);
+    models.push_back(f);
+  }
+  SensorEffects fx;
+  fx.lsb_rad_s = 1e-9;
+  fx.full_scale_rad_s = 2.5e-3;  // everything() (bias 1e-3, arw 1e-3 rms at 100 Hz) passes it now and then
+  const std::size_t lengths[] = {1, 255, 256, 257, 1000, 3, 600};
+  for (auto draws : {driftwatch::sim::DrawMode::kFast, driftwatch::sim::DrawMode::kReference}) {
+    driftwatch::sim::SynthOptions so;
+    so.draws = draws;
+    so.flicker_low_hz = 1e-4;
+    for (std::size_t m = 0; m < models.size(); ++m) {
+      Synth a(models[m], 100.0, 11, fx, so);
+      Synth b(models[m], 100.0, 11, fx, so);
+      for (std::size_t round = 0; round < 2; ++round) {
+        for (std::size_t len : lengths) {
+          std::vector<std::int64_t> block(len);
+          a.next_counts(block.data(), len);
+          for (std::size_t i = 0; i < len; ++i) {
+            CAPTURE(static_cast<int>(draws), m, round, len, i);
+            REQUIRE(block[i] == b.next().counts);
+          }
+          // and the other way round: next() on the block-driven one, next_counts on the other
+          const Sample sa = a.next();
+          std::int64_t cb = 0;
+          b.next_counts(&cb, 1);
+          REQUIRE(sa.counts == cb);
+        }
+      }
+      CHECK(a.counters().samples == b.counters().samples);
+      CHECK(a.counters().saturated == b.counters().saturated);
+      if (m == 0U) CHECK(a.counters().saturated > 0U);
+      CHECK(a.index() == b.index());
+    }
+  }
+  // Effects that need the time or the internal rate take the per-sample path: still the same counts.
+  SensorEffects lp = fx;
+  lp.lowpass_hz = 10.0;
+  lp.decimation = 4;
+  Synth a(all, 100.0, 5, lp);
+  Synth b(all, 100.0, 5, lp);
+  std::vector<std::int64_t> block(700);
+  a.next_counts(block.data(), block.size());
+  for (std::int64_t c : block) REQUIRE(c == b.next().counts);
+}
+
 TEST_CASE("saturation clips at full scale and counts it", "[sim][effects]") {
   Params p;
   p.set(Component::kArw, 1.0);  // 10 rad/s rms at 100 Hz
