@@ -90,7 +90,10 @@ Band monte_carlo_band(const model::Params& params, const RecordSf& meas, const B
   const model::Params sim_params = to_sim_params(params, static_cast<double>(meas.samples) * meas.tau0_s);
   std::atomic<unsigned> finished{0};
   parallel_for(runs, options.threads, [&](std::size_t r) {
-    std::vector<std::int64_t> counts(static_cast<std::size_t>(meas.samples));
+    // One buffer per thread for all its replicas (each overwrites every sample): no 8 bytes a sample to
+    // allocate and clear per replica.
+    thread_local std::vector<std::int64_t> counts;
+    counts.resize(static_cast<std::size_t>(meas.samples));
     sim::Synth s(sim_params, rate_hz, options.seed + r, fx, so);
     s.next_counts(counts.data(), counts.size());
     const RecordSf x = batch_sf(counts, m_list, lsb, meas.tau0_s);

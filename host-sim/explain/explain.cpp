@@ -474,6 +474,7 @@ struct Context {
   BandOptions bands;                // runs, threads, LSB and --seed of the bands
   SpectralPeak sinusoid_peak;       // the named sinusoid's periodogram line (found = false: none yet)
   StepEstimate change_point;
+  const RatePeriodogram* periodogram = nullptr;  // the rate's, shared by every round's sinusoid search
 
   void progress(const std::string& stage, double fraction) const {
     if (opt.progress) opt.progress(stage, fraction);
@@ -588,9 +589,9 @@ Candidate fit_candidate(const Context& cx, Component c, const std::vector<Compon
   // (docs/explain.md, step 6).
   if (c == Component::kSinusoid && fr.ok) {
     const double f_sf = fr.params.get(Component::kSinusoid, 1);
-    SpectralPeak pk = spectral_peak(cx.rate, cx.in.tau0_s, f_sf / 3.0, f_sf * 3.0);
+    SpectralPeak pk = cx.periodogram->peak(f_sf / 3.0, f_sf * 3.0);
     if (!pk.found || pk.peak_to_background < kMinPeakToBackground)
-      pk = spectral_peak(cx.rate, cx.in.tau0_s, 2.0 / cx.shape.duration_s, 0.5 / cx.in.tau0_s);
+      pk = cx.periodogram->peak(2.0 / cx.shape.duration_s, 0.5 / cx.in.tau0_s);
     if (pk.found && pk.peak_to_background >= kMinPeakToBackground) {
       fx.set(Component::kSinusoid, 0.0, pk.f_hz);
       const ModelFit fp = fit_model(cs, dc, fx, &current.params);
@@ -943,6 +944,8 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
   if (meas.points.size() < 12U) throw std::runtime_error(in.name + ": too few structure-function points to test a misfit");
   Context cx{in, opt, meas, rate, RecordShape{in.tau0_s, static_cast<double>(in.counts.size()) * in.tau0_s},
              in.counts.size(), BandOptions{}, SpectralPeak{}, StepEstimate{}};
+  const RatePeriodogram periodogram(rate, in.tau0_s);  // computed at the first sinusoid search
+  cx.periodogram = &periodogram;
   cx.bands.runs = opt.mc_runs;
   cx.bands.threads = opt.threads;
   cx.bands.seed = opt.seed;

@@ -7,6 +7,9 @@
 #include <cmath>
 #include <complex>
 #include <cstddef>
+#include <map>
+#include <mutex>
+#include <utility>
 
 namespace driftwatch::explain {
 namespace {
@@ -132,33 +135,64 @@ SpectralBand band_peak(const std::vector<double>& rate, double tau0_s, double f_
   return out;
 }
 
-SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz) {
+// What the searches share: the mean-removed record, the Hann periodogram, each local maximum's background
+// (NaN: not yet computed) and each refined bin's (f, power).
+struct RatePeriodogram::Memo {
+  std::mutex mutex;
+  bool ready = false;
+  std::vector<double> x;       // mean-removed rate
+  std::vector<double> p;       // Hann |A_k|^2, k = 0 .. size / 2
+  std::size_t size = 0;        // padded FFT length
+  double w2 = 0.0;             // sum of the window's squares
+  std::vector<double> bg;      // background of bin k; NaN: not computed; 0: none (too few neighbours)
+  std::map<std::size_t, std::pair<double, double>> refined;  // best bin -> (f in cycles, power there)
+};
+
+RatePeriodogram::RatePeriodogram(const std::vector<double>& rate, double tau0_s)
+    : rate_(rate), tau0_s_(tau0_s), memo_(std::make_unique<Memo>()) {}
+
+RatePeriodogram::~RatePeriodogram() = default;
+
+SpectralPeak RatePeriodogram::peak(double f_lo_hz, double f_hi_hz) const {
   SpectralPeak out;
+  const std::vector<double>& rate = rate_;
+  const double tau0_s = tau0_s_;
   const std::size_t n = rate.size();
   if (n < 16U || !(tau0_s > 0.0) || !(f_hi_hz > f_lo_hz)) return out;
-  double mean = 0.0;
-  for (double v : rate) mean += v;
-  mean /= static_cast<double>(n);
-  std::vector<double> x(n);
-  for (std::size_t i = 0; i < n; ++i) x[i] = rate[i] - mean;
-  std::size_t size = 1;
-  while (size < 2U * n) size <<= 1U;
-  // Hann-windowed periodogram for choosing the peak and measuring the background: its sidelobes fall as k^-6
-  // in power, so a strong line does not lift the background median around it (a rectangular window's k^-2
-  // leakage did, by ~1.8x at 450x background). The refinement below uses the rectangular window (the
-  // maximum-likelihood estimate of f in white noise).
-  std::vector<std::complex<double>> a(size, std::complex<double>(0.0, 0.0));
-  double w2 = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double w = 0.5 - 0.5 * std::cos(2.0 * kPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n));
-    a[i] = w * x[i];
-    w2 += w * w;
+  Memo& m = *memo_;
+  const std::lock_guard<std::mutex> lock(m.mutex);
+  if (!m.ready) {
+    double mean = 0.0;
+    for (double v : rate) mean += v;
+    mean /= static_cast<double>(n);
+    m.x.resize(n);
+    for (std::size_t i = 0; i < n; ++i) m.x[i] = rate[i] - mean;
+    std::size_t size = 1;
+    while (size < 2U * n) size <<= 1U;
+    // Hann-windowed periodogram for choosing the peak and measuring the background: its sidelobes fall as k^-6
+    // in power, so a strong line does not lift the background median around it (a rectangular window's k^-2
+    // leakage did, by ~1.8x at 450x background). The refinement below uses the rectangular window (the
+    // maximum-likelihood estimate of f in white noise).
+    std::vector<std::complex<double>> a(size, std::complex<double>(0.0, 0.0));
+    double w2 = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double w = 0.5 - 0.5 * std::cos(2.0 * kPi * (static_cast<double>(i) + 0.5) / static_cast<double>(n));
+      a[i] = w * m.x[i];
+      w2 += w * w;
+    }
+    fft(a);
+    const std::size_t half = size / 2;
+    m.p.resize(half + 1);
+    for (std::size_t k = 0; k <= half; ++k) m.p[k] = std::norm(a[k]);
+    m.size = size;
+    m.w2 = w2;
+    m.bg.assign(half + 1, NAN);
+    m.ready = true;
   }
-  fft(a);
-  const std::size_t half = size / 2;
-  std::vector<double> p(half + 1);
-  for (std::size_t k = 0; k <= half; ++k) p[k] = std::norm(a[k]);
-  const double df_cyc = 1.0 / static_cast<double>(size);  // cycles per sample per bin
+  const std::vector<double>& x = m.x;
+  const std::vector<double>& p = m.p;
+  const std::size_t half = m.size / 2;
+  const double df_cyc = 1.0 / static_cast<double>(m.size);  // cycles per sample per bin
   const double lo_cyc = std::max(f_lo_hz * tau0_s, 0.0);
   const double hi_cyc = std::min(f_hi_hz * tau0_s, 0.5);
   const auto k_lo = static_cast<std::size_t>(std::ceil(lo_cyc / df_cyc));
@@ -176,15 +210,21 @@ SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, doubl
   // Only local maxima can be the peak: skip the median for the rest.
   for (std::size_t k = std::max<std::size_t>(k_lo, 1); k <= std::min(k_hi, half - 1); ++k) {
     if (!(p[k] >= p[k - 1] && p[k] >= p[k + 1])) continue;
-    nb.clear();
-    const std::size_t a0 = k > kHalfWidth ? k - kHalfWidth : 1;
-    const std::size_t a1 = std::min(half, k + kHalfWidth);
-    for (std::size_t j = a0; j <= a1; ++j)
-      if (j + kGuard < k || j > k + kGuard) nb.push_back(p[j]);
-    if (nb.size() < 8U) continue;
-    std::nth_element(nb.begin(), nb.begin() + static_cast<std::ptrdiff_t>(nb.size() / 2), nb.end());
-    // Median of an exponential variable is ln 2 times its mean.
-    const double bg = nb[nb.size() / 2] / std::log(2.0);
+    if (std::isnan(m.bg[k])) {
+      nb.clear();
+      const std::size_t a0 = k > kHalfWidth ? k - kHalfWidth : 1;
+      const std::size_t a1 = std::min(half, k + kHalfWidth);
+      for (std::size_t j = a0; j <= a1; ++j)
+        if (j + kGuard < k || j > k + kGuard) nb.push_back(p[j]);
+      if (nb.size() < 8U) {
+        m.bg[k] = 0.0;
+      } else {
+        std::nth_element(nb.begin(), nb.begin() + static_cast<std::ptrdiff_t>(nb.size() / 2), nb.end());
+        // Median of an exponential variable is ln 2 times its mean.
+        m.bg[k] = nb[nb.size() / 2] / std::log(2.0);
+      }
+    }
+    const double bg = m.bg[k];
     if (!(bg > 0.0)) continue;
     const double ratio = p[k] / bg;
     if (ratio > best_ratio) {
@@ -195,19 +235,28 @@ SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, doubl
   }
   if (!(best_ratio > 0.0)) return out;
   // Golden-section refinement within +-1 padded bin.
-  const double f_cyc = golden_argmax([&x](double f) { return power_at(x, f); }, (static_cast<double>(best_k) - 1.0) * df_cyc,
-                                     (static_cast<double>(best_k) + 1.0) * df_cyc, 40);
-  const double pk = power_at(x, f_cyc);
+  auto it = m.refined.find(best_k);
+  if (it == m.refined.end()) {
+    const double f_best = golden_argmax([&x](double f) { return power_at(x, f); }, (static_cast<double>(best_k) - 1.0) * df_cyc,
+                                   (static_cast<double>(best_k) + 1.0) * df_cyc, 40);
+    it = m.refined.emplace(best_k, std::make_pair(f_best, power_at(x, f_best))).first;
+  }
+  const double f_cyc = it->second.first;
+  const double pk = it->second.second;
   const double nd = static_cast<double>(n);
   out.found = true;
   out.f_hz = f_cyc / tau0_s;
   out.amplitude = 2.0 * std::sqrt(pk) / nd;
   out.peak_to_background = best_ratio;
   // Hann periodogram of white noise of variance s2: mean s2 sum w^2.
-  const double s2 = best_bg / w2;
+  const double s2 = best_bg / m.w2;
   const double a2 = out.amplitude * out.amplitude;
   out.f_stderr_hz = a2 > 0.0 ? std::sqrt(24.0 * s2 / (a2 * nd * nd * nd)) / (2.0 * kPi * tau0_s) : 0.0;
   return out;
+}
+
+SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz) {
+  return RatePeriodogram(rate, tau0_s).peak(f_lo_hz, f_hi_hz);
 }
 
 }  // namespace driftwatch::explain

@@ -11,6 +11,7 @@
 // the local noise variance per sample.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 namespace driftwatch::explain {
@@ -24,8 +25,28 @@ struct SpectralPeak {
 };
 
 // The strongest peak (by ratio to its local background) with f in [f_lo_hz, f_hi_hz]; found = false when the
-// record is shorter than 16 samples or the range holds no bin.
+// record is shorter than 16 samples or the range holds no bin. Cost: an FFT of 2x the record (padded to a
+// power of two), a median per local maximum in the range and 41 direct sums for the refinement.
 SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz);
+
+// The same searches over one record, several ranges: its FFT, each bin's background and each refinement
+// are computed once, at the first search that needs them, and kept (memory: ~56 bytes per sample). peak()
+// returns what spectral_peak() does for the same record and range, bit for bit, and may be called from
+// several threads (one search at a time). The record is referred to, not copied: it must outlive this.
+class RatePeriodogram {
+ public:
+  RatePeriodogram(const std::vector<double>& rate, double tau0_s);
+  ~RatePeriodogram();
+  RatePeriodogram(const RatePeriodogram&) = delete;
+  RatePeriodogram& operator=(const RatePeriodogram&) = delete;
+  SpectralPeak peak(double f_lo_hz, double f_hi_hz) const;
+
+ private:
+  struct Memo;
+  const std::vector<double>& rate_;
+  double tau0_s_;
+  std::unique_ptr<Memo> memo_;
+};
 
 // A narrow-band excess (a resonance) in the rate's Welch PSD: Hann segments of L = 2^k <= min(4096, n/8) samples,
 // half overlap, one-sided (unit^2/Hz); its broad baseline the median over +-L/20 bins (+-5 % of the sample rate);

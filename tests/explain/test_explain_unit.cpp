@@ -8,9 +8,13 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "explain/band.hpp"
 #include "explain/explain.hpp"
+#include "explain/parallel.hpp"
+#include "explain/periodogram.hpp"
 #include "explain/report.hpp"
 #include "explain/step_locator.hpp"
 #include "explain/window_means.hpp"
@@ -294,6 +298,45 @@ double box_muller(std::uint64_t& s) {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * driftwatch::kPi * u2);
 }
 }  // namespace
+
+TEST_CASE("RatePeriodogram: several searches of one record give spectral_peak's results bit for bit", "[explain]") {
+  // explain's sinusoid searches share one RatePeriodogram (its FFT, backgrounds and refinements kept): every
+  // search must return what a fresh spectral_peak returns, whatever was searched before, in any order, also
+  // from several threads at once.
+  const double tau0 = 0.01;
+  const std::size_t n = 30000;
+  std::uint64_t s = 7;
+  std::vector<double> x(n);
+  double walk = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    walk += 0.01 * box_muller(s);
+    x[i] = 0.2 * std::sin(2.0 * driftwatch::kPi * 2.345 * static_cast<double>(i) * tau0) +
+           0.1 * std::sin(2.0 * driftwatch::kPi * 17.3 * static_cast<double>(i) * tau0) + box_muller(s) + walk;
+  }
+  const std::pair<double, double> ranges[] = {{0.8, 7.0}, {0.1, 50.0}, {10.0, 30.0}, {2.3, 2.4},
+                                              {0.8, 7.0}, {30.0, 49.0}, {0.1, 50.0}, {5.0, 4.0}};
+  auto same = [](const explain::SpectralPeak& a, const explain::SpectralPeak& b) {
+    return a.found == b.found && a.f_hz == b.f_hz && a.amplitude == b.amplitude && a.f_stderr_hz == b.f_stderr_hz &&
+           a.peak_to_background == b.peak_to_background;
+  };
+  std::vector<explain::SpectralPeak> fresh;
+  for (const auto& r : ranges) fresh.push_back(explain::spectral_peak(x, tau0, r.first, r.second));
+  CHECK(fresh[0].f_hz == Approx(2.345).epsilon(1e-3));  // the searches find different lines
+  CHECK(fresh[2].f_hz == Approx(17.3).epsilon(1e-3));
+  CHECK_FALSE(fresh[7].found);
+  const explain::RatePeriodogram shared(x, tau0);
+  for (std::size_t i = 0; i < fresh.size(); ++i) {
+    CAPTURE(i);
+    CHECK(same(shared.peak(ranges[i].first, ranges[i].second), fresh[i]));
+  }
+  const explain::RatePeriodogram threaded(x, tau0);
+  std::vector<explain::SpectralPeak> got(fresh.size());
+  explain::parallel_for(fresh.size(), 4, [&](std::size_t i) { got[i] = threaded.peak(ranges[i].first, ranges[i].second); });
+  for (std::size_t i = 0; i < fresh.size(); ++i) {
+    CAPTURE(i);
+    CHECK(same(got[i], fresh[i]));
+  }
+}
 
 TEST_CASE("the periodogram peak finds a sinusoid's f within its Cramer-Rao stderr and rejects noise", "[explain]") {
   // A sin(2 pi f t + phi) in white noise plus a random walk (coloured background), f off the FFT grid.
