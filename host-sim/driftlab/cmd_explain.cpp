@@ -1,15 +1,20 @@
 // driftlab explain: what the drift model gets wrong on a measured record, its cause, the extended model and
 // the gain. The pipeline: explain/explain.hpp; output: explain/report.hpp; docs/explain.md.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <new>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <pthread.h>
+#include <time.h>
 
 #include "command.hpp"
 #include "explain/explain.hpp"
@@ -32,7 +37,7 @@ const char* const kUsage =
     "                        [--binary i32le --lsb VALUE]\n"
     "                        [--baseline paper|MODEL.json] [--report DIR] [--json]\n"
     "                        [--runs N] [--seed S] [--threads T] [--loop-hz F] [--max-causes K] [--quiet]\n"
-    "                        [--band-draws fast|reference]\n"
+    "                        [--band-draws fast|reference] [--timing]\n"
     "Fits the baseline drift model to the record's structure functions D^1..D^3, shows where the measurement\n"
     "leaves the model's Monte Carlo band, names the component(s) that explain it, refits the extended model and\n"
     "measures the gain (hold-out halves, AIC/BIC, a control loop).\n"
@@ -54,6 +59,7 @@ const char* const kUsage =
     "  --band-draws D fast (default) or reference: how the bands' replicas are drawn (both exact; reference, the\n"
     "                 bits of driftsim's generators, takes ~6x the CPU; other replicas, so borderline decisions\n"
     "                 can differ)\n"
+    "  --timing       per stage: wall time, CPU of the process and of its main thread, to stderr\n"
     "  --quiet        no progress on stderr (shown only when stderr is a terminal; DRIFTWATCH_PROGRESS=always|never\n"
     "                 overrides the terminal test)\n"
     "status (of the extended model): ok | misfit | not_converged | not_separable | unresolved:<param>,...\n"
@@ -61,6 +67,51 @@ const char* const kUsage =
     "             not_separable; 1 input error; 2 usage\n";
 
 using io::UsageError;
+
+// --timing: per stage of explain (its progress stages, plus the reading before them) the wall time, the
+// process's CPU and the main thread's; "other" is the CPU of the other threads. With --threads 2 (or 1)
+// max(main, other) is what the stage takes on an idle machine, whatever the load it was measured under; its
+// sum over the stages is printed as the critical path. POSIX clocks (host only).
+class StageTiming {
+ public:
+  StageTiming() { pthread_getcpuclockid(pthread_self(), &main_clock_); }
+  // Starts stage `name` and ends the one before (thread-safe; repeats of the current name are ignored).
+  void stage(const std::string& name) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (!marks_.empty() && marks_.back().name == name) return;
+    marks_.push_back({name, now_s(CLOCK_MONOTONIC), now_s(CLOCK_PROCESS_CPUTIME_ID), now_s(main_clock_)});
+  }
+  void print(std::FILE* out) {
+    stage("end");
+    std::fprintf(out, "driftlab explain: timing (s)      wall     cpu    main   other\n");
+    double wall = 0.0, cpu = 0.0, critical = 0.0;
+    for (std::size_t i = 0; i + 1U < marks_.size(); ++i) {
+      const Mark& a = marks_[i];
+      const Mark& b = marks_[i + 1U];
+      const double w = b.wall - a.wall, c = b.cpu - a.cpu, m = b.main - a.main;
+      const double other = std::max(0.0, c - m);  // the two clocks are read a few microseconds apart
+      std::fprintf(out, "  %-30s %7.2f %7.2f %7.2f %7.2f\n", a.name.c_str(), w, c, m, other);
+      wall += w;
+      cpu += c;
+      critical += std::max(m, other);
+    }
+    std::fprintf(out, "  total: wall %.2f, cpu %.2f, critical path (sum of max(main, other)) %.2f\n", wall, cpu, critical);
+  }
+
+ private:
+  struct Mark {
+    std::string name;
+    double wall, cpu, main;
+  };
+  static double now_s(clockid_t clock) {
+    timespec t{};
+    clock_gettime(clock, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+  }
+  clockid_t main_clock_{};
+  std::mutex mutex_;
+  std::vector<Mark> marks_;
+};
 
 unsigned positive_unsigned(const std::string& opt, const std::string& text, unsigned max) {
   return static_cast<unsigned>(io::parse_count(opt, text, max));
@@ -137,6 +188,7 @@ int run(int argc, char** argv) {
   std::string baseline = "paper", report;
   bool json = false;
   bool quiet = false;
+  bool timing = false;
   explain::ExplainOptions opt;
   std::string cmdline = "driftlab explain";
   for (int i = 1; i < argc; ++i) cmdline += std::string(" ") + argv[i];
@@ -148,11 +200,12 @@ int run(int argc, char** argv) {
   const std::vector<io::CommandOption> own = {{"--baseline", true}, {"--report", true},   {"--runs", true},
                                               {"--seed", true},     {"--threads", true},  {"--loop-hz", true},
                                               {"--max-causes", true}, {"--json", false},    {"--quiet", false},
-                                              {"--band-draws", true}};
+                                              {"--band-draws", true}, {"--timing", false}};
   const io::InputOptions in_opts =
       io::parse_input_options(argc, argv, accepted, own, [&](const std::string& a, const std::string& value) {
         if (a == "--json") json = true;
         else if (a == "--quiet") quiet = true;
+        else if (a == "--timing") timing = true;
         else if (a == "--band-draws") {
           if (value == "fast") opt.band_draws = sim::DrawMode::kFast;
           else if (value == "reference") opt.band_draws = sim::DrawMode::kReference;
@@ -185,6 +238,8 @@ int run(int argc, char** argv) {
   }
   opt.candidates = cands;
 
+  StageTiming stages;
+  stages.stage("reading the record");
   io::Recording rec = io::read_input(in_opts, 3);  // D^1..D^3
   io::Column& col = rec.columns.at(0);
   if (!in_opts.rate_kind) angle_to_rate(col, tau0);
@@ -206,10 +261,16 @@ int run(int argc, char** argv) {
   explain::ExplainResult r;
   {
     io::Progress progress("driftlab explain", quiet);
-    if (progress.enabled())
-      opt.progress = [&progress](const std::string& stage, double fraction) { progress.update(stage, fraction); };
+    if (progress.enabled() || timing) {
+      const bool show = progress.enabled();
+      opt.progress = [&progress, &stages, show, timing](const std::string& stage, double fraction) {
+        if (show) progress.update(stage, fraction);
+        if (timing) stages.stage(stage);
+      };
+    }
     r = explain::explain(in, opt);
   }  // the progress line is cleared before anything else is written
+  if (timing) stages.print(stderr);
   explain::ReportContext ctx{input, col.name, unit, to_si, cmdline};
   if (!report.empty()) {
     const std::string err = explain::write_report(r, opt, ctx, report);

@@ -116,6 +116,28 @@ TEST_CASE("explain: no progress when stderr is not a terminal, --quiet accepted,
   std::remove(rec.c_str());
 }
 
+TEST_CASE("explain --timing: one row per stage on stderr, with or without progress; stdout untouched", "[cli][progress]") {
+  const std::string rec = record();
+  const std::string args = "explain '" + rec + "' --rate 100 --runs 10 --max-causes 1 --threads 2";
+  const Outcome plain = run_tool("DRIFTWATCH_PROGRESS=", args);
+  REQUIRE(plain.code == 0);
+  CHECK(plain.err.find("timing") == std::string::npos);
+  for (const char* env : {"DRIFTWATCH_PROGRESS=", "DRIFTWATCH_PROGRESS=always"}) {
+    const Outcome timed = run_tool(env, args + " --timing");
+    CAPTURE(env, timed.err);
+    CHECK(timed.code == 0);
+    CHECK(timed.out == plain.out);
+    CHECK_THAT(timed.err, Catch::Contains("driftlab explain: timing (s)") && Catch::Contains("\n  reading the record ") &&
+                              Catch::Contains("\n  baseline band ") && Catch::Contains("\n  total: wall ") &&
+                              Catch::Contains("critical path"));
+    // Each stage once, in order, even when the progress line reports it many times.
+    const std::size_t first = timed.err.find("\n  baseline band ");
+    CHECK(timed.err.find("\n  baseline band ", first + 1U) == std::string::npos);
+    CHECK(timed.err.find("\n  baseline fit ") < first);
+  }
+  std::remove(rec.c_str());
+}
+
 TEST_CASE("characterise: progress per input and per axis only on stderr when forced, none with --quiet",
           "[cli][progress]") {
   const std::string rec = record();
