@@ -5,7 +5,8 @@
 // nulls (tau ~ 0.37/f, 1/f) enough points to be seen.
 //
 // Units: SI. Rate counts times lsb_rad_s are rad/s; sf in rad^2.
-// Cost: one run_sf over the record: about 0.6 s per 10^6 samples on this machine (38 levels, 3 orders).
+// Cost: one run_sf over the record: about 0.03 s of CPU per 10^6 samples (38 levels, 3 orders; the stage
+// "structure functions" of driftlab explain --timing).
 #pragma once
 
 #include <cstddef>
