@@ -235,30 +235,25 @@ Resonance search_resonance(const io::Column& col, double factor, double tau0_s, 
   r.band_resolution_hz = b.resolution_hz;
   r.band_rms = b.excess_rms;
   r.chi2_dof_without = fr.chi2_dof;
-  if (b.peak_to_baseline < kBandPeakRatio || b.fwhm_hz < kBandMinBins * b.resolution_hz ||
-      b.f_hz < 40.0 * b.resolution_hz) {
-    return r;
-  }
+  const explain::ResonanceStart st = explain::resonance_start(b);
+  if (!st.usable) return r;
   r.tried = true;
   fit::ComponentSet with = set;
   with.add(Component::kResonance);
   fit::FitOptions opt;
   const auto ri = static_cast<std::size_t>(Component::kResonance);
-  // beta within 8x of pi * FWHM; f0 held at the band's centroid, and fitted within +-FWHM of it: the structure
-  // functions' octave ladder samples the oscillation coarsely, so f0 moves from the centroid only where that
-  // lowers chi2 by more than kToneChi2Gain * scale (a mode whose band is not a Lorentzian).
-  const double beta0 = kPi * b.fwhm_hz;
-  opt.lower[ri][1] = beta0 / 8.0;
-  opt.upper[ri][1] = std::fmin(beta0 * 8.0, kPi * b.f_hz);  // Q >= 1: a band, not a broad hump
-  opt.lower[ri][0] = 1e-6 * b.excess_rms;
-  opt.upper[ri][0] = 1e3 * b.excess_rms;
+  // beta, sigma and f0 within the bounds of explain::resonance_start; f0 first held at the band's centroid.
+  opt.lower[ri][1] = st.beta_lo;
+  opt.upper[ri][1] = st.beta_hi;
+  opt.lower[ri][0] = st.sigma_lo;
+  opt.upper[ri][0] = st.sigma_hi;
   fit::FitOptions held = opt;
   held.fixed[ri][2] = true;
-  held.fixed_value[ri][2] = b.f_hz;
+  held.fixed_value[ri][2] = st.f0_hz;
   fit::FitResult rf;
   fit::FitStatus rs = fit_or_throw(pts, with, where, rf, held);
-  opt.lower[ri][2] = b.f_hz - b.fwhm_hz;
-  opt.upper[ri][2] = b.f_hz + b.fwhm_hz;
+  opt.lower[ri][2] = st.f0_lo_hz;
+  opt.upper[ri][2] = st.f0_hi_hz;
   fit::FitResult ff;
   const fit::FitStatus fs = fit_or_throw(pts, with, where, ff, opt);
   r.f0_fitted = ff.chi2 < rf.chi2 - kToneChi2Gain * rf.chi2_scale && !ff.unresolved[ri][2];

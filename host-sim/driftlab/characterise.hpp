@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "driftlab/fit_run.hpp"
+#include "explain/periodogram.hpp"
 #include "fit/fit.hpp"
 #include "io/input_options.hpp"
 #include "io/recording.hpp"
@@ -130,8 +131,8 @@ struct Resonance {
 };
 
 inline constexpr double kTonePeakRatio = 30.0;
-inline constexpr double kBandPeakRatio = 3.0;
-inline constexpr double kBandMinBins = 3.0;
+using explain::kBandMinBins;
+using explain::kBandPeakRatio;
 inline constexpr double kToneChi2Gain = 9.0;
 
 struct AxisResult {

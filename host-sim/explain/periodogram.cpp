@@ -127,9 +127,65 @@ SpectralBand band_peak(const std::vector<double>& rate, double tau0_s, double f_
   out.f_hz = m0 > 0.0 ? m1 / m0 * df : static_cast<double>(j) * df;
   out.peak_to_baseline = best;
   out.fwhm_hz = static_cast<double>(hi - lo + 1) * df;
+  // Lorentzian h / (1 + ((k - c) / g)^2) on the baseline fitted to the PSD over +-max(5 FWHM, 10) bins of the
+  // peak, c the centroid, by the Whittle likelihood of Welch bins (minimise sum p / S + ln S, S = baseline +
+  // Lorentzian; a bin's sd is proportional to its mean): h by golden section for each half width g on a log
+  // grid of 200 from 0.1 bin to c / 2.
+  {
+    const double c = m0 > 0.0 ? m1 / m0 : static_cast<double>(j);
+    const auto reach = static_cast<std::size_t>(std::max(10.0, 5.0 * static_cast<double>(hi - lo + 1)));
+    const std::size_t k0 = j > reach ? std::max<std::size_t>(1, j - reach) : 1;
+    const std::size_t k1 = std::min(half, j + reach);
+    const double g_lo = 0.1, g_hi = std::max(0.2, c / 2.0);
+    auto loglik = [&](double h, double g) {
+      double l = 0.0;
+      for (std::size_t k = k0; k <= k1; ++k) {
+        const double u = (static_cast<double>(k) - c) / g;
+        const double sk = base[k] + h / (1.0 + u * u);
+        if (!(sk > 0.0)) return -HUGE_VAL;
+        l -= p[k] / sk + std::log(sk);
+      }
+      return l;
+    };
+    double best_l = -HUGE_VAL, best_g = 0.0;
+    for (int gi = 0; gi < 200; ++gi) {
+      const double g = g_lo * std::pow(g_hi / g_lo, gi / 199.0);
+      const double h = golden_argmax([&](double hh) { return loglik(hh, g); }, 0.0, 4.0 * top, 40);
+      const double l = loglik(h, g);
+      if (l > best_l) {
+        best_l = l;
+        best_g = g;
+      }
+    }
+    out.fwhm_lorentz_hz = 2.0 * best_g * df;
+  }
   out.resolution_hz = df;
   out.excess_rms = std::sqrt(power);
   return out;
+}
+
+ResonanceStart resonance_start(const SpectralBand& b) {
+  ResonanceStart r;
+  if (!b.found || b.peak_to_baseline < kBandPeakRatio || b.fwhm_hz < kBandMinBins * b.resolution_hz ||
+      b.f_hz < kBandMinCentreBins * b.resolution_hz)
+    return r;
+  r.usable = true;
+  r.f0_hz = b.f_hz;
+  r.beta0 = kPi * b.fwhm_hz;
+  r.sigma0 = b.excess_rms;
+  r.beta_lo = r.beta0 / 8.0;
+  r.beta_hi = std::fmin(r.beta0 * 8.0, kPi * b.f_hz);
+  r.sigma_lo = 1e-6 * b.excess_rms;
+  r.sigma_hi = 1e3 * b.excess_rms;
+  r.f0_lo_hz = b.f_hz - b.fwhm_hz;
+  r.f0_hi_hz = b.f_hz + b.fwhm_hz;
+  // 0.0692 f_L^2 - 1.0692 f_V f_L + (f_V^2 - f_G^2) = 0, the smaller root (f_L = f_V when f_G = 0).
+  const double fv = b.fwhm_lorentz_hz, fg = kHannFwhmBins * b.resolution_hz;
+  const double qa = 0.5346 * 0.5346 - 0.2166, qb = -2.0 * 0.5346 * fv, qc = fv * fv - fg * fg;
+  const double disc = qb * qb - 4.0 * qa * qc;
+  r.width_hz = qc > 0.0 && disc >= 0.0 ? (-qb - std::sqrt(disc)) / (2.0 * qa) : 0.0;
+  r.beta_band = kPi * r.width_hz;
+  return r;
 }
 
 SpectralPeak spectral_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz) {

@@ -37,9 +37,39 @@ struct SpectralBand {
   double f_hz = 0.0;           // centroid of the excess over the half-power band
   double peak_to_baseline = 0.0;
   double fwhm_hz = 0.0;
+  double fwhm_lorentz_hz = 0.0; // 2 g of a Lorentzian fitted to the excess around the peak (periodogram.cpp)
   double resolution_hz = 0.0;  // 1 / (L tau0)
   double excess_rms = 0.0;     // same unit as the rate
 };
 SpectralBand band_peak(const std::vector<double>& rate, double tau0_s, double f_lo_hz, double f_hi_hz);
+
+// A resonance's start values and fit bounds from a band (shared by characterise's resonance search and explain's
+// resonance candidate). The band is a resonance only when it stands kBandPeakRatio above its baseline, is wider
+// than kBandMinBins Welch bins at half power (a line is the Hann main lobe, at most 2 whole bins) and lies
+// above kBandMinCentreBins bins (below, the baseline's median window reaches 0 Hz). The rate's PSD of the
+// resonance (core/model/rate_psd.hpp) is a Lorentzian of half-power width beta / pi Hz around f0 of total
+// power sigma^2, so: f0 at the band's centroid, beta0 = pi FWHM, sigma0 = the excess rms. Bounds: beta within
+// 8x of beta0 and at most pi f0 (Q = pi f0 / beta >= 1: a band, not a broad hump), sigma within 1e-6..1e3 of
+// sigma0, f0 (when fitted) within +-FWHM of the centroid: the structure functions sample the oscillation on an
+// octave ladder, coarsely, so f0 stays held at the centroid unless freeing it within that range fits better.
+// width_hz: the Lorentzian's own half-power width, the fitted Lorentzian's FWHM with the Hann window's main lobe
+// (kHannFwhmBins) taken out by the Voigt approximation f_V = 0.5346 f_L + sqrt(0.2166 f_L^2 + f_G^2)
+// (Olivero & Longbothum 1977, 0.02 % accurate; the main lobe taken as a Gaussian of FWHM f_G) solved for f_L;
+// beta_band = pi width_hz. The structure functions of the angle cannot measure beta where 1/beta is long: the
+// mode's D^N is (sigma / w0)^2-sized and oscillating for tau < 1/beta, and at tau ~ 1/beta the white rate
+// dominates (explain holds beta at beta_band, as it holds a sinusoid's f at the periodogram's).
+inline constexpr double kHannFwhmBins = 1.44;
+inline constexpr double kBandPeakRatio = 3.0;
+inline constexpr double kBandMinBins = 3.0;
+inline constexpr double kBandMinCentreBins = 40.0;
+struct ResonanceStart {
+  bool usable = false;  // the band passes the three tests above
+  double f0_hz = 0.0, beta0 = 0.0, sigma0 = 0.0;
+  double beta_lo = 0.0, beta_hi = 0.0;
+  double sigma_lo = 0.0, sigma_hi = 0.0;
+  double f0_lo_hz = 0.0, f0_hi_hz = 0.0;
+  double width_hz = 0.0, beta_band = 0.0;
+};
+ResonanceStart resonance_start(const SpectralBand& band);
 
 }  // namespace driftwatch::explain
