@@ -275,6 +275,15 @@ std::string evidence_for(Component c, const double* p, const RecordSf& meas, con
         s += "; f is within a factor 5 of the Nyquist frequency, so this may stand for sampling or filter structure "
              "of the sensor rather than a physical oscillation";
       break;
+    case Component::kResonance:
+      s = "a narrow-band rate (a damped mode) at f0 = " + fmt("%.4g", p[2]) + " Hz with half-power width beta/pi = " +
+          g3(p[1] / kPi) + " Hz (Q = pi f0 / beta = " + g3(kPi * p[2] / p[1]) + ") bumps every order near tau = 0.37/f0 = " +
+          g3(0.371 / p[2]) + " s and adds a white-rate-like rise beyond 1/beta = " + g3(1.0 / p[1]) + " s (" + slopes + ")";
+      for (const Candidate& cd : cands)
+        if (cd.component == Component::kSinusoid && cd.ok)
+          s += "; against the baseline it lowers BIC by " + g3(dbic(Component::kResonance)) + ", a sinusoid (a line) by " +
+               g3(cd.delta_bic);
+      break;
     case Component::kFilteredArw:
       s = "the white rate seen through a moving average of width T = " + g3(1.0 / p[1]) + " s (" +
           g3(1.0 / (p[1] * meas.tau0_s)) + " samples), the sensor's output filter, lowers D^N at the shortest taus (orders " +
@@ -336,7 +345,7 @@ double mean_rate(const std::vector<double>& r) {
 // fitted anyway sits at a spurious change point and absorbs part of the random drift) and neither model can
 // predict it in half b: the step is left out.
 double holdout_error(std::vector<Component> cs, const Halves& h, int a, int b, const RecordSf& full,
-                     const FitData& full_data, double step_at_s) {
+                     const FitData& full_data, double step_at_s, const model::Params& fixed, const FitBounds& bounds) {
   RecordSf corrected;
   const RecordSf* train = &h.sf[a];
   if (has(cs, Component::kBiasStep)) {
@@ -358,8 +367,7 @@ double holdout_error(std::vector<Component> cs, const Halves& h, int a, int b, c
   }
   const FitData da = half_data(*train, full, full_data);
   const FitData db = half_data(h.sf[b], full, full_data);
-  model::Params fixed;
-  ModelFit f = fit_model(cs, da, fixed);
+  ModelFit f = fit_model(cs, da, fixed, nullptr, &bounds);
   if (!f.ok) return NAN;
   const std::vector<double> r = residuals(f.params, db);
   double s = 0.0;
@@ -474,6 +482,9 @@ struct Context {
   BandOptions bands;                // runs, threads, LSB and --seed of the bands
   SpectralPeak sinusoid_peak;       // the named sinusoid's periodogram line (found = false: none yet)
   StepEstimate change_point;
+  ResonanceStart resonance_start;   // from the rate's Welch band (usable = false: no resonance candidate)
+  double resonance_f0_hz = 0.0;     // the named resonance's f0 and beta, held in the fits after it (0: none yet)
+  double resonance_beta = 0.0;
 
   void progress(const std::string& stage, double fraction) const {
     if (opt.progress) opt.progress(stage, fraction);
@@ -493,7 +504,22 @@ struct Context {
     model::Params h;
     if (has(cs, Component::kBiasStep)) h.set(Component::kBiasStep, 0.0, change_point.at_s);
     if (has(cs, Component::kSinusoid) && sinusoid_peak.found) h.set(Component::kSinusoid, 0.0, sinusoid_peak.f_hz);
+    if (has(cs, Component::kResonance) && resonance_f0_hz > 0.0) h.set(Component::kResonance, 0.0, resonance_beta, resonance_f0_hz);
     return h;
+  }
+  // Bounds of the fits: a resonance's sigma and beta around its Welch band (resonance_start).
+  FitBounds bounds_for(const std::vector<Component>& cs) const {
+    FitBounds b;
+    if (has(cs, Component::kResonance) && resonance_start.usable) {
+      b.lower.set(Component::kResonance, resonance_start.sigma_lo, resonance_start.beta_lo);
+      b.upper.set(Component::kResonance, resonance_start.sigma_hi, resonance_start.beta_hi);
+    }
+    return b;
+  }
+  // The fit of `cs` with its held parameters and bounds.
+  ModelFit fit(const std::vector<Component>& cs, const FitData& d, const model::Params* start) const {
+    const FitBounds b = bounds_for(cs);
+    return fit_model(cs, d, held_for(cs), start, &b);
   }
 };
 
@@ -571,6 +597,30 @@ BaselineStage fit_baseline(const Context& cx, ExplainResult& res) {
   return out;
 }
 
+// A model with a resonance from its Welch band (resonance_start): beta held at the band's width (beta_band),
+// f0 held at its centroid, then fitted within +-FWHM of it, kept when that lowers chi2 (the same parameter
+// count); sigma fitted within the band's bounds. f0_fitted: the second fit was kept.
+ModelFit fit_resonance(const Context& cx, const std::vector<Component>& cs, const FitData& dc, const model::Params& start,
+                       bool& f0_fitted) {
+  const FitBounds bounds = cx.bounds_for(cs);
+  model::Params fx = cx.held_for(cs);
+  fx.set(Component::kResonance, 0.0, cx.resonance_start.beta_band, cx.resonance_start.f0_hz);
+  ModelFit fr = fit_model(cs, dc, fx, &start, &bounds);
+  f0_fitted = false;
+  if (!fr.ok) return fr;
+  model::Params free = fx;
+  free.value[idx(Component::kResonance)][2] = 0.0;
+  FitBounds fb = bounds;
+  fb.lower.value[idx(Component::kResonance)][2] = cx.resonance_start.f0_lo_hz;
+  fb.upper.value[idx(Component::kResonance)][2] = cx.resonance_start.f0_hi_hz;
+  const ModelFit ff = fit_model(cs, dc, free, &fr.params, &fb);
+  if (ff.ok && ff.chi2 < fr.chi2) {
+    fr = ff;
+    f0_fitted = true;
+  }
+  return fr;
+}
+
 // One candidate added to the current model and fitted. A sinusoid's f is also tried from the rate's
 // periodogram with f held (sinusoid_from_periodogram).
 Candidate fit_candidate(const Context& cx, Component c, const std::vector<Component>& model_cs,
@@ -579,7 +629,10 @@ Candidate fit_candidate(const Context& cx, Component c, const std::vector<Compon
   model::Params fx = cx.held_for(cs);
   Candidate cd;
   cd.component = c;
-  ModelFit fr = fit_model(cs, dc, fx, &current.params);
+  const FitBounds bounds = cx.bounds_for(cs);
+  if (c == Component::kResonance && !cx.resonance_start.usable) return cd;  // no band wider than a line
+  ModelFit fr = c == Component::kResonance ? fit_resonance(cx, cs, dc, current.params, cd.f0_fitted)
+                                           : fit_model(cs, dc, fx, &current.params, &bounds);
   // The sinusoid's f: the strongest periodogram line within a factor 3 of the structure functions' f, else
   // the strongest of the whole band (the structure functions place a sinusoid only to about a half-octave).
   // The line's f is held when it is the structure functions' line (within 10 %: their f resolution) or when
@@ -593,7 +646,7 @@ Candidate fit_candidate(const Context& cx, Component c, const std::vector<Compon
       pk = spectral_peak(cx.rate, cx.in.tau0_s, 2.0 / cx.shape.duration_s, 0.5 / cx.in.tau0_s);
     if (pk.found && pk.peak_to_background >= kMinPeakToBackground) {
       fx.set(Component::kSinusoid, 0.0, pk.f_hz);
-      const ModelFit fp = fit_model(cs, dc, fx, &current.params);
+      const ModelFit fp = fit_model(cs, dc, fx, &current.params, &bounds);
       cd.f_sf_hz = f_sf;
       if (fp.ok && (std::fabs(pk.f_hz / f_sf - 1.0) <= 0.1 || fp.chi2 < fr.chi2)) {
         fr = fp;
@@ -722,7 +775,7 @@ Candidate decide_gm_vs_rrw(const Context& cx, const std::vector<Candidate>& cand
                               "gm_rate vs rrw, own bands");
       std::vector<double> bb;
       const FitData dd = make_data(cx.meas, bd, out.params, opt.sd_floor, bb);
-      const ModelFit f = fit_model(cs, dd, cx.held_for(cs), &out.params);
+      const ModelFit f = cx.fit(cs, dd, &out.params);
       out.chi2 = chi2_of(out.params, dd);
       if (f.ok && f.chi2 < out.chi2) {
         out.chi2 = f.chi2;
@@ -805,6 +858,55 @@ Candidate decide_filter_vs_gm(const Context& cx, const std::vector<Candidate>& c
   return out;
 }
 
+// The rule of ResonanceVsTone (explain.hpp): the band's half-power width beta / pi spans at least
+// kResonanceMinWidthBins Welch bins and the sinusoid does not lower BIC by min_delta_bic more (a sinusoid that
+// does not pass: dbic_tone = -inf).
+bool resonance_over_tone(double width_hz, double resolution_hz, double dbic_res, double dbic_tone, double min_delta_bic) {
+  return width_hz >= kResonanceMinWidthBins * resolution_hz && dbic_tone - dbic_res < min_delta_bic;
+}
+
+// Decision rule 5, resonance vs sinusoid (ResonanceVsTone, explain.hpp; either chosen while the resonance
+// passes): the resonance when resonance_over_tone; otherwise the sinusoid when it passes, else the best
+// candidate other than the resonance (named only if it passes the BIC threshold).
+Candidate decide_resonance_vs_tone(const Context& cx, const std::vector<Candidate>& cands, const Candidate& chosen,
+                                   ExplainResult& res) {
+  if (chosen.component != Component::kResonance && chosen.component != Component::kSinusoid) return chosen;
+  const Candidate* rs = passing(cands, Component::kResonance, cx.opt.min_delta_bic);
+  if (rs == nullptr) return chosen;
+  const Candidate* tn = passing(cands, Component::kSinusoid, cx.opt.min_delta_bic);
+  ResonanceVsTone rt;
+  rt.tested = true;
+  const double f0 = rs->params.get(Component::kResonance, 2);
+  rt.width_hz = cx.resonance_start.width_hz;  // = the held beta / pi
+  rt.resolution_hz = res.resonance_band.resolution_hz;
+  rt.q = rt.width_hz > 0.0 ? f0 / rt.width_hz : 0.0;
+  rt.delta_bic_resonance = rs->delta_bic;
+  rt.delta_bic_sinusoid = tn != nullptr ? tn->delta_bic : 0.0;
+  Candidate out = chosen;
+  if (resonance_over_tone(rt.width_hz, rt.resolution_hz, rs->delta_bic, tn != nullptr ? tn->delta_bic : -HUGE_VAL,
+                          cx.opt.min_delta_bic)) {
+    out = *rs;
+  } else if (tn != nullptr) {
+    out = *tn;
+  } else {
+    const Candidate* next = nullptr;
+    for (const Candidate& cd : cands)
+      if (cd.ok && cd.component != Component::kResonance && (next == nullptr || cd.delta_bic > next->delta_bic)) next = &cd;
+    if (next == nullptr) out.ok = false;
+    else out = *next;
+  }
+  rt.winner = out.component;
+  res.notes.push_back("resonance vs sinusoid: resonance dBIC " + g3(rt.delta_bic_resonance) + ", sinusoid " +
+                      (tn != nullptr ? "dBIC " + g3(rt.delta_bic_sinusoid) : std::string("not passing")) +
+                      "; the resonance's half-power width beta/pi " + g3(rt.width_hz) + " Hz (Q " + g3(rt.q) + ") is " +
+                      g3(rt.resolution_hz > 0.0 ? rt.width_hz / rt.resolution_hz : 0.0) + " Welch bins of " +
+                      g3(rt.resolution_hz) + " Hz (needs " + g3(kResonanceMinWidthBins) + "; the sinusoid needs dBIC " +
+                      g3(cx.opt.min_delta_bic) + " more to win) -> " +
+                      (out.ok ? model::info(out.component).name : "none"));
+  if (!res.resonance_vs_tone.tested) res.resonance_vs_tone = rt;
+  return out;
+}
+
 // The model's white rate: filtered_arw when present (it takes arw's place), else arw.
 Component white_rate_of(const std::vector<Component>& cs) {
   return has(cs, Component::kFilteredArw) ? Component::kFilteredArw : Component::kArw;
@@ -820,7 +922,7 @@ void review_gm_angle(const Context& cx, unsigned round, std::vector<Component>& 
   if (!has(model_cs, Component::kGmAngle)) return;
   std::vector<Component> without = model_cs;
   without.erase(std::find(without.begin(), without.end(), Component::kGmAngle));
-  const ModelFit f = fit_model(without, dc, cx.held_for(without), &current.params);
+  const ModelFit f = cx.fit(without, dc, &current.params);
   GmAngleReview rv;
   rv.after_cause = round + 1U;
   ModelFit with = current;
@@ -887,6 +989,50 @@ void cause_params_from(Cause& cause, const ModelFit& fit, const Context& cx) {
   if (cause.component == Component::kSinusoid && cx.sinusoid_peak.found) cause.stderr_si[1] = cx.sinusoid_peak.f_stderr_hz;
 }
 
+// Stage 4d, after each cause: a named sinusoid against a resonance in its place (the ResonanceVsTone rule on
+// the extended model). The first round weighs the two against the baseline, whose other misfits (the output
+// filter, the long-tau wander) dominate chi2 there; once those are in the model, the resonance takes the
+// sinusoid's place when its fitted width spans kResonanceMinWidthBins Welch bins and its BIC is lower. The
+// cause keeps its round and its evidence says why it changed.
+void review_tone(Context& cx, std::vector<Component>& model_cs, ModelFit& current, const FitData& dc,
+                 const RecordSf& meas, const ModelView& base, const std::vector<Candidate>& cands, ExplainResult& res) {
+  if (!has(model_cs, Component::kSinusoid) || has(model_cs, Component::kResonance) || !cx.resonance_start.usable ||
+      !has(cx.opt.candidates, Component::kResonance))
+    return;
+  std::vector<Component> alt = model_cs;
+  std::replace(alt.begin(), alt.end(), Component::kSinusoid, Component::kResonance);
+  bool f0_fitted = false;
+  const ModelFit fr = fit_resonance(cx, alt, dc, current.params, f0_fitted);
+  if (!fr.ok) return;
+  ModelFit with = current;
+  with.chi2 = chi2_of(current.params, dc);
+  const double beta = fr.params.get(Component::kResonance, 1), f0 = fr.params.get(Component::kResonance, 2);
+  const double width = cx.resonance_start.width_hz, bins = res.resonance_band.resolution_hz;
+  const double gain = with.bic() - fr.bic();
+  const bool swap = resonance_over_tone(width, bins, gain, 0.0, cx.opt.min_delta_bic);
+  res.notes.push_back("sinusoid vs resonance in its place, on the model with " + std::to_string(res.causes.size()) +
+                      " cause(s): BIC lower by " + g3(gain) + " with the resonance (f0 " + fmt("%.5g", f0) +
+                      " Hz, beta/pi " + g3(width) + " Hz = " + g3(bins > 0.0 ? width / bins : 0.0) + " Welch bins, Q " +
+                      g3(kPi * f0 / beta) + ") -> " + (swap ? "resonance" : "sinusoid"));
+  if (!swap) return;
+  model_cs = alt;
+  current = fr;
+  cx.sinusoid_peak = SpectralPeak{};
+  cx.resonance_f0_hz = f0;
+  cx.resonance_beta = beta;
+  for (Cause& c : res.causes) {
+    if (c.component != Component::kSinusoid) continue;
+    c.component = Component::kResonance;
+    c.delta_bic += gain;
+    cause_params_from(c, current, cx);
+    c.evidence = evidence_for(Component::kResonance, c.params, meas, base, cands, cx.opt.z_band, StepVsRrw{}, GmVsRrw{}) +
+                 "; it takes the place of the sinusoid named first: with " + std::to_string(res.causes.size()) +
+                 " cause(s) in the model its BIC is " + g3(gain) + " lower (the sinusoid's by less than " +
+                 g3(cx.opt.min_delta_bic) + ") and its half-power width spans " +
+                 g3(bins > 0.0 ? width / bins : 0.0) + " Welch bins (a line: under " + g3(kResonanceMinWidthBins) + ")";
+  }
+}
+
 // Stage 6, hold-out: two-fold, the geometric mean of the folds' errors (a one-off event in the predicted
 // half is unpredictable by any model and must not swamp the other fold), and the first-to-second fold.
 void holdout_gain(const Context& cx, const std::vector<Component>& model_cs, const FitData& d1, ExplainResult& res) {
@@ -913,10 +1059,16 @@ void holdout_gain(const Context& cx, const std::vector<Component>& model_cs, con
   double err[2][2] = {{NAN, NAN}, {NAN, NAN}};
   std::atomic<unsigned> finished{0};
   cx.progress("hold-out fits", 0.0);
+  // Held in the halves' fits: a named resonance's f0 (its band's bounds too); every other parameter is fitted.
+  model::Params held;
+  if (has(model_cs, Component::kResonance) && cx.resonance_f0_hz > 0.0)
+    held.set(Component::kResonance, 0.0, cx.resonance_beta, cx.resonance_f0_hz);
+  const model::Params none;
+  const FitBounds base_bounds = cx.bounds_for(cx.opt.baseline), ext_bounds = cx.bounds_for(model_cs);
   parallel_for(2, cx.opt.threads, [&](std::size_t fold) {
     const int a = static_cast<int>(fold), b = 1 - a;
-    err[fold][0] = holdout_error(cx.opt.baseline, h, a, b, cx.meas, d1, cx.change_point.at_s);
-    if (extended) err[fold][1] = holdout_error(model_cs, h, a, b, cx.meas, d1, cx.change_point.at_s);
+    err[fold][0] = holdout_error(cx.opt.baseline, h, a, b, cx.meas, d1, cx.change_point.at_s, none, base_bounds);
+    if (extended) err[fold][1] = holdout_error(model_cs, h, a, b, cx.meas, d1, cx.change_point.at_s, held, ext_bounds);
     cx.progress("hold-out fits", double(++finished) / 2.0);
   });
   Gain& g = res.gain;
@@ -942,7 +1094,12 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
   const RecordSf& meas = res.meas;
   if (meas.points.size() < 12U) throw std::runtime_error(in.name + ": too few structure-function points to test a misfit");
   Context cx{in, opt, meas, rate, RecordShape{in.tau0_s, static_cast<double>(in.counts.size()) * in.tau0_s},
-             in.counts.size(), BandOptions{}, SpectralPeak{}, StepEstimate{}};
+             in.counts.size(), BandOptions{}, SpectralPeak{}, StepEstimate{}, ResonanceStart{}, 0.0, 0.0};
+  // The resonance candidate's start: the rate's Welch band (periodogram.hpp), over the band characterise searches.
+  if (has(opt.candidates, Component::kResonance)) {
+    res.resonance_band = band_peak(rate, in.tau0_s, 0.0, 0.49 / in.tau0_s);
+    cx.resonance_start = resonance_start(res.resonance_band);
+  }
   cx.bands.runs = opt.mc_runs;
   cx.bands.threads = opt.threads;
   cx.bands.seed = opt.seed;
@@ -981,7 +1138,8 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
     }
     DecisionEvidence ev;
     const double step_noise = window_noise(random_part_of(current.params), in.tau0_s, cx.n, kStepWindows);
-    Candidate chosen = decide_step_vs_rrw(cx, cands, *best, step_noise, ev, res);
+    Candidate chosen = decide_resonance_vs_tone(cx, cands, *best, res);
+    chosen = decide_step_vs_rrw(cx, cands, chosen, step_noise, ev, res);
     const bool filter_tested_before = res.filter_vs_gm.tested;
     chosen = decide_filter_vs_gm(cx, cands, chosen, dc, res);
     const bool filter_tested_now = res.filter_vs_gm.tested && !filter_tested_before;
@@ -1003,9 +1161,16 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
                           " x the local background; the structure functions gave " +
                           g3(chosen.f_sf_hz) + " Hz), held in the fits");
     }
-    const model::Params fx = cx.held_for(model_cs);
+    if (chosen.component == Component::kResonance) {
+      cx.resonance_f0_hz = chosen.params.get(Component::kResonance, 2);
+      cx.resonance_beta = chosen.params.get(Component::kResonance, 1);
+      res.notes.push_back("resonance f0 " + fmt("%.6g", cx.resonance_f0_hz) + " Hz (" +
+                          (chosen.f0_fitted ? "fitted within +-FWHM of" : "held at") + " the Welch band's centroid " +
+                          fmt("%.6g", res.resonance_band.f_hz) + " Hz) and beta " + g3(cx.resonance_beta) +
+                          " 1/s (pi x the band's width " + g3(cx.resonance_start.width_hz) + " Hz), held in the fits");
+    }
     cx.progress("fit with cause " + std::to_string(round + 1U), 0.0);
-    current = fit_model(model_cs, dc, fx, &current.params);
+    current = cx.fit(model_cs, dc, &current.params);
     cause_params_from(cause, current, cx);
     cause.evidence = evidence_for(chosen.component, cause.params, meas, res.baseline, cands, opt.z_band, ev.step_rrw,
                                   ev.gm_rrw);
@@ -1029,7 +1194,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       dc_is_current = true;
       // Refit with the extended model's own band (sd, bias): the baseline's band misstates both when the
       // added component dominates.
-      const ModelFit refit = fit_model(model_cs, dc, fx, &current.params);
+      const ModelFit refit = cx.fit(model_cs, dc, &current.params);
       if (refit.ok && refit.chi2 <= chi2_of(current.params, dc)) {
         current = refit;
         cause_params_from(res.causes.back(), current, cx);
@@ -1042,6 +1207,7 @@ ExplainResult explain(const ExplainInput& in, const ExplainOptions& opt) {
       cause_params_from(res.causes.back(), current, cx);
       res.causes.back().evidence += "; " + res.gm_angle_review.back().evidence;
     }
+    review_tone(cx, model_cs, current, dc, meas, res.baseline, res.candidates, res);
     if (dc_is_current) {
       const ModelView check = view_of(current, meas, dc, opt.z_band);
       if (check.misfit.empty()) {

@@ -14,7 +14,9 @@
 //     local step far beyond the record's own second increments), and then in their place; gm_rate and rrw are
 //     refitted with their own Monte Carlo bands, and gm_rate is named only when that chi2 is gm_over_rrw_chi2
 //     below rrw's and beta T >= gm_min_correlation_times. A named sinusoid's f comes from the rate's
-//     periodogram (periodogram.hpp). filtered_arw (the sensor's output filter) replaces arw when added; when
+//     periodogram (periodogram.hpp); a resonance starts from the rate's Welch band (f0 at its centroid, beta
+//     from its width, sigma from its excess power) and is named over the sinusoid only by ResonanceVsTone.
+//     filtered_arw (the sensor's output filter) replaces arw when added; when
 //     it and gm_rate at its beta cap both pass, the one with the lower chi2 over the first octaves is named
 //     (FilterVsGm). Greedy: up to max_causes, stopping when the model with the
 //     causes so far leaves no misfit in its own Monte Carlo band (the next candidates are fitted with that
@@ -53,7 +55,8 @@ struct ExplainOptions {
   std::vector<model::Component> candidates{model::Component::kRamp,    model::Component::kWhiteAngle,
                                            model::Component::kGmRate,  model::Component::kBiasInstability,
                                            model::Component::kRrw,     model::Component::kSinusoid,
-                                           model::Component::kBiasStep, model::Component::kFilteredArw};
+                                           model::Component::kBiasStep, model::Component::kFilteredArw,
+                                           model::Component::kResonance};
   unsigned mc_runs = 50;
   unsigned threads = 2;
   std::uint64_t seed = 1;
@@ -112,6 +115,7 @@ struct Candidate {
   model::Params params;
   SpectralPeak peak;      // sinusoid: the periodogram peak whose f was held (found = false: f from the fit)
   double f_sf_hz = 0.0;   // sinusoid: the structure functions' own f (grid search and fit)
+  bool f0_fitted = false; // resonance: f0 fitted within +-FWHM of the band's centroid (else held there)
 };
 
 struct Cause {
@@ -182,6 +186,25 @@ struct GmAngleReview {
   std::string evidence;             // the sentence (also in the notes)
 };
 
+// Decision rule resonance vs sinusoid (explain.cpp, decide_resonance_vs_tone): a resonance of small beta is a
+// line (beta -> 0: a sinusoid of random phase, amplitude sigma sqrt 2), so the two are nested. A resonance is
+// named only when (a) the rate's Welch band is wider than a line (periodogram.hpp resonance_start: at least
+// kBandMinBins bins at half power; else the candidate is not fitted at all), (b) its fitted half-power width
+// beta / pi spans at least kResonanceMinWidthBins Welch bins 1 / (L tau0) (L <= n / 8, so at least 8 / T:
+// narrower, the width is below what the record resolves and the band is a line's window image), and (c) it
+// lowers BIC more than the sinusoid when both pass. Otherwise the sinusoid is named when it passes, else the
+// next best candidate.
+struct ResonanceVsTone {
+  bool tested = false;
+  model::Component winner{};
+  double delta_bic_resonance = 0.0;
+  double delta_bic_sinusoid = 0.0;  // 0 when the sinusoid did not pass
+  double width_hz = 0.0;            // fitted beta / pi
+  double resolution_hz = 0.0;       // Welch bin 1 / (L tau0)
+  double q = 0.0;                   // pi f0 / beta
+};
+inline constexpr double kResonanceMinWidthBins = 1.0;
+
 struct ExplainResult {
   RecordSf meas;
   std::vector<double> meas_ci_lo_ln, meas_ci_hi_ln;  // the measurement's own 68 % interval (baseline band sd)
@@ -193,6 +216,8 @@ struct ExplainResult {
   StepEstimate change_point;      // the step time and size the fits use: the local step's when localised
   LocalStep local_step;            // the step located in time (step_locator.hpp)
   FilterVsGm filter_vs_gm;         // tested = false: the two did not compete
+  ResonanceVsTone resonance_vs_tone;  // tested = false: no resonance passed
+  SpectralBand resonance_band;     // the rate's Welch band (band_peak) the resonance candidate starts from
   std::vector<GmAngleReview> gm_angle_review;  // one per cause while gm_angle is in the model
   std::vector<std::string> notes;  // what was decided and why, in order
   double rate_mean_rad_s = 0.0;

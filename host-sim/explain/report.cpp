@@ -39,6 +39,24 @@ json filter_json(const FilterVsGm& f) {
           {"filter_window_s", f.filter_window_s}};
 }
 
+// The resonance vs sinusoid decision (explain.hpp, ResonanceVsTone) and the Welch band it started from.
+json resonance_json(const ResonanceVsTone& t, const SpectralBand& b) {
+  json band = {{"found", b.found}};
+  if (b.found)
+    band = {{"found", true},           {"f_hz", b.f_hz},           {"peak_to_baseline", b.peak_to_baseline},
+            {"fwhm_hz", b.fwhm_hz},    {"fwhm_lorentz_hz", b.fwhm_lorentz_hz}, {"resolution_hz", b.resolution_hz},
+            {"excess_rms", b.excess_rms}};
+  json j = {{"tested", t.tested}, {"band", band}};
+  if (t.tested) {
+    j["winner"] = model::info(t.winner).name;
+    j["delta_bic_resonance"] = t.delta_bic_resonance;
+    j["delta_bic_sinusoid"] = t.delta_bic_sinusoid;
+    j["width_hz"] = t.width_hz;
+    j["q"] = t.q;
+  }
+  return j;
+}
+
 json gm_angle_review_json(const std::vector<GmAngleReview>& rs) {
   json a = json::array();
   for (const GmAngleReview& r : rs)
@@ -189,6 +207,7 @@ json to_json(const ExplainResult& r, const ExplainOptions& o, const ReportContex
                {"bic_delta", r.gain.bic_delta},
                {"candidates", cands},
                {"filter_vs_gm_rate", filter_json(r.filter_vs_gm)},
+               {"resonance_vs_sinusoid", resonance_json(r.resonance_vs_tone, r.resonance_band)},
                {"gm_angle_review", gm_angle_review_json(r.gm_angle_review)},
                {"loop",
                 {{"h", h_text(l.spec)},

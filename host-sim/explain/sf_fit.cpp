@@ -33,6 +33,7 @@ std::size_t free_param_count(Component c) {
     case Component::kGmRate:
     case Component::kSinusoid:
     case Component::kFilteredArw: return 2;
+    case Component::kResonance: return 3;
     default: return 1;
   }
 }
@@ -65,7 +66,7 @@ double chi2_of(const model::Params& params, const FitData& data) {
 }
 
 ModelFit fit_model(const std::vector<Component>& cs, const FitData& data, const model::Params& fixed,
-                   const model::Params* start) {
+                   const model::Params* start, const FitBounds* bounds) {
   ModelFit out;
   out.components = cs;
   const std::vector<SfPoint>& pts = *data.points;
@@ -113,6 +114,14 @@ ModelFit fit_model(const std::vector<Component>& cs, const FitData& data, const 
   o.upper[idx(Component::kFilteredArw)][1] = 1.0 / (kMinFilterTau0 * data.shape.tau0_s);
   o.lower[idx(Component::kSinusoid)][1] = 0.5 / data.shape.duration_s;
   o.upper[idx(Component::kSinusoid)][1] = 0.5 / data.shape.tau0_s;
+  if (bounds != nullptr) {
+    for (Component c : cs) {
+      for (std::size_t k = 0; k < model::info(c).param_count; ++k) {
+        if (bounds->lower.get(c, k) > 0.0) o.lower[idx(c)][k] = bounds->lower.get(c, k);
+        if (bounds->upper.get(c, k) > 0.0) o.upper[idx(c)][k] = bounds->upper.get(c, k);
+      }
+    }
+  }
   o.prior = start;
   o.grid_starts = 4;
   // LM steps limited to a factor e^3 per parameter: an unlimited step from a grid start can pin an amplitude at

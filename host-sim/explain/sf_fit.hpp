@@ -54,11 +54,18 @@ struct ModelFit {
   double bic() const;
 };
 
+// Bounds of one fit that replace fit_model's defaults: every entry > 0 of a component in the model (a
+// resonance's beta, sigma and f0 around the rate's Welch band, periodogram.hpp resonance_start).
+struct FitBounds {
+  model::Params lower;
+  model::Params upper;
+};
+
 // `fixed` holds bias_step.at when bias_step is in `components`, and any other parameter of a component in
 // `components` whose value in `fixed` is non-zero (|value| is held, not fitted: bias_step's size, sinusoid f). `start` (optional): an earlier fit whose
-// amplitudes seed components the start search switches off.
+// amplitudes seed components the start search switches off. `bounds` (optional): see FitBounds.
 ModelFit fit_model(const std::vector<model::Component>& components, const FitData& data, const model::Params& fixed,
-                   const model::Params* start = nullptr);
+                   const model::Params* start = nullptr, const FitBounds* bounds = nullptr);
 
 // Residuals (ln E + b - ln D) / s of a model on data; chi2 = sum of squares.
 std::vector<double> residuals(const model::Params& params, const FitData& data);
