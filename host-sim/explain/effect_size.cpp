@@ -17,11 +17,12 @@ double effect_size(model::Component c, const double* p, const RecordSf& base) {
   return best;
 }
 
-double amplitude_for_effect(model::Component c, double shape_param, double z, const RecordSf& base) {
+double amplitude_for_effect(model::Component c, double shape_param, double z, const RecordSf& base,
+                            double shape_param2) {
   double lo = -40.0, hi = 10.0;
   for (int it = 0; it < 80; ++it) {
     const double mid = 0.5 * (lo + hi);
-    const double p[model::kMaxParams] = {std::exp(mid), shape_param};
+    const double p[model::kMaxParams] = {std::exp(mid), shape_param, shape_param2};
     if (effect_size(c, p, base) < z) lo = mid; else hi = mid;
   }
   return std::exp(0.5 * (lo + hi));

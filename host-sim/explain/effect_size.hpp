@@ -23,9 +23,11 @@ namespace driftwatch::explain {
 // z of component c with parameters p over `base` (points with sf > 0; order, m, count as record_sf gives).
 double effect_size(model::Component c, const double* p, const RecordSf& base);
 
-// The amplitude p[0] > 0 whose effect size is z, the shape parameter p[1] held (beta, f, the step's time;
-// ignored for one-parameter components): bisection in ln p[0] over [e^-40, e^10] (z grows with p[0]^2).
-double amplitude_for_effect(model::Component c, double shape_param, double z, const RecordSf& base);
+// The amplitude p[0] > 0 whose effect size is z, the shape parameters p[1] (beta, f, the step's time; ignored
+// for one-parameter components) and p[2] (a resonance's f0) held: bisection in ln p[0] over [e^-40, e^10]
+// (z grows with p[0]^2).
+double amplitude_for_effect(model::Component c, double shape_param, double z, const RecordSf& base,
+                            double shape_param2 = 0.0);
 
 // The expected D^N of a model on the half-octave ladder of a record of `samples` at tau0_s, as record_sf
 // would lay it out (count = samples + 1 - N m): the base of the synthetic suite.

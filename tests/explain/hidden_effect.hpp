@@ -10,6 +10,7 @@
 #include "explain/effect_size.hpp"
 #include "explain/expected_sf.hpp"
 #include "explain/record_sf.hpp"
+#include "math_constants.hpp"
 #include "model/components.hpp"
 #include "sim/synth.hpp"
 
@@ -32,7 +33,7 @@ inline model::Params paper_truth() {
 inline const std::vector<Component>& hidden_kinds() {
   static const std::vector<Component> k{Component::kRamp,  Component::kWhiteAngle, Component::kGmRate,
                                         Component::kBiasInstability, Component::kRrw, Component::kSinusoid,
-                                        Component::kBiasStep};
+                                        Component::kBiasStep, Component::kResonance};
   return k;
 }
 
@@ -54,8 +55,10 @@ inline double effect_ratio(Component c, const double* p, const model::Params& ba
 }
 
 // Amplitude whose effect size is z (z scales like ln(1 + k amp^2): bisection in ln amp).
-inline double amplitude_for(Component c, double shape_param, double z, const model::Params& base) {
-  return explain::amplitude_for_effect(c, shape_param, z, explain::expected_record_sf(base, kSamples, 1.0 / kRateHz));
+inline double amplitude_for(Component c, double shape_param, double z, const model::Params& base,
+                            double shape_param2 = 0.0) {
+  return explain::amplitude_for_effect(c, shape_param, z, explain::expected_record_sf(base, kSamples, 1.0 / kRateHz),
+                                       shape_param2);
 }
 
 // splitmix64 (Steele, Lea & Flood 2014): every call advances a Weyl sequence and mixes it. (The suite first
@@ -82,6 +85,7 @@ inline HiddenCase make_case(Component hidden, double effect_size, std::uint64_t 
   const double u = uniform01(s);
   const double duration = static_cast<double>(kSamples) / kRateHz;
   double shape = 0.0;
+  double shape2 = 0.0;
   switch (hidden) {
     // beta T 20..200 (beta 0.061..0.61 1/s): from a record of length T, beta is known to a relative sd of
     // about sqrt(2 / (beta T)) at best (Cramer-Rao, continuously observed Gauss-Markov process), 0.32 at
@@ -90,13 +94,22 @@ inline HiddenCase make_case(Component hidden, double effect_size, std::uint64_t 
     case Component::kGmRate: shape = 20.0 / duration * std::pow(10.0, u); break;
     case Component::kSinusoid: shape = 0.05 * std::pow(100.0, u); break;        // f 0.05..5 Hz
     case Component::kBiasStep: shape = duration * (0.25 + 0.5 * u); break;      // at 25..75 % of T
+    // f0 2..20 Hz, Q = pi f0 / beta 5..20: the half-power width f0 / Q >= 0.1 Hz spans >= 4 Welch bins of
+    // 100 / 4096 Hz (a band, not a line, explain/periodogram.hpp) and f0 >= 40 of them.
+    case Component::kResonance: {
+      shape2 = 2.0 * std::pow(10.0, u);
+      const double q = 5.0 * std::pow(4.0, uniform01(s));
+      shape = kPi * shape2 / q;
+      break;
+    }
     default: break;
   }
-  double amp = amplitude_for(hidden, shape, effect_size, hc.truth);
+  double amp = amplitude_for(hidden, shape, effect_size, hc.truth, shape2);
   if (hidden == Component::kBiasStep && uniform01(s) < 0.5) amp = -amp;
   hc.p[0] = amp;
   hc.p[1] = shape;
-  hc.truth.set(hidden, amp, shape);
+  hc.p[2] = shape2;
+  hc.truth.set(hidden, amp, shape, shape2);
   return hc;
 }
 

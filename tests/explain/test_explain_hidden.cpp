@@ -4,6 +4,7 @@
 // hidden effect must report no cause. Prints the detection table (docs/explain.md) to stdout.
 //
 // Tolerances (stated): amplitude within a factor 2; gm_rate beta within a factor 2; sinusoid f within 10 %;
+// resonance f0 within 10 % and Q = pi f0 / beta within a factor 2;
 // bias_step time within 5 % of the record, size with the right sign; gain: two-fold hold-out error of the
 // extended model below the baseline's.
 // Detectability threshold: effect size z >= 300 (hidden_effect.hpp: the hidden component lifts ln D^N by
@@ -112,6 +113,11 @@ Verdict judge(const test::HiddenCase& hc, const explain::ExplainResult& r) {
     switch (hc.hidden) {
       case Component::kGmRate: ok = ok && c->params[1] / hc.p[1] > 0.5 && c->params[1] / hc.p[1] < 2.0; break;
       case Component::kSinusoid: ok = ok && std::fabs(c->params[1] / hc.p[1] - 1.0) < 0.1; break;
+      case Component::kResonance:  // f0 within 10 %, Q = pi f0 / beta within a factor 2
+        ok = ok && std::fabs(c->params[2] / hc.p[2] - 1.0) < 0.1 &&
+             (c->params[2] / c->params[1]) / (hc.p[2] / hc.p[1]) > 0.5 &&
+             (c->params[2] / c->params[1]) / (hc.p[2] / hc.p[1]) < 2.0;
+        break;
       case Component::kBiasStep:
         ok = ok && std::fabs(c->params[1] - hc.p[1]) < 0.05 * duration && (c->params[0] > 0.0) == (hc.p[0] > 0.0);
         break;
@@ -194,6 +200,7 @@ TEST_CASE("explain names hidden bias instability", "[explain][hidden]") { run_ki
 TEST_CASE("explain names a hidden rate random walk", "[explain][hidden]") { run_kind(Component::kRrw); }
 TEST_CASE("explain names a hidden sinusoid", "[explain][hidden]") { run_kind(Component::kSinusoid); }
 TEST_CASE("explain names a hidden bias step", "[explain][hidden]") { run_kind(Component::kBiasStep); }
+TEST_CASE("explain names a hidden resonance", "[explain][hidden]") { run_kind(Component::kResonance); }
 
 TEST_CASE("explain reports no cause on control records", "[explain][hidden]") {
   const unsigned n = control_count();

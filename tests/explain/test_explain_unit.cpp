@@ -575,3 +575,54 @@ TEST_CASE("explain on ADIS16405 imu2 x keeps one white rate within 10 % of sigma
   REQUIRE(!r.gm_angle_review.empty());
   CHECK(r.gm_angle_review.front().dropped);
 }
+
+// Resonance against sinusoid (ResonanceVsTone, explain.hpp) both ways, and a control: the paper's model plus
+// (a) a resonance (driftsim's generator: a complex Gauss-Markov rate) at f0 = 5 Hz, Q = 20 (half-power width
+// 0.25 Hz, 10 Welch bins of 100/4096 Hz), (b) a pure tone at 5 Hz of the same rms, (c) neither. (a) must name
+// resonance first with f0 within 2 % and Q within a factor 1.5 of the truth; (b) sinusoid, never resonance;
+// (c) no cause.
+namespace {
+constexpr double kResF0 = 5.0;
+constexpr double kResQ = 20.0;
+constexpr double kResSigma = 3e-3;  // rad/s
+bool names(const explain::ExplainResult& r, Component c) {
+  for (const explain::Cause& k : r.causes)
+    if (k.component == c) return true;
+  return false;
+}
+}  // namespace
+
+TEST_CASE("explain names a hidden resonance with its f0 and Q", "[explain][resonance]") {
+  test::HiddenCase hc = test::make_control(6161);
+  hc.truth.set(Component::kResonance, kResSigma, kPi * kResF0 / kResQ, kResF0);
+  const explain::ExplainResult r = explain_simulated(hc, "resonance", false);
+  REQUIRE(!r.causes.empty());
+  CHECK(std::string(model::info(r.causes[0].component).name) == "resonance");
+  CHECK(!names(r, Component::kSinusoid));
+  const model::Params& ext = r.extended.fit.params;
+  REQUIRE(ext.has(Component::kResonance));
+  const double f0 = ext.get(Component::kResonance, 2), beta = ext.get(Component::kResonance, 1);
+  CAPTURE(f0, beta, kPi * f0 / beta, ext.get(Component::kResonance, 0));
+  CHECK(f0 == Approx(kResF0).epsilon(0.02));
+  CHECK(kPi * f0 / beta / kResQ > 1.0 / 1.5);
+  CHECK(kPi * f0 / beta / kResQ < 1.5);
+  CHECK(r.resonance_vs_tone.tested);
+}
+
+TEST_CASE("explain names a pure tone sinusoid, not resonance", "[explain][resonance]") {
+  test::HiddenCase hc = test::make_control(6262);
+  hc.truth.set(Component::kSinusoid, kResSigma * std::sqrt(2.0), kResF0);  // the same rms as the resonance
+  const explain::ExplainResult r = explain_simulated(hc, "tone", false);
+  REQUIRE(!r.causes.empty());
+  CHECK(std::string(model::info(r.causes[0].component).name) == "sinusoid");
+  CHECK(!names(r, Component::kResonance));
+  CHECK(!r.extended.fit.params.has(Component::kResonance));
+}
+
+TEST_CASE("explain names neither a resonance nor a sinusoid on a control", "[explain][resonance]") {
+  const test::HiddenCase hc = test::make_control(6363);
+  const explain::ExplainResult r = explain_simulated(hc, "control", false);
+  CHECK(r.causes.empty());
+  CHECK(!r.extended.fit.params.has(Component::kResonance));
+  CHECK(!r.extended.fit.params.has(Component::kSinusoid));
+}
