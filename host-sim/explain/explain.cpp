@@ -992,8 +992,8 @@ void cause_params_from(Cause& cause, const ModelFit& fit, const Context& cx) {
 // Stage 4d, after each cause: a named sinusoid against a resonance in its place (the ResonanceVsTone rule on
 // the extended model). The first round weighs the two against the baseline, whose other misfits (the output
 // filter, the long-tau wander) dominate chi2 there; once those are in the model, the resonance takes the
-// sinusoid's place when its fitted width spans kResonanceMinWidthBins Welch bins and its BIC is lower. The
-// cause keeps its round and its evidence says why it changed.
+// sinusoid's place by resonance_over_tone (its band's width spans kResonanceMinWidthBins Welch bins and the
+// sinusoid's BIC is not min_delta_bic lower). The cause keeps its round and its evidence says why it changed.
 void review_tone(Context& cx, std::vector<Component>& model_cs, ModelFit& current, const FitData& dc,
                  const RecordSf& meas, const ModelView& base, const std::vector<Candidate>& cands, ExplainResult& res) {
   if (!has(model_cs, Component::kSinusoid) || has(model_cs, Component::kResonance) || !cx.resonance_start.usable ||

@@ -186,20 +186,21 @@ struct GmAngleReview {
   std::string evidence;             // the sentence (also in the notes)
 };
 
-// Decision rule resonance vs sinusoid (explain.cpp, decide_resonance_vs_tone): a resonance of small beta is a
-// line (beta -> 0: a sinusoid of random phase, amplitude sigma sqrt 2), so the two are nested. A resonance is
-// named only when (a) the rate's Welch band is wider than a line (periodogram.hpp resonance_start: at least
-// kBandMinBins bins at half power; else the candidate is not fitted at all), (b) its fitted half-power width
-// beta / pi spans at least kResonanceMinWidthBins Welch bins 1 / (L tau0) (L <= n / 8, so at least 8 / T:
-// narrower, the width is below what the record resolves and the band is a line's window image), and (c) it
-// lowers BIC more than the sinusoid when both pass. Otherwise the sinusoid is named when it passes, else the
-// next best candidate.
+// Decision rule resonance vs sinusoid (explain.cpp, decide_resonance_vs_tone, and review_tone after each cause):
+// a resonance of small beta is a line (beta -> 0: a sinusoid of random phase, amplitude sigma sqrt 2), so the
+// two are nested, and the angle's structure functions barely tell them apart (the width shows at tau ~ 1/beta,
+// where the white rate dominates D^N). A resonance is named only when (a) the rate's Welch band is wider than
+// a line (periodogram.hpp resonance_start: at least kBandMinBins bins at half power; else the candidate is
+// not fitted at all), (b) the band's half-power width beta / pi (held in the fit) spans at least
+// kResonanceMinWidthBins Welch bins 1 / (L tau0) (L <= n / 8, so at least 8 / T: narrower, the width is below
+// what the record resolves) and (c) the sinusoid does not lower BIC by min_delta_bic more. Otherwise the
+// sinusoid is named when it passes, else the next best candidate.
 struct ResonanceVsTone {
   bool tested = false;
   model::Component winner{};
   double delta_bic_resonance = 0.0;
   double delta_bic_sinusoid = 0.0;  // 0 when the sinusoid did not pass
-  double width_hz = 0.0;            // fitted beta / pi
+  double width_hz = 0.0;            // the band's width beta / pi (held in the fit)
   double resolution_hz = 0.0;       // Welch bin 1 / (L tau0)
   double q = 0.0;                   // pi f0 / beta
 };
