@@ -10,6 +10,7 @@
 #include "model/structure_function.hpp"
 #include "monitor/period.hpp"
 #include "protocol/ari.hpp"
+#include "protocol/bits.hpp"
 #include "protocol/counter.hpp"
 #include "protocol/health.hpp"
 #include "protocol/j1939_id.hpp"
@@ -150,6 +151,14 @@ InitResult Monitor::init(const Config& config, const model::Params& reference, c
   max_step_counts_ = counts_of(config.max_step_rad_s);
   full_scale_span_ = full_scale_counts_ > 0 ? 2U * static_cast<std::uint64_t>(full_scale_counts_) : ~std::uint64_t{0};
   max_step_span_ = max_step_counts_ > 0 ? 2U * static_cast<std::uint64_t>(max_step_counts_) : ~std::uint64_t{0};
+  // The common frame's identifier (on_frame()): bits 10..25 of PGN 0xFF10..0xFF13 (bits 8, 9 the axis), nothing
+  // above bit 28, and the sensor's source address when one is configured; priority free. Native input only.
+  // Otherwise the pattern is all ones, whose axis field (3) is never one of ours.
+  const bool own_address = config.sensor_address >= 0;
+  fast_id_ = config.input == InputFormat::kNativeRate
+                 ? (protocol::kPgnNativeRate << 8) | (own_address ? static_cast<std::uint32_t>(config.sensor_address) & 0xFFU : 0U)
+                 : 0xFFFFFFFFU;
+  fast_id_mask_ = config.input == InputFormat::kNativeRate ? 0xE3FFFC00U | (own_address ? 0xFFU : 0U) : 0xFFFFFFFFU;
   event_count_ = 0;
   events_dropped_ = 0;
 
@@ -338,8 +347,28 @@ DRIFTWATCH_FRAME_PATH void Monitor::push_sample(Axis& a, std::int64_t counts, sf
   if (block_done) evaluate(a);
 }
 
+// The common frame first, read by a lean decode (the identifier against one pattern, the CRC, the three fields
+// from one 64-bit load), taken by take_next() when takes_next() says the policy would; every other frame (also
+// one that is ours but not common) is classified and decoded from the start by on_frame_judged().
 void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
   ++counters_.frames;
+  const std::uint32_t id = frame.id;
+  const std::uint32_t axis = (id >> 8) & 3U;  // PGN 0xFF10 + axis when the pattern holds
+  if (frame.extended && frame.dlc == 8U && ((id ^ fast_id_) & fast_id_mask_) == 0U && axis < axis_count_ &&
+      protocol::native_crc_ok(frame, axis)) {
+    const std::uint64_t w = protocol::bits::load_le64(frame.data);
+    Axis& a = axes_[axis];
+    const std::uint32_t sequence = protocol::native_sequence(w);
+    const std::int32_t counts = protocol::native_rate_counts(w);
+    if ((w & protocol::kNativeStatusBits) == 0U && takes_next(a, sequence, counts)) {
+      take_next(a, sequence, counts, now_ns);
+      return;
+    }
+  }
+  on_frame_judged(frame, now_ns);
+}
+
+void Monitor::on_frame_judged(const protocol::CanFrame& frame, std::int64_t now_ns) {
   if (!frame.extended) {
     ++counters_.foreign;
     return;
@@ -359,11 +388,7 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
         ++counters_.foreign;
         return;
       }
-      Axis& a = axes_[s.axis];
-      if (takes_next(a, s))
-        take_next(a, s, now_ns);
-      else
-        on_native(a, s, now_ns);
+      on_native(axes_[s.axis], s, now_ns);
       return;
     }
   }
@@ -489,29 +514,27 @@ void Monitor::note(const Event& e) {
 // plain sample (not saturated, invalid or initialising) within full scale and within max_step of the last one,
 // and no frame recently taken for its sequence. on_native() would take it through every check above without
 // holding or dropping it; take_next() does what it would do, in the same order.
-DRIFTWATCH_FRAME_PATH bool Monitor::takes_next(const Axis& a, const protocol::NativeSample& s) const {
-  const std::int64_t v = s.rate_counts;
-  const Axis::Recent& r = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
-  return s.sequence == a.fast_next && !(s.saturated || s.invalid || s.initialising) &&
-         static_cast<std::uint64_t>(v + full_scale_counts_) <= full_scale_span_ &&
+DRIFTWATCH_FRAME_PATH bool Monitor::takes_next(const Axis& a, std::uint32_t sequence, std::int32_t counts) const {
+  const std::int64_t v = counts;
+  return sequence == a.fast_next && static_cast<std::uint64_t>(v + full_scale_counts_) <= full_scale_span_ &&
          static_cast<std::uint64_t>(v - static_cast<std::int64_t>(a.last.rate_counts) + max_step_counts_) <= max_step_span_ &&
-         r.sequence != s.sequence;
+         a.recent[sequence % protocol::SequenceTracker::kWindow].sequence != sequence;
 }
 
-DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns) {
-  ++a.next_index;  // s.sequence is the newest + 1
-  Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
-  recent.sequence = s.sequence;
-  recent.payload = payload_of(s);
+DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, std::int32_t counts, std::int64_t now_ns) {
+  ++a.next_index;  // `sequence` is the newest + 1
+  Axis::Recent& recent = a.recent[sequence % protocol::SequenceTracker::kWindow];
+  recent.sequence = sequence;
+  recent.payload = static_cast<std::uint32_t>(counts) & 0xFFFFFFU;  // payload_of() of a plain sample
   // The step check's base: of a.last only the value, the sequence and the (clear) invalid bits are read.
-  a.last.rate_counts = s.rate_counts;
-  a.last.sequence = s.sequence;
-  a.fast_next = (s.sequence + 1U) & protocol::kSequenceMask;
+  a.last.rate_counts = counts;
+  a.last.sequence = sequence;
+  a.fast_next = (sequence + 1U) & protocol::kSequenceMask;
   if (++a.unsynced >= kSyncSpan) sync_sequence(a);
-  a.take_buffered(s.rate_counts);  // batch >= 1: fast_next says so
+  a.take_buffered(counts);  // batch >= 1: fast_next says so
   ++a.samples;
   ++counters_.samples;
-  a.health_raw[a.health_n++] = s.rate_counts;
+  a.health_raw[a.health_n++] = counts;
   a.health_ns = now_ns;
   if (--a.until_block == 0U) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // the block's end

@@ -373,8 +373,9 @@ class Monitor {
   };
 
   void push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns);
-  bool takes_next(const Axis& a, const protocol::NativeSample& s) const;
-  void take_next(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
+  void on_frame_judged(const protocol::CanFrame& frame, std::int64_t now_ns);
+  bool takes_next(const Axis& a, std::uint32_t sequence, std::int32_t counts) const;
+  void take_next(Axis& a, std::uint32_t sequence, std::int32_t counts, std::int64_t now_ns);
   static void refresh_fast_path(Axis& a);
   static constexpr std::uint32_t kSyncSpan = 4096;
   static void sync_sequence(Axis& a);
@@ -447,6 +448,9 @@ class Monitor {
   // |step| <= max step iff step + ms <= 2 ms; all ones when the check is off.
   std::uint64_t full_scale_span_ = ~std::uint64_t{0};
   std::uint64_t max_step_span_ = ~std::uint64_t{0};
+  // The common frame's identifier: ((id ^ fast_id_) & fast_id_mask_) == 0 for a native rate frame of ours.
+  std::uint32_t fast_id_ = 0xFFFFFFFFU;
+  std::uint32_t fast_id_mask_ = 0xFFFFFFFFU;
   Event events_[kMaxEvents];
   std::size_t event_count_ = 0;
   std::uint64_t events_dropped_ = 0;

@@ -100,6 +100,21 @@ constexpr NativeIdCrc make_native_id_crc() {
 inline constexpr NativeIdCrc kNativeIdCrc = make_native_id_crc();
 }  // namespace detail
 
+// The native sample's fields from its data bytes read little-endian (bits::load_le64), for decode() and for a
+// receiver's common path that reads only these (native_crc_ok()).
+constexpr std::int32_t native_rate_counts(std::uint64_t w) { return static_cast<std::int32_t>(bits::sign_extend(bits::get(w, 0, 24), 24)); }
+constexpr std::uint32_t native_sequence(std::uint64_t w) { return static_cast<std::uint32_t>(bits::get(w, 24, 24)); }
+// The saturated, invalid and initialising bits (48..50) in place: zero for a plain sample.
+inline constexpr std::uint64_t kNativeStatusBits = std::uint64_t{7} << 48;
+
+// The CRC-8 of a native sample frame of PGN 0xFF10 + k (k = 0..6, not 3; the caller has checked the PGN, the
+// extended flag and the DLC): decode()'s last check. A receiver's common path reads a rate frame (k = axis) with
+// this and the two fields above, without decode()'s structure: decode() of such a frame is kOk with those fields.
+inline bool native_crc_ok(const CanFrame& in, std::uint32_t k) {
+  const std::uint8_t reg = crc8_j1850_update7(detail::kNativeIdCrc.v[k], in.data);
+  return static_cast<std::uint8_t>(reg ^ kCrc8J1850XorOut) == in.data[7];
+}
+
 inline DecodeStatus decode(const CanFrame& in, NativeSample& m) {
   if (!in.extended || in.id > kEffMask) return DecodeStatus::kUnknownId;
   // PGN - 0xFF10 without the J1939 PDU1 masking: a PDU1 identifier (PF < 240) is outside 0xFF10..0xFF16 either way.
@@ -107,16 +122,15 @@ inline DecodeStatus decode(const CanFrame& in, NativeSample& m) {
   if (k >= sizeof detail::kNativeIdCrc.v) return DecodeStatus::kUnknownId;
   if (in.dlc != 8) return DecodeStatus::kWrongDlc;
   if (k == kPgnNativeAngle - 1 - kPgnNativeRate) return DecodeStatus::kUnknownId;  // 0xFF13: between rate and angle
-  const std::uint8_t reg = crc8_j1850_update7(detail::kNativeIdCrc.v[k], in.data);
-  if (static_cast<std::uint8_t>(reg ^ kCrc8J1850XorOut) != in.data[7]) return DecodeStatus::kBadCrc;
+  if (!native_crc_ok(in, k)) return DecodeStatus::kBadCrc;
   // Every field written once, straight into `m` (untouched on every error return above).
   const std::uint64_t w = bits::load_le64(in.data);
   const bool rate = k < kAxisCount;
   m.kind = rate ? NativeKind::kRate : NativeKind::kAngle;
   m.axis = static_cast<std::uint8_t>(rate ? k : k - (kPgnNativeAngle - kPgnNativeRate));
-  m.rate_counts = rate ? static_cast<std::int32_t>(bits::sign_extend(bits::get(w, 0, 24), 24)) : 0;
+  m.rate_counts = rate ? native_rate_counts(w) : 0;
   m.angle_counts = rate ? 0U : static_cast<std::uint32_t>(bits::get(w, 0, 24));
-  m.sequence = static_cast<std::uint32_t>(bits::get(w, 24, 24));
+  m.sequence = native_sequence(w);
   m.saturated = bits::get(w, 48, 1) != 0;
   m.invalid = bits::get(w, 49, 1) != 0;
   m.initialising = bits::get(w, 50, 1) != 0;
