@@ -23,11 +23,15 @@
 #include "stats/noise_alpha.hpp"
 
 // The per-frame path (on_frame -> on_native -> take_native -> push_sample) is one function for the compiler:
-// as calls, their register saves and restores cost more than the common frame's own work.
+// as calls, their register saves and restores cost more than the common frame's own work. What the common frame
+// only sometimes needs is kept out of it (DRIFTWATCH_OFF_FRAME_PATH), reached by tail calls, so that the common
+// frame saves no registers.
 #if defined(__GNUC__)
 #define DRIFTWATCH_FRAME_PATH __attribute__((always_inline)) inline
+#define DRIFTWATCH_OFF_FRAME_PATH __attribute__((noinline))
 #else
 #define DRIFTWATCH_FRAME_PATH inline
+#define DRIFTWATCH_OFF_FRAME_PATH
 #endif
 
 namespace driftwatch::monitor {
@@ -368,7 +372,7 @@ void Monitor::on_frame(const protocol::CanFrame& frame, std::int64_t now_ns) {
   on_frame_judged(frame, now_ns);
 }
 
-void Monitor::on_frame_judged(const protocol::CanFrame& frame, std::int64_t now_ns) {
+DRIFTWATCH_OFF_FRAME_PATH void Monitor::on_frame_judged(const protocol::CanFrame& frame, std::int64_t now_ns) {
   if (!frame.extended) {
     ++counters_.foreign;
     return;
@@ -530,13 +534,24 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, s
   a.last.rate_counts = counts;
   a.last.sequence = sequence;
   a.fast_next = (sequence + 1U) & protocol::kSequenceMask;
-  if (++a.unsynced >= kSyncSpan) sync_sequence(a);
-  a.take_buffered(counts);  // batch >= 1: fast_next says so
+  const bool sync = ++a.unsynced >= kSyncSpan;
+  a.pending[a.pending_n++] = counts;  // batch >= 1: fast_next says so
+  const bool full = a.pending_n >= a.batch;
   ++a.samples;
   ++counters_.samples;
   a.health_raw[a.health_n++] = counts;
   a.health_ns = now_ns;
-  if (--a.until_block == 0U) {
+  const bool block_end = --a.until_block == 0U;
+  // The rare steps out of line, last: the common frame's path then holds nothing across a call.
+  if (sync || full || block_end || a.health_n == Axis::kHealthBatch) take_next_due(a, sync, full, block_end);
+}
+
+// What the n-th common frame makes due, in the order the per-frame policy does it: the tracker told, the block
+// buffer into the estimator, the health monitor's batch (and at the block's end the evaluation).
+DRIFTWATCH_OFF_FRAME_PATH void Monitor::take_next_due(Axis& a, bool sync, bool full, bool block_end) {
+  if (sync) sync_sequence(a);
+  if (full) a.flush();
+  if (block_end) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // the block's end
     a.health_n = 0;
     evaluate(a);

@@ -376,6 +376,7 @@ class Monitor {
   void on_frame_judged(const protocol::CanFrame& frame, std::int64_t now_ns);
   bool takes_next(const Axis& a, std::uint32_t sequence, std::int32_t counts) const;
   void take_next(Axis& a, std::uint32_t sequence, std::int32_t counts, std::int64_t now_ns);
+  void take_next_due(Axis& a, bool sync, bool full, bool block_end);
   static void refresh_fast_path(Axis& a);
   static constexpr std::uint32_t kSyncSpan = 4096;
   static void sync_sequence(Axis& a);
