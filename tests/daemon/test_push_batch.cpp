@@ -1,7 +1,9 @@
 // The monitor's buffered estimator input (Monitor::set_push_batch): one frame stream with gaps, duplicates,
 // saturated and invalid samples, a confirmed resync, a rate step, telemetry reports and state exports,
 // through the per-sample path (push() at once) and through buffers of several sizes. Every frame sent, the
-// status text and the exported estimator bytes must be the same, byte for byte.
+// status text and the exported estimator bytes must be the same, byte for byte. The common frame's own
+// decode (Monitor::on_frame) against the classification and decode of every other frame: frames near its
+// identifier and data pattern, judged the same with the common path (buffered) and without it (batch 0).
 #include <catch2/catch.hpp>
 
 #include <cstdint>
@@ -11,6 +13,7 @@
 
 #include "daemon_test_config.hpp"
 #include "monitor.hpp"
+#include "protocol/crc8.hpp"
 #include "protocol/native.hpp"
 #include "sim/synth.hpp"
 
@@ -105,6 +108,105 @@ TEST_CASE("buffered estimator input: the same frames, status and state bytes as 
     for (std::size_t k = 0; k < r.snapshots.size(); ++k) {
       INFO("snapshot " << k);
       REQUIRE(r.snapshots[k] == ref.snapshots[k]);
+    }
+  }
+}
+
+namespace {
+
+// The native rate frame of `axis` with the CRC recomputed over its identifier's PGN and the data bytes as set.
+protocol::CanFrame with_crc(protocol::CanFrame f) {
+  const std::uint32_t pgn = (f.id >> 8) & 0x3FFFFU;
+  std::uint8_t bytes[9] = {static_cast<std::uint8_t>(pgn & 0xFFU), static_cast<std::uint8_t>((pgn >> 8) & 0xFFU)};
+  std::memcpy(bytes + 2, f.data, 7);
+  f.data[7] = protocol::crc8_j1850(bytes, 9);
+  return f;
+}
+
+// One 3-axis stream with, every few frames, a variant of the next common frame that is close to the common
+// frame's identifier pattern or data (other source address, priority, PGN, identifier beyond 29 bits, standard
+// identifier, DLC, CRC, status and reserved bits); the status text after every variant and the frames sent.
+std::vector<std::string> run_variants(std::size_t batch, int sensor_address, double max_step_rad_s,
+                                      std::vector<protocol::CanFrame>& sent) {
+  firmware::DaemonConfig c = batch_config();
+  c.sensor_address = sensor_address;
+  c.full_scale_rad_s = 4.0;  // the far step (4.2 rad/s) lands beyond full scale
+  c.max_step_rad_s = max_step_rad_s;  // 0: no step check, so that full scale alone drops the far step
+  firmware::Monitor mon;
+  REQUIRE(mon.init(c, batch_model(), [&](const protocol::CanFrame& f) { sent.push_back(f); }).empty());
+  mon.set_push_batch(batch);
+  std::vector<std::string> out;
+  sim::SensorEffects fx;
+  fx.lsb_rad_s = 1e-6;
+  sim::Synth synth(batch_model(), 1000.0, 21, fx);
+  std::uint32_t seq[3] = {0, 0, 0};
+  std::int64_t t_ns = 0;
+  const std::uint8_t sa = sensor_address >= 0 ? static_cast<std::uint8_t>(sensor_address) : protocol::kDefaultSensorAddress;
+  for (std::uint32_t i = 0; i < 6000; ++i) {
+    t_ns += 1'000'000;
+    for (std::uint8_t ax = 0; ax < 3; ++ax) {
+      protocol::NativeSample s;
+      s.axis = ax;
+      s.rate_counts = static_cast<std::int32_t>(synth.next().counts);
+      s.sequence = seq[ax] & protocol::kSequenceMask;
+      s.source_address = sa;
+      protocol::CanFrame f;
+      REQUIRE(protocol::encode(s, f) == protocol::EncodeStatus::kOk);
+      if (i % 5U == 2U) {
+        protocol::CanFrame v = f;
+        switch ((i / 5U + ax) % 14U) {
+          case 0: v.id = (v.id & ~0xFFU) | static_cast<std::uint8_t>(sa + 1U); break;  // another source address
+          case 1: v.id ^= 0x1CU << 24; break;                                          // another priority
+          case 2: v.id |= 1U << 29; break;                                             // beyond 29 bits
+          case 3: v.extended = false; break;
+          case 4: v.dlc = 7; break;
+          case 5: v.data[7] ^= 0x10U; break;                                           // bad CRC
+          case 6: v = with_crc([&] { protocol::CanFrame w = v; w.id = (w.id & ~0x3FF00U) | (0xFF13U << 8 & 0x3FF00U); return w; }()); break;
+          case 7: v = with_crc([&] { protocol::CanFrame w = v; w.id += 4U << 8; return w; }()); break;   // angle PGN
+          case 8: v = with_crc([&] { protocol::CanFrame w = v; w.id ^= 0x10U << 16; return w; }()); break;  // PF 0xEF: PDU1
+          case 9: v = with_crc([&] { protocol::CanFrame w = v; w.data[6] |= 0x01U; return w; }()); break;   // saturated
+          case 10: v = with_crc([&] { protocol::CanFrame w = v; w.data[6] = static_cast<std::uint8_t>(w.data[6] & 0x07U); return w; }()); break;  // reserved bits 0
+          case 11: v = with_crc([&] { protocol::CanFrame w = v; w.data[6] |= 0x04U; return w; }()); break;  // initialising
+          case 12: v = with_crc([&] { protocol::CanFrame w = v; w.data[2] ^= 0x10U; return w; }()); break;  // step of 1.05 rad/s
+          default: v = with_crc([&] { protocol::CanFrame w = v; w.data[2] ^= 0x40U; return w; }()); break;  // step of 4.2 rad/s
+        }
+        mon.on_frame(v, t_ns);
+        out.push_back(mon.status_text());
+      }
+      mon.on_frame(f, t_ns);
+      ++seq[ax];
+    }
+    if (i % 50U == 49U) mon.tick(t_ns);
+  }
+  mon.tick(t_ns + 50'000'000);
+  out.push_back(mon.status_text() + state_bytes(mon));
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("common frame path: frames near its identifier and data pattern are judged as one push() per sample judges them", "[monitor]") {
+  for (const int sensor_address : {-1, 0x42}) {
+    const double max_step_rad_s = sensor_address < 0 ? 1.0 : 0.0;
+    CAPTURE(sensor_address, max_step_rad_s);
+    std::vector<protocol::CanFrame> ref_sent;
+    const std::vector<std::string> ref = run_variants(0, sensor_address, max_step_rad_s, ref_sent);
+    std::vector<protocol::CanFrame> sent;
+    const std::vector<std::string> got = run_variants(firmware::Monitor::kPushBatchMax, sensor_address, max_step_rad_s, sent);
+    REQUIRE(got.size() == ref.size());
+    for (std::size_t k = 0; k < got.size(); ++k) {
+      INFO("after variant " << k);
+      REQUIRE(got[k] == ref[k]);
+    }
+    REQUIRE(sent.size() == ref_sent.size());
+    for (std::size_t i = 0; i < sent.size(); ++i) REQUIRE(std::memcmp(&sent[i], &ref_sent[i], sizeof sent[i]) == 0);
+    // Every kind of variant reached its counter (the stream exercises what it is meant to).
+    const std::string& last = ref.back();
+    for (const char* key : {"rejected=", "saturated=", "invalid=", "implausible="}) {
+      INFO(key);
+      const std::size_t at = last.find(key);
+      REQUIRE(at != std::string::npos);
+      REQUIRE(last.compare(at + std::strlen(key), 2, "0 ") != 0);
     }
   }
 }
