@@ -77,6 +77,16 @@ class LineReader {
   std::size_t end_ = 0;
   bool eof_ = false;
 };
+// The frames from `f` on that share its time, into the monitor (those the receive filter passes); returns the
+// first frame of another time or `end`. Its own loop: the replay's other state stays out of its registers.
+const hal::CandumpFrame* replay_same_time(Monitor& monitor, const hal::CandumpFrame* f, const hal::CandumpFrame* end,
+                                          const InputFilter filter) {
+  const std::uint64_t t = f->time_ns;
+  do {
+    if (passes(filter, f->frame.id, true, false)) monitor.on_frame(f->frame, static_cast<std::int64_t>(t));
+  } while (++f != end && f->time_ns == t);
+  return f;
+}
 }  // namespace
 
 int replay_candump(const DaemonConfig& config, const model::Params& reference, const ReferenceQuality* quality,
@@ -144,17 +154,16 @@ int replay_candump(const DaemonConfig& config, const model::Params& reference, c
     if (got != 0U) {
       reader.skip(static_cast<std::size_t>(at - from));
       const std::uint64_t first_line = line_no + 1U;
-      for (std::size_t i = 0; i < got; ++i) {
-        const hal::CandumpFrame& f = batch[i];
-        const auto t = static_cast<std::int64_t>(f.time_ns);
+      const hal::CandumpFrame* f = batch.data();
+      const hal::CandumpFrame* const batch_end = f + got;
+      while (f != batch_end) {
+        const auto t = static_cast<std::int64_t>(f->time_ns);
         if (t != last_ns) {
-          line_no = first_line + i;
+          line_no = first_line + static_cast<std::uint64_t>(f - batch.data());
           if (!new_time(t)) return 1;
         }
-        if (passes(filter, f.frame.id, true, false)) {
-          now_ns = t;
-          monitor.on_frame(f.frame, t);
-        }
+        now_ns = t;
+        f = replay_same_time(monitor, f, batch_end, filter);
       }
       line_no = first_line + got - 1U;
       continue;
