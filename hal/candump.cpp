@@ -243,6 +243,27 @@ std::size_t parse_candump_repeats(const char*& p, const char* end, CandumpRecord
 #endif
 }
 
+namespace {
+std::uint32_t bswap32(std::uint32_t v) {
+  return (v >> 24) | ((v >> 8) & 0xFF00U) | ((v << 8) & 0xFF0000U) | (v << 24);
+}
+
+// The 8 upper-case hex digits of v, most significant first (printf's %08X), by 64-bit SWAR: each nibble into a
+// byte of its own, then '0' + d, + 7 more for d >= 10 ('A' - '9' - 1).
+void store_hex8(char* out, std::uint32_t v) {
+  std::uint64_t x = v;
+  x = ((x & 0xFFFF0000U) << 16) | (x & 0xFFFFU);
+  x = ((x & 0x0000FF000000FF00U) << 8) | (x & 0x000000FF000000FFU);
+  x = ((x & 0x00F000F000F000F0U) << 4) | (x & 0x000F000F000F000FU);
+  // byte k holds nibble k (least significant first); the letters: bit 4 of d + 6 is set iff d >= 10
+  const std::uint64_t letters = ((x + 0x0606060606060606U) >> 4) & 0x0101010101010101U;
+  x += 0x3030303030303030U + letters * 7U;
+  char digits[8];
+  for (int k = 0; k < 8; ++k) digits[7 - k] = static_cast<char>((x >> (8 * k)) & 0xFFU);
+  std::memcpy(out, digits, sizeof digits);
+}
+}  // namespace
+
 std::size_t format_candump(std::uint64_t sec, std::uint32_t usec, std::string_view iface, const protocol::CanFrame& f, bool rtr,
                            char* out, std::size_t capacity) {
   // "(%010llu.%06u) IFACE %08X#" (%03X for an 11-bit ID) and the data, by hand: the replay writes every
@@ -250,12 +271,19 @@ std::size_t format_candump(std::uint64_t sec, std::uint32_t usec, std::string_vi
   static const char kHex[] = "0123456789ABCDEF";
   char line[32];
   char* p = line + 21;  // the seconds are written backwards from here (at most 20 digits)
-  int digits = 0;
-  do {
-    *--p = static_cast<char>('0' + sec % 10U);
-    sec /= 10U;
-    ++digits;
-  } while (sec != 0U || digits < 10);
+  if (sec < 10'000'000'000U) {  // the 10 digits as two 5-digit halves in 32-bit arithmetic (cheaper divisions)
+    std::uint32_t half[2] = {static_cast<std::uint32_t>(sec % 100'000U), static_cast<std::uint32_t>(sec / 100'000U)};
+    for (std::uint32_t h : half)
+      for (int k = 0; k < 5; ++k) {
+        *--p = static_cast<char>('0' + h % 10U);
+        h /= 10U;
+      }
+  } else {
+    do {
+      *--p = static_cast<char>('0' + sec % 10U);
+      sec /= 10U;
+    } while (sec != 0U);
+  }
   *--p = '(';
   char* q = line + 21;
   *q++ = '.';
@@ -272,12 +300,24 @@ std::size_t format_candump(std::uint64_t sec, std::uint32_t usec, std::string_vi
   char* t = tail;
   *t++ = ' ';
   const std::uint32_t id = f.extended ? (f.id & protocol::kEffMask) : (f.id & protocol::kSffMask);
-  for (int k = f.extended ? 7 : 2; k >= 0; --k) *t++ = kHex[(id >> (4 * k)) & 0xFU];
+  if (f.extended) {
+    store_hex8(t, id);
+    t += 8;
+  } else {
+    for (int k = 2; k >= 0; --k) *t++ = kHex[(id >> (4 * k)) & 0xFU];
+  }
   *t++ = '#';
   const unsigned len = std::min<unsigned>(f.dlc, 8u);
   if (rtr) {
     *t++ = 'R';
     if (len > 0) *t++ = kHex[len];
+  } else if (len == 8U) {  // every frame the monitor sends
+    std::uint32_t half[2];
+    std::memcpy(half, f.data, sizeof half);
+    for (const std::uint32_t h : half) {
+      store_hex8(t, bswap32(h));  // data bytes in order, each high digit first
+      t += 8;
+    }
   } else {
     for (unsigned i = 0; i < len; ++i) {
       *t++ = kHex[f.data[i] >> 4];
