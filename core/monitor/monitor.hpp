@@ -62,20 +62,21 @@
 //   axes * windows * orders * levels SF frames (0 without telemetry). Plus sizeof(Monitor) for the object
 //   itself (three Axis slots whatever `axes` is). Figures for the daemon's defaults (3 axes, max_m 4096,
 //   N = 1..2, full overlap, W = 8192, telemetry of D^1, D^2 both windows, a reference with arw and rrw):
-//   storage_bytes() = 212 352 B, sizeof(Monitor) = 42 616 B on x86-64 (three 1 024-sample push buffers; 23 960 B
+//   storage_bytes() = 212 352 B, sizeof(Monitor) = 42 624 B on x86-64 (three 1 024-sample push buffers; 23 968 B
 //   on the M4 with 256-sample ones; 17 520 B of storage for the M4 image's configuration, docs/benchmarks.md).
 //
 // Cost per frame: a sample's share of one push_block() (sf/estimator.hpp) plus O(1) for decoding, the
 // sequence policy and the health monitor's counters; every block_samples samples of an axis one evaluation
 // (five estimate readouts, their EDF and chi-square quantiles, level-shift runs: O(n k), level_shift.hpp);
 // per tick O(axes) plus the due telemetry frames. The common frame (the next sequence after the newest, nothing
-// held, a plain sample within full scale and max_step of the last, no recent frame for its sequence) takes
-// take_next(): what on_native() would do with it, without the checks that cannot fire. Measured (callgrind,
-// g++ 12 -O3, x86-64): on_frame() 312 instructions per frame inclusive, evaluations included: the frame's own
-// path (dispatch, sequence policy, health monitor's step) 121, the decode 95, push_block() 82, the evaluations
-// 14 (scripts/bench-replay.sh: the difference of 60 s and 120 s of driftwatch --replay at the daemon's
-// defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 732 per frame for the whole
-// pipeline on the recorded golden stream (firmware/baremetal monitor_cm4, docs/benchmarks.md).
+// held, a plain sample within full scale and max_step of the last, no recent frame for its sequence) is read by a
+// lean decode (identifier pattern, CRC-8, three fields from one load) and taken by take_next(): what on_native()
+// would do with it, without the checks that cannot fire. Measured (callgrind, g++ 12 -O3, x86-64): on_frame()
+// 201 instructions per frame inclusive, evaluations included: the lean decode about 35, the frame's own path
+// (sequence policy, health monitor's step, block buffer) about 69, push_block() 82, the evaluations 14
+// (scripts/bench-replay.sh: the difference of 60 s and 120 s of driftwatch --replay at the daemon's defaults,
+// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 616 per frame for the whole pipeline on
+// the recorded golden stream (firmware/baremetal monitor_cm4, docs/benchmarks.md).
 //
 // Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
 // sf/estimator.hpp; a socket read's batch is any length (on_frames() takes its frames in order, one time).
