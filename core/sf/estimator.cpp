@@ -668,6 +668,10 @@ __attribute__((target("avx2"))) void run_kernel_avx2(const std::int64_t* const* 
   for (; j + 4U <= len; j += 4U) {
     __m256i p[V + 1];
     for (unsigned i = 0; i <= V; ++i) p[i] = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src[i] + j));
+    // Narrow: half added to the newest point once, so that every order's p0 is d^N + half (the differences
+    // carry it through): the bound word without an add per order; the sums are of d^N + half and its square,
+    // taken back to those of d^N once per call (below).
+    if constexpr (!Wide) p[0] = _mm256_add_epi64(p[0], off);
     for (unsigned n = 1; n <= V; ++n) {
       for (unsigned i = 0; i + n <= V; ++i) p[i] = _mm256_sub_epi64(p[i], p[i + 1U]);
       a1[n - 1U] = _mm256_add_epi64(a1[n - 1U], p[0]);
@@ -677,10 +681,12 @@ __attribute__((target("avx2"))) void run_kernel_avx2(const std::int64_t* const* 
         ll[n - 1U] = _mm256_add_epi64(ll[n - 1U], _mm256_mul_epu32(l, l));
         hl[n - 1U] = _mm256_add_epi64(hl[n - 1U], _mm256_mul_epi32(h, l));
         hh[n - 1U] = _mm256_add_epi64(hh[n - 1U], _mm256_mul_epi32(h, h));
+        bd = _mm256_or_si256(bd, _mm256_add_epi64(p[0], off));
       } else {
-        ll[n - 1U] = _mm256_add_epi64(ll[n - 1U], _mm256_mul_epi32(p[0], p[0]));
+        // Within the bound d^N + half lies in [0, 2^27): its low 32 bits are itself, the square exact.
+        ll[n - 1U] = _mm256_add_epi64(ll[n - 1U], _mm256_mul_epu32(p[0], p[0]));
+        bd = _mm256_or_si256(bd, p[0]);
       }
-      bd = _mm256_or_si256(bd, _mm256_add_epi64(p[0], off));
     }
   }
   for (unsigned n = 0; n < V; ++n) {
@@ -688,6 +694,13 @@ __attribute__((target("avx2"))) void run_kernel_avx2(const std::int64_t* const* 
     out.ll[n] = lane_sum(ll[n]);
     out.hl[n] = Wide ? lane_sum(hl[n]) : 0U;
     out.hh[n] = Wide ? lane_sum(hh[n]) : 0U;
+    if constexpr (!Wide) {
+      // j increments of d + half (h = half): sum d = sum (d + h) - j h, sum d^2 = sum (d + h)^2 - 2 h sum d - j h^2,
+      // modulo 2^64 like every sum here: exact within the bound, where sum d^2 <= 2^63 (the terms above wrap).
+      const std::uint64_t c = j;
+      out.s1[n] -= c * kHalfBound;
+      out.ll[n] -= 2U * kHalfBound * out.s1[n] + c * (kHalfBound * kHalfBound);
+    }
   }
   alignas(32) std::uint64_t lane[4];
   _mm256_store_si256(reinterpret_cast<__m256i*>(lane), bd);
