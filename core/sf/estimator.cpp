@@ -893,8 +893,11 @@ void Estimator::push_block_chunk(const std::int64_t* values, std::size_t n) {
     // Common case: every |y| < 2^31 and |x| < 2^57 before the chunk: n <= 4096 steps keep |x| < 2^58, so
     // neither the integration nor the wide-angle check can fire.
     std::uint64_t big = 0;
+#pragma GCC unroll 8
     for (std::size_t i = 0; i < n; ++i) big |= static_cast<std::uint64_t>(values[i]) + (std::uint64_t{1} << 31U);
     if (big < (std::uint64_t{1} << 32U) && static_cast<std::uint64_t>(x ^ (x >> 63U)) < (std::uint64_t{1} << 57U)) {
+      // Unrolled: the loop's own count, compare and branch cost more than its add and store.
+#pragma GCC unroll 4
       for (std::size_t i = 0; i < n; ++i) {
         x += values[i];
         xs[i] = x;
