@@ -50,7 +50,7 @@
 // max_order (max_order + 1) / 2 subtractions, max_order (64x64->128 square + 128-bit adds + count).
 // Bounded octave ladder with P = 16: about log2(P) + 2 = 6 level updates per sample. Measured (x86-64,
 // g++ 12 -O3, callgrind, bench/icount.sh): push() ~1 500 instructions/sample for N = 1..4, ~1 300 for
-// N = 1..3; push_block() 75 for N = 1..4, 55 for N = 1..3 (148 for full overlap to m = 4096, N = 1..4; AVX2
+// N = 1..3; push_block() 72 for N = 1..4, 52 for N = 1..3 (145 for full overlap to m = 4096, N = 1..4; AVX2
 // kernels, valgrind has no AVX-512).
 //
 // Limits: angle points are int64. Rate integration that would overflow int64 re-bases the angle (counted
