@@ -546,7 +546,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, s
   if (sync || full || block_end || a.health_n == Axis::kHealthBatch) take_next_due(a, sync, full, block_end);
 }
 
-// What the n-th common frame makes due, in the order the per-frame policy does it: the tracker told, the block
+// What a common frame made due, in the order the per-frame policy does it: the tracker told, the block
 // buffer into the estimator, the health monitor's batch (and at the block's end the evaluation).
 DRIFTWATCH_OFF_FRAME_PATH void Monitor::take_next_due(Axis& a, bool sync, bool full, bool block_end) {
   if (sync) sync_sequence(a);
