@@ -62,20 +62,21 @@
 //   axes * windows * orders * levels SF frames (0 without telemetry). Plus sizeof(Monitor) for the object
 //   itself (three Axis slots whatever `axes` is). Figures for the daemon's defaults (3 axes, max_m 4096,
 //   N = 1..2, full overlap, W = 8192, telemetry of D^1, D^2 both windows, a reference with arw and rrw):
-//   storage_bytes() = 212 352 B, sizeof(Monitor) = 42 616 B on x86-64 (three 1 024-sample push buffers; 23 960 B
+//   storage_bytes() = 212 352 B, sizeof(Monitor) = 42 624 B on x86-64 (three 1 024-sample push buffers; 23 968 B
 //   on the M4 with 256-sample ones; 17 520 B of storage for the M4 image's configuration, docs/benchmarks.md).
 //
 // Cost per frame: a sample's share of one push_block() (sf/estimator.hpp) plus O(1) for decoding, the
 // sequence policy and the health monitor's counters; every block_samples samples of an axis one evaluation
 // (five estimate readouts, their EDF and chi-square quantiles, level-shift runs: O(n k), level_shift.hpp);
 // per tick O(axes) plus the due telemetry frames. The common frame (the next sequence after the newest, nothing
-// held, a plain sample within full scale and max_step of the last, no recent frame for its sequence) takes
-// take_next(): what on_native() would do with it, without the checks that cannot fire. Measured (callgrind,
-// g++ 12 -O3, x86-64): on_frame() 312 instructions per frame inclusive, evaluations included: the frame's own
-// path (dispatch, sequence policy, health monitor's step) 121, the decode 95, push_block() 82, the evaluations
-// 14 (scripts/bench-replay.sh: the difference of 60 s and 120 s of driftwatch --replay at the daemon's
-// defaults, 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 732 per frame for the whole
-// pipeline on the recorded golden stream (firmware/baremetal monitor_cm4, docs/benchmarks.md).
+// held, a plain sample within full scale and max_step of the last, no recent frame for its sequence) is read by a
+// lean decode (identifier pattern, CRC-8, three fields from one load) and taken by take_next(): what on_native()
+// would do with it, without the checks that cannot fire. Measured (callgrind, g++ 12 -O3, x86-64): on_frame()
+// 192 instructions per frame inclusive, evaluations included: the lean decode about 35, the frame's own path
+// (sequence policy, health monitor's step, block buffer) about 69, push_block() 73, the evaluations 14
+// (scripts/bench-replay.sh: the difference of 60 s and 120 s of driftwatch --replay at the daemon's defaults,
+// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 616 per frame for the whole pipeline on
+// the recorded golden stream (firmware/baremetal monitor_cm4, docs/benchmarks.md).
 //
 // Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
 // sf/estimator.hpp; a socket read's batch is any length (on_frames() takes its frames in order, one time).
@@ -373,8 +374,10 @@ class Monitor {
   };
 
   void push_sample(Axis& a, std::int64_t counts, sf::SampleStatus status, bool saturated, std::int64_t now_ns);
-  bool takes_next(const Axis& a, const protocol::NativeSample& s) const;
-  void take_next(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
+  void on_frame_judged(const protocol::CanFrame& frame, std::int64_t now_ns);
+  bool takes_next(const Axis& a, std::uint32_t sequence, std::int32_t counts) const;
+  void take_next(Axis& a, std::uint32_t sequence, std::int32_t counts, std::int64_t now_ns);
+  void take_next_due(Axis& a, bool sync, bool full, bool block_end);
   static void refresh_fast_path(Axis& a);
   static constexpr std::uint32_t kSyncSpan = 4096;
   static void sync_sequence(Axis& a);
@@ -447,6 +450,9 @@ class Monitor {
   // |step| <= max step iff step + ms <= 2 ms; all ones when the check is off.
   std::uint64_t full_scale_span_ = ~std::uint64_t{0};
   std::uint64_t max_step_span_ = ~std::uint64_t{0};
+  // The common frame's identifier: ((id ^ fast_id_) & fast_id_mask_) == 0 for a native rate frame of ours.
+  std::uint32_t fast_id_ = 0xFFFFFFFFU;
+  std::uint32_t fast_id_mask_ = 0xFFFFFFFFU;
   Event events_[kMaxEvents];
   std::size_t event_count_ = 0;
   std::uint64_t events_dropped_ = 0;
