@@ -129,6 +129,7 @@ json resonance_json(const AxisResult& a) {
   j["f0_stderr_hz"] = number(r.f0_stderr_hz);
   j["beta_per_s"] = number(r.beta);
   j["beta_stderr_per_s"] = number(r.beta_stderr);
+  j["beta_from"] = "structure_functions";  // explain holds beta at the Welch band's width instead (docs/characterise.md)
   j["fwhm_hz"] = number(r.beta / kPi);
   j["q"] = number(r.q);
   j["sigma_si"] = number(r.sigma);
@@ -295,7 +296,7 @@ std::string resonance_line(const AxisResult& a) {
                            g(r.band_fwhm_hz, 3) + " Hz";
   if (r.present) {
     s += "sigma " + g(r.sigma * u.scale) + " +- " + g(r.sigma_stderr * u.scale, 2) + " " + u.unit + " rms at f0 " +
-         g(r.f0_hz, 5) + (r.f0_fitted ? " Hz (fitted), Q " : " Hz (held), Q ") + g(r.q, 3) + " (beta " + g(r.beta, 3) + " 1/s; " + band + "; chi2/dof " +
+         g(r.f0_hz, 5) + (r.f0_fitted ? " Hz (fitted), Q " : " Hz (held), Q ") + g(r.q, 3) + " (beta " + g(r.beta, 3) + " 1/s fitted to D^N; " + band + "; chi2/dof " +
          g(r.chi2_dof_without, 3) + " without it)\n";
   } else if (r.tried) {
     s += "none kept (" + band + "; with it chi2/dof " + g(r.chi2_dof_with, 3) + ", without " + g(r.chi2_dof_without, 3) + ")\n";

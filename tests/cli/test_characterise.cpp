@@ -268,6 +268,7 @@ TEST_CASE("characterise finds a resonance, keeps ARW within 5 %, and misfits wit
   REQUIRE(r.at("fitted") == true);
   CHECK(std::fabs(r.at("f0_hz").get<double>() - kF0) < 0.1);
   CAPTURE(r.at("beta_per_s").get<double>(), r.at("beta_stderr_per_s").get<double>());
+  CHECK(r.at("beta_from").get<std::string>() == "structure_functions");
   CHECK(std::fabs(r.at("beta_per_s").get<double>() - kBeta) < 3.0 * r.at("beta_stderr_per_s").get<double>() + 0.1 * kBeta);
   CHECK(r.at("sigma_after_filter").get<double>() / 3600.0 / 180.0 * kPiRef == Approx(kSigma).epsilon(0.1));
   const double arw_with = a.at("parameters").at("arw").at("value_si").get<double>() / kN;
