@@ -176,6 +176,11 @@ void remember(std::string_view line, std::size_t iface_start, std::size_t id_sta
   }
 }
 
+std::uint32_t load_u32(const char* p) {
+  std::uint32_t v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
 std::uint64_t load_u64(const char* p) {
   std::uint64_t v = 0;
   std::memcpy(&v, p, sizeof v);
@@ -192,44 +197,46 @@ std::size_t parse_candump_repeats(const char*& p, const char* end, CandumpRecord
   const std::uint64_t key_mask = rep.key_mask;
   const std::uint64_t sec_ns = rep.sec * 1'000'000'000U;
   std::uint64_t time_ns = sec_ns + rep.usec * std::uint64_t{1000};
+  // The kept time text in registers through the batch: its seconds (bytes 0..11, read as 0..7 and 8..11) and its
+  // microseconds (bytes 12..19), the latter written back at the batch's end.
+  const std::uint64_t k0 = load_u64(rep.time_text);
+  const std::uint32_t k1 = load_u32(rep.time_text + 8);
+  std::uint64_t k2 = load_u64(rep.time_text + 12);
   const char* q = p;
   const std::size_t whole = static_cast<std::size_t>(end - p) / n;  // lines of this length that fit
-  const std::size_t lines = whole < max ? whole : max;
-  std::size_t count = 0;
-  for (; count < lines && q[n - 1U] == '\n'; ++count, q += n) {
-    // The time: the kept text again (most lines: a log stamps several frames alike), or its seconds with other
-    // microseconds.
-    const std::uint64_t t0 = load_u64(q) ^ load_u64(rep.time_text);
-    const std::uint64_t t1 = load_u64(q + 8) ^ load_u64(rep.time_text + 8);
-    const std::uint64_t t2 = load_u64(q + 12) ^ load_u64(rep.time_text + 12);
-    const bool new_usec = (t0 | t1 | t2) != 0U;
+  CandumpFrame* const out_end = out + (whole < max ? whole : max);
+  CandumpFrame* f = out;
+  for (; f != out_end && q[n - 1U] == '\n'; ++f, q += n) {
+    // The time: the kept seconds, and the kept microseconds again (most lines: a log stamps several frames
+    // alike) or others.
+    if (((load_u64(q) ^ k0) | (load_u32(q + 8) ^ k1)) != 0U) break;  // another second (or no kept time)
+    const std::uint64_t u = load_u64(q + 12);
     std::uint64_t usec = 0;
-    if (new_usec) {
-      if ((t0 | (t1 & 0xFFFFFFFFU)) != 0U) break;  // another second (or no kept time)
-      if (!usec_digits(load_u64(q + 12), usec)) break;
-    }
+    const bool new_usec = u != k2;
+    if (new_usec && !usec_digits(u, usec)) break;
     // "IFACE XXXXXXXX#": one of the keys (bytes 20 .. len + 29, read as the 16 bytes that end there).
     const std::size_t slot = static_cast<unsigned char>(q[len + 26U]) % CandumpRecord::Repeat::kKeys;
     const char* const key = rep.key[slot];
     const char* const k = q + len + 14U;
     if ((((load_u64(k) ^ load_u64(key)) & key_mask) | (load_u64(k + 8) ^ load_u64(key + 8))) != 0U) break;
-    CandumpFrame& f = out[count];
-    if (!sixteen_hex(q + len + 30U, f.frame.data)) break;
+    if (!sixteen_hex(q + len + 30U, f->frame.data)) break;
     if (new_usec) {
-      std::memcpy(rep.time_text + 12, q + 12, 8);
-      rep.usec = static_cast<std::uint32_t>(usec);
+      k2 = u;
       time_ns = sec_ns + usec * 1000U;
     }
-    f.time_ns = time_ns;
-    f.frame.id = rep.id_value[slot];
-    f.frame.extended = true;
-    f.frame.dlc = 8;
+    f->time_ns = time_ns;
+    f->frame.id = rep.id_value[slot];
+    f->frame.extended = true;
+    f->frame.dlc = 8;
   }
+  const auto count = static_cast<std::size_t>(f - out);
   if (count != 0U) {
     p = q;
+    std::memcpy(rep.time_text + 12, &k2, 8);
+    rep.usec = static_cast<std::uint32_t>((time_ns - sec_ns) / 1000U);
     rec.sec = rep.sec;
     rec.usec = rep.usec;
-    rec.frame = out[count - 1U].frame;
+    rec.frame = f[-1].frame;
     rec.rtr = false;
   }
   return count;
