@@ -534,7 +534,6 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, s
   a.last.rate_counts = counts;
   a.last.sequence = sequence;
   a.fast_next = (sequence + 1U) & protocol::kSequenceMask;
-  const bool sync = ++a.unsynced >= kSyncSpan;
   a.pending[a.pending_n++] = counts;  // batch >= 1: fast_next says so
   const bool full = a.pending_n >= a.batch;
   ++a.samples;
@@ -543,16 +542,17 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, s
   a.health_ns = now_ns;
   const bool block_end = --a.until_block == 0U;
   // The rare steps out of line, last: the common frame's path then holds nothing across a call.
-  if (sync || full || block_end || a.health_n == Axis::kHealthBatch) take_next_due(a, sync, full, block_end);
+  if (full || block_end || a.health_n == Axis::kHealthBatch) take_next_due(a, full, block_end);
 }
 
 // What a common frame made due, in the order the per-frame policy does it: the tracker told, the block
 // buffer into the estimator, the health monitor's batch (and at the block's end the evaluation).
-DRIFTWATCH_OFF_FRAME_PATH void Monitor::take_next_due(Axis& a, bool sync, bool full, bool block_end) {
-  if (sync) sync_sequence(a);
+DRIFTWATCH_OFF_FRAME_PATH void Monitor::take_next_due(Axis& a, bool full, bool block_end) {
+  if (a.unsynced + static_cast<std::uint32_t>(a.health_n) >= kSyncSpan) sync_sequence(a);
   if (full) a.flush();
   if (block_end) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // the block's end
+    a.unsynced += static_cast<std::uint32_t>(a.health_n);
     a.health_n = 0;
     evaluate(a);
   } else if (a.health_n == Axis::kHealthBatch) {
@@ -571,9 +571,9 @@ void Monitor::refresh_fast_path(Axis& a) {
 // ahead by n (newest += n, bit 0), then the n - 1 before it as late ones (bits 1 .. n - 1, at most the window):
 // the state n pushes in order leave.
 void Monitor::sync_sequence(Axis& a) {
-  const std::uint32_t n = a.unsynced;
+  const std::uint32_t n = a.unsynced + static_cast<std::uint32_t>(a.health_n);
   if (n == 0U) return;
-  a.unsynced = 0;
+  a.unsynced = 0U - static_cast<std::uint32_t>(a.health_n);
   const std::uint32_t newest = (a.fast_next - 1U) & protocol::kSequenceMask;
   (void)a.sequence.push(newest);
   const std::uint32_t k = n < protocol::SequenceTracker::kWindow ? n : protocol::SequenceTracker::kWindow;

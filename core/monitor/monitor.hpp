@@ -337,8 +337,10 @@ class Monitor {
     // (every frame through on_native(): the per-sample reference the common path is tested against).
     // Refreshed after every frame on_native() judges, at resume_axis() and set_push_batch().
     std::uint32_t fast_next = kNoFastPath;
-    // Frames take_next() took that `sequence` has not been told of: each one the newest + 1, so the tracker
-    // takes them at once (sync_sequence()) before on_native() reads it, and every kSyncSpan frames.
+    // Frames take_next() took that `sequence` has not been told of: unsynced + health_n (modulo 2^32; the
+    // samples still in health_raw are counted when the batch is taken). Each one the newest + 1, so the tracker
+    // takes them at once (sync_sequence()) before on_native() reads it, and once at least kSyncSpan are due
+    // (checked when a health batch is taken: at most kSyncSpan + kHealthBatch - 1 wait).
     std::uint32_t unsynced = 0;
     bool held = false;           // a frame with a far sequence or a far step waits for the next frame's confirmation
     bool held_for_step = false;  // held because of its value, not its sequence
@@ -377,12 +379,13 @@ class Monitor {
   void on_frame_judged(const protocol::CanFrame& frame, std::int64_t now_ns);
   bool takes_next(const Axis& a, std::uint32_t sequence, std::int32_t counts) const;
   void take_next(Axis& a, std::uint32_t sequence, std::int32_t counts, std::int64_t now_ns);
-  void take_next_due(Axis& a, bool sync, bool full, bool block_end);
+  void take_next_due(Axis& a, bool full, bool block_end);
   static void refresh_fast_path(Axis& a);
   static constexpr std::uint32_t kSyncSpan = 4096;
   static void sync_sequence(Axis& a);
   static void flush_health(Axis& a) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // never the block's end: until_block >= 1
+    a.unsynced += static_cast<std::uint32_t>(a.health_n);
     a.health_n = 0;
   }
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
