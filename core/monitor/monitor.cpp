@@ -530,9 +530,9 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, s
   Axis::Recent& recent = a.recent[sequence % protocol::SequenceTracker::kWindow];
   recent.sequence = sequence;
   recent.payload = static_cast<std::uint32_t>(counts) & 0xFFFFFFU;  // payload_of() of a plain sample
-  // The step check's base: of a.last only the value, the sequence and the (clear) invalid bits are read.
+  // The step check's base: of a.last only the value, the sequence and the (clear) invalid bits are read; its
+  // sequence (fast_next - 1) is set when the tracker is told (sync_sequence()), before anything reads it.
   a.last.rate_counts = counts;
-  a.last.sequence = sequence;
   a.fast_next = (sequence + 1U) & protocol::kSequenceMask;
   a.pending[a.pending_n++] = counts;  // batch >= 1: fast_next says so
   const bool full = a.pending_n >= a.batch;
@@ -575,6 +575,7 @@ void Monitor::sync_sequence(Axis& a) {
   if (n == 0U) return;
   a.unsynced = 0U - static_cast<std::uint32_t>(a.health_n);
   const std::uint32_t newest = (a.fast_next - 1U) & protocol::kSequenceMask;
+  a.last.sequence = newest;  // the step check's base is the newest frame take_next() took
   (void)a.sequence.push(newest);
   const std::uint32_t k = n < protocol::SequenceTracker::kWindow ? n : protocol::SequenceTracker::kWindow;
   for (std::uint32_t j = 1; j < k; ++j) (void)a.sequence.push((newest - j) & protocol::kSequenceMask);
