@@ -536,7 +536,6 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, s
   a.fast_next = (sequence + 1U) & protocol::kSequenceMask;
   a.pending[a.pending_n++] = counts;  // batch >= 1: fast_next says so
   const bool full = a.pending_n >= a.batch;
-  ++a.samples;
   ++counters_.samples;
   a.health_raw[a.health_n++] = counts;
   a.health_ns = now_ns;
@@ -553,6 +552,7 @@ DRIFTWATCH_OFF_FRAME_PATH void Monitor::take_next_due(Axis& a, bool full, bool b
   if (block_end) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // the block's end
     a.unsynced += static_cast<std::uint32_t>(a.health_n);
+    a.samples += a.health_n;
     a.health_n = 0;
     evaluate(a);
   } else if (a.health_n == Axis::kHealthBatch) {
@@ -1006,7 +1006,7 @@ void Monitor::resume_axis(unsigned axis, std::int64_t next_index, std::uint64_t 
   Axis& a = axes_[axis];
   sync_sequence(a);
   a.next_index = next_index;
-  a.samples = samples;
+  a.samples = samples - a.health_n;  // axis_samples() adds the health batch's
   refresh_fast_path(a);
   a.shift_prev_valid = false;  // the imported cumulative sums are no block's
 }

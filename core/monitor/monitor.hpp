@@ -264,7 +264,7 @@ class Monitor {
   const Counters& counters() const { return counters_; }
   // Frames held for confirmation of a sequence jump (at most one per axis; see above).
   unsigned held_frames() const;
-  std::uint64_t axis_samples(unsigned axis) const { return axes_[axis].samples; }
+  std::uint64_t axis_samples(unsigned axis) const { return axes_[axis].samples + axes_[axis].health_n; }
   std::int64_t axis_next_index(unsigned axis) const { return axes_[axis].next_index; }
   // Samples the axis's estimator has taken (pending ones flushed first).
   std::uint64_t estimator_samples(unsigned axis) const;
@@ -370,7 +370,7 @@ class Monitor {
     sf::RawEstimate shift_prev[2];
     bool shift_prev_valid = false;
     std::int64_t next_index = -1;
-    std::uint64_t samples = 0;
+    std::uint64_t samples = 0;  // samples taken, less those still in health_raw (axis_samples() adds health_n)
     bool dirty = true;
     std::uint8_t counter = 0;
   };
@@ -386,6 +386,7 @@ class Monitor {
   static void flush_health(Axis& a) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // never the block's end: until_block >= 1
     a.unsynced += static_cast<std::uint32_t>(a.health_n);
+    a.samples += a.health_n;
     a.health_n = 0;
   }
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
