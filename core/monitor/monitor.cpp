@@ -504,7 +504,7 @@ void Monitor::implausible(Axis& a, const protocol::NativeSample& s, const char* 
 // last one.
 std::uint32_t Monitor::newest_sequence(const Axis& a) {
   return a.sequence.started() ? static_cast<std::uint32_t>(a.sequence.newest()) & protocol::kSequenceMask
-                              : static_cast<std::uint32_t>(a.next_index - 1) & protocol::kSequenceMask;
+                              : static_cast<std::uint32_t>(next_index_of(a) - 1) & protocol::kSequenceMask;
 }
 
 void Monitor::note(const Event& e) {
@@ -526,7 +526,6 @@ DRIFTWATCH_FRAME_PATH bool Monitor::takes_next(const Axis& a, std::uint32_t sequ
 }
 
 DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, std::int32_t counts, std::int64_t now_ns) {
-  ++a.next_index;  // `sequence` is the newest + 1
   Axis::Recent& recent = a.recent[sequence % protocol::SequenceTracker::kWindow];
   recent.sequence = sequence;
   recent.payload = static_cast<std::uint32_t>(counts) & 0xFFFFFFU;  // payload_of() of a plain sample
@@ -553,6 +552,7 @@ DRIFTWATCH_OFF_FRAME_PATH void Monitor::take_next_due(Axis& a, bool full, bool b
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // the block's end
     a.unsynced += static_cast<std::uint32_t>(a.health_n);
     a.samples += a.health_n;
+    a.next_index += static_cast<std::int64_t>(a.health_n);
     a.health_n = 0;
     evaluate(a);
   } else if (a.health_n == Axis::kHealthBatch) {
@@ -646,7 +646,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::judge_native(Axis& a, const protocol::Native
   // The newest sample so far: the stream's, or (resumed from a state file, no frame yet) the state's last one,
   // so that the first frame after a resume is judged like any other (taken at once, a forged first frame
   // would count its distance from the state as a gap of up to kMaxGapPush samples).
-  const bool resumed = !a.sequence.started() && a.next_index > 0;
+  const bool resumed = !a.sequence.started() && next_index_of(a) > 0;
   if (a.sequence.started() || resumed) {
     const std::uint32_t d = ahead24(s.sequence, newest_sequence(a));
     const bool far_ahead = d < (1U << 23) && d > kConfirmSpan;
@@ -680,9 +680,9 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_native(Axis& a, const protocol::NativeS
   const protocol::SequenceResult r = a.sequence.push(s.sequence);
   switch (r.event) {
     case protocol::SequenceEvent::kFirst:
-      if (a.next_index >= 0 && !resync) {
+      if (next_index_of(a) >= 0 && !resync) {
         // Resumed from a persisted state: the sample index continues modulo 2^24.
-        const std::int64_t d = protocol::wrap_delta24(static_cast<std::uint32_t>(r.index), static_cast<std::uint32_t>(a.next_index & 0xFFFFFF));
+        const std::int64_t d = protocol::wrap_delta24(static_cast<std::uint32_t>(r.index), static_cast<std::uint32_t>(next_index_of(a) & 0xFFFFFF));
         if (d > 0) {
           ++counters_.gaps;
           counters_.missing += static_cast<std::uint64_t>(d);
@@ -705,7 +705,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_native(Axis& a, const protocol::NativeS
     case protocol::SequenceEvent::kLate:
     case protocol::SequenceEvent::kStale: ++counters_.late; return;
   }
-  a.next_index = r.index + 1;
+  a.next_index = r.index + 1 - static_cast<std::int64_t>(a.health_n);  // next_index_of() adds the health batch's
   Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
   recent.sequence = s.sequence;
   recent.payload = payload_of(s);
@@ -829,7 +829,7 @@ void Monitor::publish(Axis& a) {
   for (std::size_t i = 0; i < health::kFlagCount && i < protocol::kHealthCheckCount; ++i)
     h.check[i] = static_cast<protocol::Level>(f.level[i]);
   h.overall = static_cast<protocol::Level>(f.overall());
-  h.sample_index = static_cast<std::uint32_t>(std::max<std::int64_t>(a.next_index - 1, 0) & 0xFFFFFF);
+  h.sample_index = static_cast<std::uint32_t>(std::max<std::int64_t>(next_index_of(a) - 1, 0) & 0xFFFFFF);
   h.counter = a.counter;
   h.source_address = config_.monitor_address;
   protocol::CanFrame out;
@@ -1005,7 +1005,7 @@ bool Monitor::import_estimator(unsigned axis, const unsigned char* data, std::si
 void Monitor::resume_axis(unsigned axis, std::int64_t next_index, std::uint64_t samples) {
   Axis& a = axes_[axis];
   sync_sequence(a);
-  a.next_index = next_index;
+  a.next_index = next_index - static_cast<std::int64_t>(a.health_n);
   a.samples = samples - a.health_n;  // axis_samples() adds the health batch's
   refresh_fast_path(a);
   a.shift_prev_valid = false;  // the imported cumulative sums are no block's

@@ -265,7 +265,7 @@ class Monitor {
   // Frames held for confirmation of a sequence jump (at most one per axis; see above).
   unsigned held_frames() const;
   std::uint64_t axis_samples(unsigned axis) const { return axes_[axis].samples + axes_[axis].health_n; }
-  std::int64_t axis_next_index(unsigned axis) const { return axes_[axis].next_index; }
+  std::int64_t axis_next_index(unsigned axis) const { return next_index_of(axes_[axis]); }
   // Samples the axis's estimator has taken (pending ones flushed first).
   std::uint64_t estimator_samples(unsigned axis) const;
   // The reference values and the last observation (for logs and tests).
@@ -369,7 +369,7 @@ class Monitor {
     // block's increments are the difference); none after init or a resume.
     sf::RawEstimate shift_prev[2];
     bool shift_prev_valid = false;
-    std::int64_t next_index = -1;
+    std::int64_t next_index = -1;  // less the samples still in health_raw (next_index_of() adds health_n)
     std::uint64_t samples = 0;  // samples taken, less those still in health_raw (axis_samples() adds health_n)
     bool dirty = true;
     std::uint8_t counter = 0;
@@ -387,8 +387,11 @@ class Monitor {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // never the block's end: until_block >= 1
     a.unsynced += static_cast<std::uint32_t>(a.health_n);
     a.samples += a.health_n;
+    a.next_index += static_cast<std::int64_t>(a.health_n);
     a.health_n = 0;
   }
+  // The sample index after the newest taken: next_index less the samples still in health_raw, plus those.
+  static std::int64_t next_index_of(const Axis& a) { return a.next_index + static_cast<std::int64_t>(a.health_n); }
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void judge_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync);
