@@ -72,10 +72,10 @@
 // held, a plain sample within full scale and max_step of the last, no recent frame for its sequence) is read by a
 // lean decode (identifier pattern, CRC-8, three fields from one load) and taken by take_next(): what on_native()
 // would do with it, without the checks that cannot fire. Measured (callgrind, g++ 12 -O3, x86-64): on_frame()
-// 184 instructions per frame inclusive, evaluations included: the lean decode about 35, the frame's own path
-// (sequence policy, health monitor's step, block buffer) about 61, push_block() 73, the evaluations 14
+// 181 instructions per frame inclusive, evaluations included: the lean decode about 35, the frame's own path
+// (sequence policy, health monitor's step, block buffer) about 58, push_block() 73, the evaluations 14
 // (scripts/bench-replay.sh: the difference of 60 s and 120 s of driftwatch --replay at the daemon's defaults,
-// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 605 per frame for the whole pipeline on
+// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 592 per frame for the whole pipeline on
 // the recorded golden stream (firmware/baremetal monitor_cm4, docs/benchmarks.md).
 //
 // Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
