@@ -504,7 +504,7 @@ void Monitor::implausible(Axis& a, const protocol::NativeSample& s, const char* 
 // last one.
 std::uint32_t Monitor::newest_sequence(const Axis& a) {
   return a.sequence.started() ? static_cast<std::uint32_t>(a.sequence.newest()) & protocol::kSequenceMask
-                              : static_cast<std::uint32_t>(a.next_index - 1) & protocol::kSequenceMask;
+                              : static_cast<std::uint32_t>(next_index_of(a) - 1) & protocol::kSequenceMask;
 }
 
 void Monitor::note(const Event& e) {
@@ -526,33 +526,33 @@ DRIFTWATCH_FRAME_PATH bool Monitor::takes_next(const Axis& a, std::uint32_t sequ
 }
 
 DRIFTWATCH_FRAME_PATH void Monitor::take_next(Axis& a, std::uint32_t sequence, std::int32_t counts, std::int64_t now_ns) {
-  ++a.next_index;  // `sequence` is the newest + 1
   Axis::Recent& recent = a.recent[sequence % protocol::SequenceTracker::kWindow];
   recent.sequence = sequence;
   recent.payload = static_cast<std::uint32_t>(counts) & 0xFFFFFFU;  // payload_of() of a plain sample
-  // The step check's base: of a.last only the value, the sequence and the (clear) invalid bits are read.
+  // The step check's base: of a.last only the value, the sequence and the (clear) invalid bits are read; its
+  // sequence (fast_next - 1) is set when the tracker is told (sync_sequence()), before anything reads it.
   a.last.rate_counts = counts;
-  a.last.sequence = sequence;
   a.fast_next = (sequence + 1U) & protocol::kSequenceMask;
-  const bool sync = ++a.unsynced >= kSyncSpan;
   a.pending[a.pending_n++] = counts;  // batch >= 1: fast_next says so
   const bool full = a.pending_n >= a.batch;
-  ++a.samples;
   ++counters_.samples;
   a.health_raw[a.health_n++] = counts;
   a.health_ns = now_ns;
   const bool block_end = --a.until_block == 0U;
   // The rare steps out of line, last: the common frame's path then holds nothing across a call.
-  if (sync || full || block_end || a.health_n == Axis::kHealthBatch) take_next_due(a, sync, full, block_end);
+  if (full || block_end || a.health_n == Axis::kHealthBatch) take_next_due(a, full, block_end);
 }
 
 // What a common frame made due, in the order the per-frame policy does it: the tracker told, the block
 // buffer into the estimator, the health monitor's batch (and at the block's end the evaluation).
-DRIFTWATCH_OFF_FRAME_PATH void Monitor::take_next_due(Axis& a, bool sync, bool full, bool block_end) {
-  if (sync) sync_sequence(a);
+DRIFTWATCH_OFF_FRAME_PATH void Monitor::take_next_due(Axis& a, bool full, bool block_end) {
+  if (a.unsynced + static_cast<std::uint32_t>(a.health_n) >= kSyncSpan) sync_sequence(a);
   if (full) a.flush();
   if (block_end) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // the block's end
+    a.unsynced += static_cast<std::uint32_t>(a.health_n);
+    a.samples += a.health_n;
+    a.next_index += static_cast<std::int64_t>(a.health_n);
     a.health_n = 0;
     evaluate(a);
   } else if (a.health_n == Axis::kHealthBatch) {
@@ -571,10 +571,11 @@ void Monitor::refresh_fast_path(Axis& a) {
 // ahead by n (newest += n, bit 0), then the n - 1 before it as late ones (bits 1 .. n - 1, at most the window):
 // the state n pushes in order leave.
 void Monitor::sync_sequence(Axis& a) {
-  const std::uint32_t n = a.unsynced;
+  const std::uint32_t n = a.unsynced + static_cast<std::uint32_t>(a.health_n);
   if (n == 0U) return;
-  a.unsynced = 0;
+  a.unsynced = 0U - static_cast<std::uint32_t>(a.health_n);
   const std::uint32_t newest = (a.fast_next - 1U) & protocol::kSequenceMask;
+  a.last.sequence = newest;  // the step check's base is the newest frame take_next() took
   (void)a.sequence.push(newest);
   const std::uint32_t k = n < protocol::SequenceTracker::kWindow ? n : protocol::SequenceTracker::kWindow;
   for (std::uint32_t j = 1; j < k; ++j) (void)a.sequence.push((newest - j) & protocol::kSequenceMask);
@@ -645,7 +646,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::judge_native(Axis& a, const protocol::Native
   // The newest sample so far: the stream's, or (resumed from a state file, no frame yet) the state's last one,
   // so that the first frame after a resume is judged like any other (taken at once, a forged first frame
   // would count its distance from the state as a gap of up to kMaxGapPush samples).
-  const bool resumed = !a.sequence.started() && a.next_index > 0;
+  const bool resumed = !a.sequence.started() && next_index_of(a) > 0;
   if (a.sequence.started() || resumed) {
     const std::uint32_t d = ahead24(s.sequence, newest_sequence(a));
     const bool far_ahead = d < (1U << 23) && d > kConfirmSpan;
@@ -679,9 +680,9 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_native(Axis& a, const protocol::NativeS
   const protocol::SequenceResult r = a.sequence.push(s.sequence);
   switch (r.event) {
     case protocol::SequenceEvent::kFirst:
-      if (a.next_index >= 0 && !resync) {
+      if (next_index_of(a) >= 0 && !resync) {
         // Resumed from a persisted state: the sample index continues modulo 2^24.
-        const std::int64_t d = protocol::wrap_delta24(static_cast<std::uint32_t>(r.index), static_cast<std::uint32_t>(a.next_index & 0xFFFFFF));
+        const std::int64_t d = protocol::wrap_delta24(static_cast<std::uint32_t>(r.index), static_cast<std::uint32_t>(next_index_of(a) & 0xFFFFFF));
         if (d > 0) {
           ++counters_.gaps;
           counters_.missing += static_cast<std::uint64_t>(d);
@@ -704,7 +705,7 @@ DRIFTWATCH_FRAME_PATH void Monitor::take_native(Axis& a, const protocol::NativeS
     case protocol::SequenceEvent::kLate:
     case protocol::SequenceEvent::kStale: ++counters_.late; return;
   }
-  a.next_index = r.index + 1;
+  a.next_index = r.index + 1 - static_cast<std::int64_t>(a.health_n);  // next_index_of() adds the health batch's
   Axis::Recent& recent = a.recent[s.sequence % protocol::SequenceTracker::kWindow];
   recent.sequence = s.sequence;
   recent.payload = payload_of(s);
@@ -828,7 +829,7 @@ void Monitor::publish(Axis& a) {
   for (std::size_t i = 0; i < health::kFlagCount && i < protocol::kHealthCheckCount; ++i)
     h.check[i] = static_cast<protocol::Level>(f.level[i]);
   h.overall = static_cast<protocol::Level>(f.overall());
-  h.sample_index = static_cast<std::uint32_t>(std::max<std::int64_t>(a.next_index - 1, 0) & 0xFFFFFF);
+  h.sample_index = static_cast<std::uint32_t>(std::max<std::int64_t>(next_index_of(a) - 1, 0) & 0xFFFFFF);
   h.counter = a.counter;
   h.source_address = config_.monitor_address;
   protocol::CanFrame out;
@@ -1004,8 +1005,8 @@ bool Monitor::import_estimator(unsigned axis, const unsigned char* data, std::si
 void Monitor::resume_axis(unsigned axis, std::int64_t next_index, std::uint64_t samples) {
   Axis& a = axes_[axis];
   sync_sequence(a);
-  a.next_index = next_index;
-  a.samples = samples;
+  a.next_index = next_index - static_cast<std::int64_t>(a.health_n);
+  a.samples = samples - a.health_n;  // axis_samples() adds the health batch's
   refresh_fast_path(a);
   a.shift_prev_valid = false;  // the imported cumulative sums are no block's
 }

@@ -72,10 +72,10 @@
 // held, a plain sample within full scale and max_step of the last, no recent frame for its sequence) is read by a
 // lean decode (identifier pattern, CRC-8, three fields from one load) and taken by take_next(): what on_native()
 // would do with it, without the checks that cannot fire. Measured (callgrind, g++ 12 -O3, x86-64): on_frame()
-// 192 instructions per frame inclusive, evaluations included: the lean decode about 35, the frame's own path
-// (sequence policy, health monitor's step, block buffer) about 69, push_block() 73, the evaluations 14
+// 181 instructions per frame inclusive, evaluations included: the lean decode about 35, the frame's own path
+// (sequence policy, health monitor's step, block buffer) about 58, push_block() 73, the evaluations 14
 // (scripts/bench-replay.sh: the difference of 60 s and 120 s of driftwatch --replay at the daemon's defaults,
-// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 616 per frame for the whole pipeline on
+// 3 axes x 1 kHz); Cortex-M4 (arm-none-eabi-gcc 12 -Os, qemu -icount): 2 592 per frame for the whole pipeline on
 // the recorded golden stream (firmware/baremetal monitor_cm4, docs/benchmarks.md).
 //
 // Limits: every counter is 64-bit (585 000 years of frames at 1 MHz); the estimator's own horizon is stated in
@@ -264,8 +264,8 @@ class Monitor {
   const Counters& counters() const { return counters_; }
   // Frames held for confirmation of a sequence jump (at most one per axis; see above).
   unsigned held_frames() const;
-  std::uint64_t axis_samples(unsigned axis) const { return axes_[axis].samples; }
-  std::int64_t axis_next_index(unsigned axis) const { return axes_[axis].next_index; }
+  std::uint64_t axis_samples(unsigned axis) const { return axes_[axis].samples + axes_[axis].health_n; }
+  std::int64_t axis_next_index(unsigned axis) const { return next_index_of(axes_[axis]); }
   // Samples the axis's estimator has taken (pending ones flushed first).
   std::uint64_t estimator_samples(unsigned axis) const;
   // The reference values and the last observation (for logs and tests).
@@ -337,8 +337,10 @@ class Monitor {
     // (every frame through on_native(): the per-sample reference the common path is tested against).
     // Refreshed after every frame on_native() judges, at resume_axis() and set_push_batch().
     std::uint32_t fast_next = kNoFastPath;
-    // Frames take_next() took that `sequence` has not been told of: each one the newest + 1, so the tracker
-    // takes them at once (sync_sequence()) before on_native() reads it, and every kSyncSpan frames.
+    // Frames take_next() took that `sequence` has not been told of: unsynced + health_n (modulo 2^32; the
+    // samples still in health_raw are counted when the batch is taken). Each one the newest + 1, so the tracker
+    // takes them at once (sync_sequence()) before on_native() reads it, and once at least kSyncSpan are due
+    // (checked when a health batch is taken: at most kSyncSpan + kHealthBatch - 1 wait).
     std::uint32_t unsynced = 0;
     bool held = false;           // a frame with a far sequence or a far step waits for the next frame's confirmation
     bool held_for_step = false;  // held because of its value, not its sequence
@@ -367,8 +369,8 @@ class Monitor {
     // block's increments are the difference); none after init or a resume.
     sf::RawEstimate shift_prev[2];
     bool shift_prev_valid = false;
-    std::int64_t next_index = -1;
-    std::uint64_t samples = 0;
+    std::int64_t next_index = -1;  // less the samples still in health_raw (next_index_of() adds health_n)
+    std::uint64_t samples = 0;  // samples taken, less those still in health_raw (axis_samples() adds health_n)
     bool dirty = true;
     std::uint8_t counter = 0;
   };
@@ -377,14 +379,19 @@ class Monitor {
   void on_frame_judged(const protocol::CanFrame& frame, std::int64_t now_ns);
   bool takes_next(const Axis& a, std::uint32_t sequence, std::int32_t counts) const;
   void take_next(Axis& a, std::uint32_t sequence, std::int32_t counts, std::int64_t now_ns);
-  void take_next_due(Axis& a, bool sync, bool full, bool block_end);
+  void take_next_due(Axis& a, bool full, bool block_end);
   static void refresh_fast_path(Axis& a);
   static constexpr std::uint32_t kSyncSpan = 4096;
   static void sync_sequence(Axis& a);
   static void flush_health(Axis& a) {
     (void)a.monitor.on_samples(a.health_raw, a.health_n, a.health_ns);  // never the block's end: until_block >= 1
+    a.unsynced += static_cast<std::uint32_t>(a.health_n);
+    a.samples += a.health_n;
+    a.next_index += static_cast<std::int64_t>(a.health_n);
     a.health_n = 0;
   }
+  // The sample index after the newest taken: next_index less the samples still in health_raw, plus those.
+  static std::int64_t next_index_of(const Axis& a) { return a.next_index + static_cast<std::int64_t>(a.health_n); }
   void on_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void judge_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns);
   void take_native(Axis& a, const protocol::NativeSample& s, std::int64_t now_ns, bool resync);
