@@ -325,7 +325,9 @@ struct InPlaceReader {
 
 std::string hex8(std::uint64_t v, int digits, bool lower) {
   std::string s;
-  for (int k = digits - 1; k >= 0; --k) s += (lower ? "0123456789abcdef" : "0123456789ABCDEF")[(v >> (4 * k)) & 0xFU];
+  // The table picked first: g++ 12's -fsanitize=shift misreports the shift when the conditional is the subscript's base.
+  const char* const hex = lower ? "0123456789abcdef" : "0123456789ABCDEF";
+  for (int k = digits - 1; k >= 0; --k) s += hex[(v >> (4U * static_cast<unsigned>(k))) & 0xFU];
   return s;
 }
 }  // namespace
