@@ -199,7 +199,7 @@ TEST_CASE("common frame path: frames near its identifier and data pattern are ju
       REQUIRE(got[k] == ref[k]);
     }
     REQUIRE(sent.size() == ref_sent.size());
-    for (std::size_t i = 0; i < sent.size(); ++i) REQUIRE(std::memcmp(&sent[i], &ref_sent[i], sizeof sent[i]) == 0);
+    for (std::size_t i = 0; i < sent.size(); ++i) REQUIRE(sent[i] == ref_sent[i]);  // field by field: CanFrame has padding
     // Every kind of variant reached its counter (the stream exercises what it is meant to).
     const std::string& last = ref.back();
     for (const char* key : {"rejected=", "saturated=", "invalid=", "implausible="}) {
